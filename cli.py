@@ -1,0 +1,179 @@
+"""The ``arlayout`` command line: argument parsing, logging, exit codes; nothing else.
+
+Exit codes: 0 success, 1 a photo or input failed (a named error is printed),
+2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+
+from pipeline import __version__
+
+MAIN_EXAMPLE = """\
+commands:
+  arlayout PHOTO --furniture LIST.yaml   furnish one photo (this page)
+  arlayout batch DIR ...                 furnish every photo in a folder
+
+example:
+  arlayout examples/room.png --furniture examples/living-room.yaml
+  arlayout photo.jpg --furniture list.yaml --board 9x6 --square 0.025 --camera camera.yaml --out out/photo
+
+--board counts INNER corners: a board of 10 x 7 squares has 9 x 6 inner corners.
+Outputs in --out (default arlayout-out/<photo stem>/): composite.png, scene.json,
+plan.png, overlay.png, mask.png, timings.json.
+"""
+
+
+def _build_main_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="arlayout",
+        description="Furnish a photo of an empty room that shows a printed checkerboard lying on the floor.",
+        epilog=MAIN_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("photo", help="photo of the room (JPEG, PNG, WebP, TIFF) with the board on the floor")
+    p.add_argument("--furniture", "-f", required=True, metavar="LIST.yaml", help="what to place (see examples/*.yaml)")
+    p.add_argument("--out", "-o", metavar="DIR", help="output folder (default arlayout-out/<photo stem>/)")
+    p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    _add_run_options(p)
+    p.add_argument("--version", action="version", version=f"arlayout {__version__}")
+    return p
+
+
+def _setup_logging(verbose: int, quiet: bool) -> None:
+    level = logging.ERROR if quiet else (logging.DEBUG if verbose > 1 else logging.INFO if verbose else logging.WARNING)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+
+
+def _fail(exc: BaseException) -> int:
+    print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
+    return 1
+
+
+BATCH_EXAMPLE = """\
+example:
+  arlayout batch photos/ --furniture examples/living-room.yaml --out out/ --workers 2
+
+Every image in the folder (jpg, jpeg, png, webp, tif, tiff) goes to OUT/<stem>/.
+A rerun skips photos already done with the same inputs and settings.
+At the end: OUT/summary.csv and OUT/index.html (open it in a browser).
+Exit code 1 when any photo failed.
+"""
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--camera", metavar="CAMERA.yaml", help="OpenCV camera file (camera_matrix, distortion_coefficients, image_width, image_height); without it the focal length is estimated from the board")
+    p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares (default 9x6, the shipped example's board)")
+    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square: metres (0.04) or with a unit (40mm, 4cm, 1.5in); default 0.04")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the layout (same inputs and seed give the same scene.json)")
+    p.add_argument("--segmenter", default="auto", help="floor segmenter: auto, grabcut (default auto)")
+    p.add_argument("--max-pixels", type=int, default=None, metavar="N", help="refuse photos with more pixels than this (default 100000000)")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
+
+
+def _options(args):
+    from pipeline.run import RunOptions
+
+    return RunOptions.from_cli(
+        board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels
+    )
+
+
+class _Progress:
+    """A one-line progress bar on stderr: count, rate, ETA, last photo."""
+
+    def __init__(self, enabled: bool):
+        import time
+
+        self.enabled = enabled and sys.stderr.isatty()
+        self.t0 = time.perf_counter()
+        self.first = None
+
+    def __call__(self, done: int, total: int, outcome) -> None:
+        import time
+
+        now = time.perf_counter()
+        if outcome.status == "skipped":
+            self.t0 = now
+            self.first = done
+            return
+        if self.first is None:
+            self.first = done - 1
+        n = done - self.first
+        rate = n / max(now - self.t0, 1e-9)
+        eta = (total - done) / rate if rate > 0 else float("inf")
+        width = 24
+        fill = int(width * done / max(total, 1))
+        line = f"[{'#' * fill}{'.' * (width - fill)}] {done}/{total}  {rate:.2f} photo/s  ETA {eta:4.0f} s  {outcome.photo}: {outcome.status}"
+        if self.enabled:
+            print("\r" + line[:120].ljust(120), end="" if done < total else "\n", file=sys.stderr, flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+
+def _main_batch(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="arlayout batch", description="Furnish every photo in a folder.", epilog=BATCH_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folder", help="folder of photos")
+    p.add_argument("--furniture", "-f", required=True, metavar="LIST.yaml", help="what to place in every photo")
+    p.add_argument("--out", "-o", required=True, metavar="OUT", help="output folder")
+    p.add_argument("--workers", type=int, default=None, help="parallel workers (default: the number of cores)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local", help="local process pool, or a Ray cluster")
+    p.add_argument("--address", default=None, metavar="RAY_ADDRESS", help="Ray cluster address (default: start a local Ray)")
+    p.add_argument("--recursive", "-r", action="store_true", help="also photos in subfolders")
+    p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    _add_run_options(p)
+    args = p.parse_args(argv)
+    _setup_logging(args.verbose, args.quiet)
+    from pipeline.batch import run_batch
+    from pipeline.errors import USER_ERRORS
+
+    try:
+        res = run_batch(
+            args.folder, args.furniture, args.out, options=_options(args), workers=args.workers,
+            executor=args.executor, address=args.address, recursive=args.recursive, progress=_Progress(not args.quiet),
+        )
+    except USER_ERRORS as e:
+        return _fail(e)
+    if args.json:
+        print(json.dumps({"summary": res.summary_line(), "photos": [o.row() for o in res.outcomes]}, indent=2))
+    if not args.quiet:
+        print(res.summary_line(), file=sys.stderr if args.json else sys.stdout)
+    return 1 if res.failed else 0
+
+
+SUBCOMMANDS = {"batch": _main_batch}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("--version", "-V"):
+        print(f"arlayout {__version__}")
+        return 0
+    if argv and argv[0] in SUBCOMMANDS:
+        return SUBCOMMANDS[argv[0]](argv[1:])
+    parser = _build_main_parser()
+    args = parser.parse_args(argv)
+    _setup_logging(args.verbose, args.quiet)
+
+    from pipeline.errors import USER_ERRORS
+    from pipeline.run import run_photo
+
+    try:
+        result = run_photo(args.photo, args.furniture, out_dir=args.out, options=_options(args))
+    except USER_ERRORS as e:
+        return _fail(e)
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    elif not args.quiet:
+        print(result.summary_line())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
