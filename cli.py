@@ -146,7 +146,139 @@ def _main_batch(argv: list[str]) -> int:
     return 1 if res.failed else 0
 
 
-SUBCOMMANDS = {"batch": _main_batch}
+CALIBRATE_EXAMPLE = """\
+example:
+  arlayout calibrate photos/calib/ --board 9x6 --square 25mm --out camera.yaml
+  arlayout calibrate left*.jpg --board 9x6 --square 0.025 --fix-aspect-ratio --out camera.yaml
+  arlayout room.jpg --furniture list.yaml --camera camera.yaml ...
+
+--board counts INNER corners (where four squares meet): a board of 10 x 7 squares
+has 9 x 6 inner corners. Take 10 to 20 photos of the board (print one with
+`arlayout board`) from different angles and distances, with the board near every
+part of the frame, all at the same zoom and resolution. Portrait photos of a
+landscape camera are turned back; photos of another size are refused.
+Writes the camera file (OpenCV FileStorage YAML: camera_matrix,
+distortion_coefficients, image_width, image_height, rms, per_view_rms, std_dev,
+board, flags) and a coverage picture beside it (camera.yaml -> camera-coverage.png).
+"""
+
+
+def _board_arg(text: str) -> tuple[int, int]:
+    from calibration import BoardSpecError, parse_board
+
+    try:
+        return parse_board(text)
+    except BoardSpecError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _square_arg(text: str) -> float:
+    from calibration import BoardSpecError, parse_length
+
+    try:
+        return parse_length(text)
+    except BoardSpecError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _add_board_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--board", required=True, type=_board_arg, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares")
+    p.add_argument("--square", required=True, type=_square_arg, metavar="SIZE", help="side of one square: metres (0.025) or with a unit (25mm, 2.5cm, 1in)")
+
+
+def _main_calibrate(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="arlayout calibrate", description="Calibrate a camera from several photos of a printed checkerboard.",
+        epilog=CALIBRATE_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("images", nargs="+", metavar="IMAGE|DIR", help="photos of the board, or folders of them")
+    _add_board_options(p)
+    p.add_argument("--out", "-o", default="camera.yaml", metavar="CAMERA.yaml", help="camera file to write (.yaml or .xml; default camera.yaml)")
+    p.add_argument("--fix-aspect-ratio", action="store_true", help="keep fx = fy (square pixels)")
+    p.add_argument("--fix-principal-point", action="store_true", help="keep the principal point at the image centre")
+    p.add_argument("--no-tangential", action="store_true", help="no tangential distortion (p1 = p2 = 0)")
+    k3 = p.add_mutually_exclusive_group()
+    k3.add_argument("--fix-k3", dest="fix_k3", action="store_const", const=True, default=None, help="k3 = 0 (advised with fewer than 10 views); default: k3 free unless the fit folds back inside the image")
+    k3.add_argument("--free-k3", dest="fix_k3", action="store_const", const=False, help="k3 free even when the fit folds back (only warn)")
+    p.add_argument("--keep-outliers", action="store_true", help="keep views whose RMS is far above the others (default: drop them and name them)")
+    p.add_argument("--subpix-window", type=int, default=None, metavar="N", help="refine corners again with this cornerSubPix half-window (OpenCV's sample uses 11); default: 0.4 of a square")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    args = p.parse_args(argv)
+    if args.subpix_window is not None and not 1 <= args.subpix_window <= 50:
+        p.error(f"--subpix-window must be from 1 to 50 pixels, got {args.subpix_window}")
+    _setup_logging(args.verbose, args.quiet)
+    from pathlib import Path
+
+    from calibration import BoardSpec
+    from calibration.errors import CalibrationError
+    from calibration.multiview import calibrate_detections, coverage_image, detect_views, expand_image_paths, write_camera_file
+    from pipeline.errors import ArlayoutError
+    from pipeline.imageio import write_image_atomic
+
+    def progress(done, total, view):
+        if not args.quiet:
+            print(f"[{done:{len(str(total))}d}/{total}] {view.line()}", file=sys.stderr, flush=True)
+
+    out = Path(args.out)
+    try:
+        spec = BoardSpec(args.board[0], args.board[1], args.square)
+        paths = expand_image_paths(args.images)
+        views = detect_views(paths, spec, subpix_window_px=args.subpix_window, progress=progress)
+        calib = calibrate_detections(
+            views, spec, fix_aspect_ratio=args.fix_aspect_ratio, fix_principal_point=args.fix_principal_point,
+            no_tangential=args.no_tangential, fix_k3=args.fix_k3, drop_outliers=not args.keep_outliers,
+        )
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_camera_file(out, calib)
+        cov = write_image_atomic(out.with_name(f"{out.stem}-coverage.png"), coverage_image(calib))
+    except (CalibrationError, ArlayoutError, OSError) as e:
+        return _fail(e)
+    print("\n".join(calib.summary_lines()))
+    print(f"wrote {out} and {cov}")
+    return 0
+
+
+BOARD_EXAMPLE = """\
+example:
+  arlayout board --board 9x6 --square 20mm --paper a4 --out board.pdf
+  arlayout board --board 9x6 --square 0.03 --paper a3 --out board.pdf --dpi 600
+
+--board counts INNER corners: a board of 10 x 7 squares has 9 x 6 inner corners.
+Writes board.pdf (true scale) and board.png (at --dpi). Print at 100 % ("actual
+size", not "fit to page"), then measure the 10 cm ruler and one square; pass the
+measured square size to --square.
+"""
+
+
+def _main_board(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="arlayout board", description="Write a printable checkerboard at true scale (PDF and PNG).",
+        epilog=BOARD_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _add_board_options(p)
+    p.add_argument("--paper", choices=("a4", "letter", "a3"), default="a4", help="paper size (default a4)")
+    p.add_argument("--out", "-o", default="board.pdf", metavar="BOARD.pdf", help="PDF to write; the PNG goes beside it (default board.pdf)")
+    p.add_argument("--dpi", type=int, default=300, help="resolution of the PNG, 72 to 1200 (default 300)")
+    args = p.parse_args(argv)
+    if not 72 <= args.dpi <= 1200:
+        p.error(f"--dpi must be from 72 to 1200, got {args.dpi}")
+    from calibration import BoardSpec
+    from calibration.errors import CalibrationError
+    from pipeline.boardprint import write_board
+    from pipeline.errors import ArlayoutError
+
+    try:
+        spec = BoardSpec(args.board[0], args.board[1], args.square)
+        pdf, png = write_board(spec, args.out, paper=args.paper, dpi=args.dpi)
+    except (CalibrationError, ArlayoutError, OSError) as e:
+        return _fail(e)
+    print(f"wrote {pdf} and {png} ({spec.name} inner corners, {spec.square_m * 1000:g} mm squares, {args.paper}); "
+          "print at 100 % and check the 10 cm ruler")
+    return 0
+
+
+SUBCOMMANDS = {"batch": _main_batch, "calibrate": _main_calibrate, "board": _main_board}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,18 +34,13 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     """Every error class a user's input can cause, across the packages."""
     errs: list[type[BaseException]] = [ArlayoutError]
     from calibration.errors import CalibrationError
-    from models.errors import SegmentationError
+    from models.errors import SegmenterError
+    from synth.layout import LayoutInputError
 
-    errs += [CalibrationError, SegmentationError]
-    try:
-        from synth.errors import LayoutError
-
-        errs.append(LayoutError)
-    except ImportError:  # synth defines no user-facing error
-        pass
+    from pipeline.meshes import MeshError
     from pipeline.scene import SceneFileError
 
-    errs.append(SceneFileError)
+    errs += [CalibrationError, SegmenterError, LayoutInputError, MeshError, SceneFileError]
     return tuple(errs)
 
 

@@ -1,0 +1,331 @@
+"""One photo through every stage: calibrate, segment, fit the floor, lay out, render, composite.
+
+Each stage is a function with plain inputs and outputs; :func:`run_photo`
+calls them in a row, keeps everything in memory, and writes the outputs only
+when every stage has succeeded (each file atomically), so a failed run leaves
+nothing behind.
+
+>>> RunOptions().board
+'9x6'
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import math
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import shapely.geometry
+
+from pipeline.errors import ArlayoutError, NoFloorFound
+from pipeline.scene import Board, Camera, Floor, Placement, Scene
+
+log = logging.getLogger("arlayout")
+
+__all__ = ["RunOptions", "RunResult", "run_photo", "calibrate_stage", "segment_stage", "floor_stage", "layout_stage", "render_stage", "measure_layout"]
+
+OUTPUT_FILES = ("composite.png", "scene.json", "plan.png", "overlay.png", "mask.png", "timings.json")
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Settings of a run; saved in ``scene.json`` under ``config``."""
+
+    board: str = "9x6"
+    """Inner corners of the board, ``COLSxROWS``; the default is the shipped example's board."""
+    square: str = "0.04"
+    """Side of one square, metres or with a unit (``40mm``)."""
+    camera_file: str | None = None
+    """OpenCV camera file; without it the focal length comes from the board."""
+    seed: int = 0
+    """Seed of the layout solver."""
+    segmenter: str = "auto"
+    """Floor segmenter name."""
+    max_pixels: int = 100_000_000
+    """Photos above this many pixels are refused before decoding."""
+    min_floor_fraction: float = 0.02
+    """Below this share of the image the floor is refused as missing."""
+    simplify_m: float = 0.02
+    """Tolerance of the floor polygon's simplification, metres."""
+    max_distance_m: float = 12.0
+    """The floor polygon is cut at this distance from the camera."""
+
+    @classmethod
+    def from_cli(cls, **kw) -> "RunOptions":
+        """Options from CLI values, ``None`` meaning the default."""
+        return cls(**{k: v for k, v in kw.items() if v is not None})
+
+    def to_config(self) -> dict:
+        d = dataclasses.asdict(self)
+        if d["camera_file"] is not None:
+            d["camera_file"] = Path(d["camera_file"]).name
+        return d
+
+
+@dataclass
+class RunResult:
+    """What :func:`run_photo` returns."""
+
+    scene: Scene
+    out_dir: Path | None
+    timings_s: dict
+    composite: np.ndarray = field(repr=False)
+    warnings: tuple[str, ...] = ()
+
+    def summary(self) -> dict:
+        r = self.scene.report
+        return {
+            "photo": self.scene.photo.get("name"),
+            "out_dir": None if self.out_dir is None else str(self.out_dir),
+            "placed": r.get("placed"),
+            "unplaced": r.get("unplaced", []),
+            "collisions": r.get("collisions"),
+            "out_of_floor": r.get("out_of_floor"),
+            "focal_px": float(self.scene.camera.K[0, 0]),
+            "intrinsics_source": self.scene.camera.intrinsics_source,
+            "camera_height_m": self.scene.camera.height_m,
+            "board_rms_px": None if self.scene.board is None else self.scene.board.reprojection_rms_px,
+            "floor_area_m2": None if self.scene.floor is None else float(self.scene.floor.polygon.area),
+            "timings_s": self.timings_s,
+            "warnings": list(self.warnings),
+        }
+
+    def summary_line(self) -> str:
+        r = self.scene.report
+        s = f"{self.scene.photo.get('name')}: placed {r.get('placed')} objects"
+        if r.get("unplaced"):
+            s += f" ({len(r['unplaced'])} did not fit: {', '.join(r['unplaced'])})"
+        s += f", {r.get('collisions')} collisions, {r.get('out_of_floor')} off the floor"
+        if self.out_dir is not None:
+            s += f" -> {self.out_dir}/"
+        s += f" in {sum(self.timings_s.values()):.1f} s"
+        return s
+
+
+@contextmanager
+def _timed(timings: dict, name: str):
+    t0 = time.perf_counter()
+    try:
+        yield
+    finally:
+        timings[name] = round(time.perf_counter() - t0, 4)
+
+
+# --- stages ------------------------------------------------------------------
+
+
+def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = None):
+    """Board detection, intrinsics and floor pose; returns ``(Camera, Board, warnings)``."""
+    from calibration import calibrate_single_view, parse_board, parse_length
+
+    cols, rows = parse_board(options.board)
+    square_m = parse_length(options.square)
+    from calibration import BoardSpec
+
+    spec = BoardSpec(cols, rows, square_m)
+    cal = calibrate_single_view(rgb, spec, camera_file=options.camera_file, name=name)
+    camera = Camera(
+        K=cal.K,
+        dist_coeffs=cal.dist_coeffs,
+        size_wh=cal.size_wh,
+        cam_from_floor=cal.cam_from_floor,
+        intrinsics_source=cal.intrinsics_source,
+        focal_std_px=cal.focal_std_px,
+    )
+    board = Board(cols, rows, square_m, cal.corners_px, cal.reprojection_rms_px, cal.detector)
+    return camera, board, tuple(cal.warnings)
+
+
+def floor_priors(camera: Camera, board: Board | None):
+    """Segmentation priors from the geometry: the board with its margin is floor, above the horizon is not."""
+    from models.segment import Priors
+
+    from pipeline.plots import horizon_line
+
+    sure = []
+    if board is not None:
+        ring = np.asarray(board.footprint_m(margin_squares=0.9).exterior.coords)[:-1]
+        dense = np.concatenate([np.linspace(ring[i], ring[(i + 1) % len(ring)], 16, endpoint=False) for i in range(len(ring))])
+        uv = camera.project(np.c_[dense, np.zeros(len(dense))])
+        if np.all(np.isfinite(uv)):
+            sure.append(uv)
+    return Priors(sure_floor_px=tuple(sure), horizon=tuple(float(v) for v in horizon_line(camera)), floor_side_sign=-1)
+
+
+def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options: RunOptions):
+    """Floor mask (H, W) bool and the name of the segmenter that made it."""
+    from models.segment import get_segmenter
+
+    name = options.segmenter
+    if name == "auto":
+        name = "grabcut"  # the only segmenter until a trained model ships
+    seg = get_segmenter(name)
+    result = seg.segment(rgb, priors=floor_priors(camera, board))
+    return result.mask, name
+
+
+def floor_stage(mask: np.ndarray, camera: Camera, board: Board, segmenter: str, options: RunOptions) -> Floor:
+    from pipeline.floor import fit_floor_polygon
+
+    frac = float(mask.mean())
+    if frac < options.min_floor_fraction:
+        raise NoFloorFound(
+            f"only {100 * frac:.1f} % of the photo looks like floor; take the photo so that the floor "
+            "around the board fills a good part of the picture"
+        )
+    return fit_floor_polygon(
+        mask,
+        camera,
+        board_polygon_m=board.footprint_m(margin_squares=0.0),
+        max_distance_m=options.max_distance_m,
+        simplify_m=options.simplify_m,
+        segmenter=segmenter,
+    )
+
+
+def layout_stage(furniture, floor: Floor, options: RunOptions):
+    """Lay the furniture list out on the floor; returns ``(placements, solver_report)``."""
+    from pipeline.layout import solve_furniture_layout
+
+    return solve_furniture_layout(furniture, floor, seed=options.seed)
+
+
+def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> dict:
+    """Hard-constraint check of placed objects, independent of the solver.
+
+    ``collisions`` counts pairs of overlapping footprints (a floor covering
+    such as a rug may lie under furniture), ``out_of_floor`` objects not
+    wholly on the floor polygon (holes excluded).
+    """
+    fps = [p.footprint_m() for p in placements]
+    rug = [p.id in floor_coverings for p in placements]
+    collisions = 0
+    for i in range(len(fps)):
+        for j in range(i + 1, len(fps)):
+            if rug[i] != rug[j]:
+                continue
+            if fps[i].intersection(fps[j]).area > 1e-6:
+                collisions += 1
+    grown = floor.polygon.buffer(1e-6)
+    out = sum(1 for fp in fps if not grown.contains(fp))
+    forb = sum(1 for fp in fps for z in floor.forbidden if fp.intersection(z).area > 1e-6)
+    return {"collisions": collisions, "out_of_floor": out, "in_forbidden": forb}
+
+
+def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray) -> np.ndarray:
+    """Render the placements with the photo's camera and composite them with shadows."""
+    from pipeline.composite import composite
+    from pipeline.meshes import furniture_mesh
+    from pipeline.render import RenderObject, render_objects
+
+    objects = [
+        RenderObject(mesh=furniture_mesh(p.cls, p.size_m, p.color_rgb), floor_from_object=p.floor_from_object(), color_rgb=p.color_rgb)
+        for p in placements
+    ]
+    rr = render_objects(camera, objects)
+    return composite(rgb, rr, mask)
+
+
+# --- the whole run ---------------------------------------------------------------
+
+
+def default_out_dir(photo_path: str | Path) -> Path:
+    return Path("arlayout-out") / Path(photo_path).stem
+
+
+def run_photo(
+    photo_path: str | Path,
+    furniture_path: str | Path,
+    *,
+    out_dir: str | Path | None = None,
+    options: RunOptions | None = None,
+    write: bool = True,
+) -> RunResult:
+    """Furnish one photo; the Python API behind ``arlayout PHOTO --furniture LIST``.
+
+    Parameters
+    ----------
+    photo_path : path
+        The photo, with the board lying on the floor.
+    furniture_path : path
+        The furniture list (YAML).
+    out_dir : path, optional
+        Where the outputs go (default ``arlayout-out/<photo stem>/``).
+    options : RunOptions, optional
+        Settings; defaults match the shipped example.
+    write : bool
+        Write the output files (``False`` only returns the result).
+    """
+    from pipeline.furniture import load_furniture_list
+    from pipeline.imageio import read_photo
+
+    options = options or RunOptions()
+    timings: dict[str, float] = {}
+    warnings: list[str] = []
+    with _timed(timings, "read"):
+        furniture = load_furniture_list(furniture_path)
+        photo = read_photo(photo_path, max_pixels=options.max_pixels)
+    rgb = photo.rgb
+    with _timed(timings, "calibrate"):
+        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name)
+        warnings += w
+    with _timed(timings, "segment"):
+        mask, segmenter = segment_stage(rgb, camera, board, options)
+    with _timed(timings, "floor"):
+        floor = floor_stage(mask, camera, board, segmenter, options)
+    with _timed(timings, "layout"):
+        placements, solver_report = layout_stage(furniture, floor, options)
+    with _timed(timings, "render"):
+        comp = render_stage(rgb, camera, placements, mask)
+
+    report = dict(solver_report)
+    report.update(measure_layout(placements, floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
+    report["placed"] = len(placements)
+    report["floor_mask_fraction"] = float(mask.mean())
+    report["board_reprojection_rms_px"] = board.reprojection_rms_px
+    report["warnings"] = list(warnings)
+    config = options.to_config()
+    config["furniture"] = Path(furniture_path).name
+    config["segmenter_used"] = segmenter
+    scene = Scene(photo=photo.info(), camera=camera, board=board, floor=floor, placements=tuple(placements), report=report, config=config)
+
+    out = None
+    if write:
+        with _timed(timings, "write"):
+            out = write_outputs(out_dir if out_dir is not None else default_out_dir(photo_path), scene, rgb, comp, mask, timings)
+    for msg in warnings:
+        log.warning(msg)
+    return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings))
+
+
+def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict) -> Path:
+    """Write every output of one run, each file atomically; ``timings.json`` last."""
+    from pipeline.imageio import encode_image, write_bytes_atomic
+    from pipeline.plots import draw_overlay, draw_plan
+    from pipeline.scene import write_scene
+
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ArlayoutError(f"{out}: cannot create the output folder ({e.strerror}); choose another with --out") from e
+    blobs = {
+        "composite.png": encode_image(comp),
+        "plan.png": encode_image(draw_plan(scene.floor, scene.placements, board=scene.board, camera=scene.camera)),
+        "overlay.png": encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask)),
+        "mask.png": encode_image(mask.astype(np.uint8) * 255),
+    }
+    try:
+        for name, data in blobs.items():
+            write_bytes_atomic(out / name, data)
+        write_scene(scene, out / "scene.json")
+        write_bytes_atomic(out / "timings.json", (json.dumps(timings, indent=2) + "\n").encode())
+    except OSError as e:
+        raise ArlayoutError(f"{out}: writing the outputs failed ({e.strerror}); free some space or choose another --out") from e
+    return out
