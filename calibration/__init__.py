@@ -1,0 +1,38 @@
+"""Calibration: board specs, corner detection, intrinsics and the floor pose.
+
+Imports only numpy and OpenCV. Returns plain arrays and small frozen
+dataclasses; ``pipeline/`` wraps them into the scene model.
+"""
+
+from .board import BoardSpec, board_ambiguity_warning, parse_board, parse_length
+from .detect import Detection, detect_corners, homography_residual_px, orient_corners
+from .errors import (
+    BoardCutOff,
+    BoardSpecError,
+    CalibrationError,
+    CameraFileError,
+    CheckerboardNotFound,
+    IntrinsicsUnreliable,
+    PoseImplausible,
+    WrongBoardSize,
+)
+from .intrinsics import (
+    CameraIntrinsics,
+    adapt_intrinsics,
+    focal_from_board,
+    load_camera_file,
+    read_camera_file,
+    write_camera_file,
+)
+from .pose import Pose, max_plausible_rms_px, solve_floor_pose
+from .single_view import SingleViewCalibration, calibrate_single_view
+
+__all__ = [
+    "BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning",
+    "Detection", "detect_corners", "orient_corners", "homography_residual_px",
+    "CalibrationError", "BoardSpecError", "CheckerboardNotFound", "WrongBoardSize", "BoardCutOff",
+    "CameraFileError", "IntrinsicsUnreliable", "PoseImplausible",
+    "CameraIntrinsics", "load_camera_file", "adapt_intrinsics", "read_camera_file", "write_camera_file",
+    "focal_from_board", "Pose", "solve_floor_pose", "max_plausible_rms_px",
+    "SingleViewCalibration", "calibrate_single_view",
+]

@@ -1,0 +1,382 @@
+"""Camera intrinsics: from an OpenCV camera file, or estimated from the board.
+
+Camera files are OpenCV FileStorage YAML or XML with ``camera_matrix`` and
+``distortion_coefficients`` (``M1``/``D1``, ``cameraMatrix``/``distCoeffs``
+and ``K``/``D`` are accepted too) and optionally ``image_width`` and
+``image_height``. A photo taken at another resolution with the same aspect
+scales ``K``; a photo that is the portrait rotation of the calibration
+(width and height swapped) rotates ``K`` and the tangential distortion.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .board import BoardSpec
+from .errors import CameraFileError, IntrinsicsUnreliable
+
+__all__ = [
+    "CameraIntrinsics",
+    "load_camera_file",
+    "adapt_intrinsics",
+    "read_camera_file",
+    "write_camera_file",
+    "focal_from_board",
+    "MIN_TILT_DEG",
+    "MAX_REL_FOCAL_STD",
+]
+
+_K_KEYS = ("camera_matrix", "cameraMatrix", "M1", "K")
+_D_KEYS = ("distortion_coefficients", "distCoeffs", "dist_coeffs", "D1", "D")
+#: Single-view focal estimates need the board tilted at least this much from fronto-parallel.
+MIN_TILT_DEG = 12.0
+#: ... and a relative one-sigma focal uncertainty below this.
+MAX_REL_FOCAL_STD = 0.10
+
+
+@dataclass(frozen=True, eq=False)
+class CameraIntrinsics:
+    """Pinhole intrinsics with OpenCV distortion.
+
+    Parameters
+    ----------
+    K : ndarray of shape (3, 3) and dtype float64
+    dist_coeffs : ndarray of shape (n,), n >= 5, dtype float64
+        (k1, k2, p1, p2, k3, ...).
+    size_wh : (int, int)
+        Image size ``K`` belongs to.
+    source : str
+        Where it came from, e.g. ``"camera_file:intrinsics.xml"``.
+    notes : tuple of str
+        What was assumed or changed (scaling, rotation, missing size).
+    """
+
+    K: np.ndarray
+    dist_coeffs: np.ndarray
+    size_wh: tuple
+    source: str
+    notes: tuple = ()
+
+    def __post_init__(self):
+        K = np.array(self.K, dtype=np.float64).reshape(3, 3)
+        d = np.array(self.dist_coeffs, dtype=np.float64).ravel()
+        if d.size < 5:
+            d = np.concatenate([d, np.zeros(5 - d.size)])
+        K.setflags(write=False)
+        d.setflags(write=False)
+        object.__setattr__(self, "K", K)
+        object.__setattr__(self, "dist_coeffs", d)
+        object.__setattr__(self, "size_wh", (int(self.size_wh[0]), int(self.size_wh[1])))
+
+
+def _read_mat(fs, keys):
+    for k in keys:
+        node = fs.getNode(k)
+        if not node.empty():
+            m = node.mat()
+            if m is not None:
+                return k, np.asarray(m, dtype=np.float64)
+    return None, None
+
+
+def _read_int(fs, key):
+    node = fs.getNode(key)
+    if node.empty():
+        return None
+    v = node.real()
+    return int(round(v)) if v > 0 else None
+
+
+def load_camera_file(path: str | os.PathLike) -> CameraIntrinsics:
+    """Read a camera file as stored (size from the file, or None-size notes).
+
+    Returns
+    -------
+    CameraIntrinsics
+        ``size_wh`` is ``(0, 0)`` when the file has no image size.
+
+    Raises
+    ------
+    CameraFileError
+        Unreadable or unparsable file, missing or malformed camera matrix.
+    """
+    path = str(path)
+    base = os.path.basename(path)
+    if not os.path.isfile(path):
+        raise CameraFileError(f"camera file {path} does not exist: pass the YAML/XML written by `arlayout calibrate` or OpenCV")
+    try:
+        fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)
+        if not fs.isOpened():
+            raise CameraFileError(f"cannot open camera file {base} as OpenCV YAML or XML")
+        try:
+            kk, K = _read_mat(fs, _K_KEYS)
+            dk, D = _read_mat(fs, _D_KEYS)
+            w, h = _read_int(fs, "image_width"), _read_int(fs, "image_height")
+        finally:
+            fs.release()
+    except (cv2.error, SystemError) as e:  # the bindings raise SystemError for some parse errors
+        why = str(e.__cause__ or e).strip().splitlines()
+        raise CameraFileError(
+            f"camera file {base} is not OpenCV FileStorage YAML or XML ({why[-1] if why else 'parse error'}); "
+            "it must hold camera_matrix and distortion_coefficients"
+        ) from e
+    if K is None or K.shape != (3, 3):
+        raise CameraFileError(
+            f"camera file {base} has no 3x3 camera matrix (looked for {', '.join(_K_KEYS)})"
+        )
+    if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or abs(K[2, 2] - 1) > 1e-9:
+        raise CameraFileError(f"camera file {base}: camera matrix {K.tolist()} is not a valid intrinsic matrix")
+    if D is None:
+        D = np.zeros(5)
+        notes = [f"{base} has no distortion coefficients; assumed none"]
+    else:
+        notes = []
+    D = D.ravel()
+    if D.size not in (4, 5, 8, 12, 14) or not np.all(np.isfinite(D)):
+        raise CameraFileError(f"camera file {base}: {dk} must hold 4, 5, 8, 12 or 14 finite numbers, got {D.size}")
+    size = (w, h) if w and h else (0, 0)
+    return CameraIntrinsics(K, D, size, f"camera_file:{base}", tuple(notes))
+
+
+def _rotate(K, D, size_wh, clockwise: bool):
+    """Intrinsics of the image rotated by 90 degrees (clockwise in the image's view when ``clockwise``)."""
+    W, H = size_wh
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    K2 = np.eye(3)
+    K2[0, 0], K2[1, 1] = fy, fx
+    D2 = D.copy()
+    p1, p2 = D[2], D[3]
+    if clockwise:  # u' = H - 1 - v, v' = u
+        K2[0, 2], K2[1, 2] = (H - 1) - cy, cx
+        D2[2], D2[3] = p2, -p1
+    else:  # u' = v, v' = W - 1 - u
+        K2[0, 2], K2[1, 2] = cy, (W - 1) - cx
+        D2[2], D2[3] = -p2, p1
+    return K2, D2
+
+
+def adapt_intrinsics(intr: CameraIntrinsics, image_size_wh: tuple[int, int]) -> tuple[CameraIntrinsics, ...]:
+    """Fit stored intrinsics to a photo of ``image_size_wh``.
+
+    Same size: returned as is. Same aspect, other resolution: ``K`` scaled.
+    Width and height swapped (portrait photo of a landscape calibration or
+    back): two candidates, rotated clockwise and counter-clockwise (the
+    caller keeps the one the board fits better). No size in the file: the
+    file is assumed to be for this photo when its principal point lies inside it.
+
+    Returns
+    -------
+    tuple of CameraIntrinsics
+        One or two candidates, each for ``image_size_wh``.
+
+    Raises
+    ------
+    CameraFileError
+        Other aspect ratios, or a file without size whose principal point is outside the photo.
+    """
+    w, h = (int(v) for v in image_size_wh)
+    K, D = intr.K.copy(), intr.dist_coeffs.copy()
+    W, H = intr.size_wh
+    notes = list(intr.notes)
+    name = intr.source.split(":", 1)[-1]
+    if (W, H) == (0, 0):
+        if not (0 < K[0, 2] < w and 0 < K[1, 2] < h):
+            raise CameraFileError(
+                f"camera file {name} has no image_width/image_height and its principal point "
+                f"({K[0, 2]:.0f}, {K[1, 2]:.0f}) is outside the {w}x{h} photo: add image_width and image_height to it"
+            )
+        notes.append(f"{name} has no image size; assumed it is for the {w}x{h} photo")
+        return (CameraIntrinsics(K, D, (w, h), intr.source, tuple(notes)),)
+    cands = []
+    if abs(W / H - w / h) < 0.01 * (w / h):
+        cands.append((K, D, (W, H), None))
+    elif abs(H / W - w / h) < 0.01 * (w / h):
+        if D.size > 8 and np.any(D[8:] != 0):
+            raise CameraFileError(f"camera file {name}: cannot rotate thin-prism/tilt distortion terms for a {w}x{h} photo")
+        for cw in (True, False):
+            K2, D2 = _rotate(K, D, (W, H), cw)
+            cands.append((K2, D2, (H, W), "clockwise" if cw else "counter-clockwise"))
+    else:
+        raise CameraFileError(
+            f"camera file {name} is for {W}x{H} images but the photo is {w}x{h} (another aspect ratio): "
+            "use the camera file made for this camera mode, or calibrate it with `arlayout calibrate`"
+        )
+    out = []
+    for K2, D2, (W2, H2), rot in cands:
+        n = list(notes)
+        if rot:
+            n.append(f"{name} is for {W}x{H}; rotated 90 degrees {rot} for the {w}x{h} photo")
+        s = w / W2
+        if abs(s - 1) > 1e-9:
+            K2 = K2.copy()
+            K2[0, 0] *= s
+            K2[1, 1] *= h / H2
+            K2[0, 2] = (K2[0, 2] + 0.5) * s - 0.5
+            K2[1, 2] = (K2[1, 2] + 0.5) * (h / H2) - 0.5
+            n.append(f"scaled K by {s:.4g} from {W2}x{H2} to {w}x{h}")
+        src = intr.source + (f"+rot90{'cw' if rot == 'clockwise' else 'ccw'}" if rot else "")
+        out.append(CameraIntrinsics(K2, D2, (w, h), src, tuple(n)))
+    return tuple(out)
+
+
+def read_camera_file(path: str | os.PathLike, image_size_wh: tuple[int, int], *, rotation: str = "clockwise") -> CameraIntrinsics:
+    """Read a camera file and fit it to a photo of ``image_size_wh``.
+
+    When the photo is the 90-degree rotation of the calibration, ``rotation``
+    (``"clockwise"`` or ``"counter-clockwise"``) picks the direction;
+    :func:`calibration.calibrate_single_view` instead tries both and keeps
+    the one the board fits better.
+
+    Raises
+    ------
+    CameraFileError
+    """
+    cands = adapt_intrinsics(load_camera_file(path), image_size_wh)
+    if rotation not in ("clockwise", "counter-clockwise"):
+        raise ValueError(f"`rotation` must be 'clockwise' or 'counter-clockwise', got {rotation!r}")
+    return cands[0] if len(cands) == 1 or rotation == "clockwise" else cands[1]
+
+
+def write_camera_file(path: str | os.PathLike, intr: CameraIntrinsics) -> None:
+    """Write ``intr`` as OpenCV FileStorage (YAML or XML by the file extension)."""
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    try:
+        fs.write("image_width", int(intr.size_wh[0]))
+        fs.write("image_height", int(intr.size_wh[1]))
+        fs.write("camera_matrix", np.asarray(intr.K))
+        fs.write("distortion_coefficients", np.asarray(intr.dist_coeffs).reshape(1, -1))
+    finally:
+        fs.release()
+
+
+def _closed_form_f(H: np.ndarray, cx: float, cy: float) -> float | None:
+    """Focal from one plane homography, principal point known, square pixels (Zhang's two constraints)."""
+    T = np.array([[1, 0, -cx], [0, 1, -cy], [0, 0, 1.0]])
+    Hc = T @ H
+    Hc = Hc / np.linalg.norm(Hc[:, :2])
+    h1, h2 = Hc[:, 0], Hc[:, 1]
+    # a * w + b = 0 with w = 1 / f^2
+    a = np.array([h1[0] * h2[0] + h1[1] * h2[1], h1[0] ** 2 + h1[1] ** 2 - h2[0] ** 2 - h2[1] ** 2])
+    b = np.array([h1[2] * h2[2], h1[2] ** 2 - h2[2] ** 2])
+    den = float(a @ a)
+    if den <= 0:
+        return None
+    w = -float(a @ b) / den
+    return 1.0 / math.sqrt(w) if w > 0 else None
+
+
+def _pnp_sse(obj, img, f, cx, cy):
+    K = np.array([[f, 0, cx], [0, f, cy], [0, 0, 1.0]])
+    ok, rvec, tvec = cv2.solvePnP(obj, img, K, None, flags=cv2.SOLVEPNP_IPPE)
+    if not ok:
+        return float("inf"), None
+    rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, None, rvec, tvec)
+    proj, _ = cv2.projectPoints(obj, rvec, tvec, K, None)
+    return float(np.sum((proj.reshape(-1, 2) - img.reshape(-1, 2)) ** 2)), rvec
+
+
+def _refine_focal(obj, img, cx, cy, diag):
+    """Closed-form seed, then golden-section search on f; returns (f, f_closed_or_None, bracket)."""
+    H, _ = cv2.findHomography(obj[:, 0, :2], img[:, 0], 0)
+    f0 = _closed_form_f(H, cx, cy) if H is not None else None
+    lo, hi = (0.7 * f0, 1.4 * f0) if f0 else (0.2 * diag, 5.0 * diag)
+    g = (math.sqrt(5) - 1) / 2
+    a, b = lo, hi
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = _pnp_sse(obj, img, c, cx, cy)[0], _pnp_sse(obj, img, d, cx, cy)[0]
+    while (b - a) > 1e-5 * (a + b):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = _pnp_sse(obj, img, c, cx, cy)[0]
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = _pnp_sse(obj, img, d, cx, cy)[0]
+    return 0.5 * (a + b), f0, (lo, hi)
+
+
+def _half_board_spread(corners_px, spec, cx, cy, diag):
+    """Sample std of the focal refined on the board's four halves (left, right, top, bottom); 0 if too small."""
+    g = np.asarray(corners_px, dtype=np.float64).reshape(spec.rows, spec.cols, 2)
+    hc, hr = spec.cols // 2 + 1, spec.rows // 2 + 1
+    subs = []
+    if spec.cols >= 4:
+        subs += [g[:, :hc], g[:, -hc:]]
+    if spec.rows >= 4:
+        subs += [g[:hr], g[-hr:]]
+    fs = []
+    for sub in subs:
+        r, c = sub.shape[:2]
+        i = np.arange(r * c)
+        obj = np.zeros((r * c, 1, 3))
+        obj[:, 0, 0], obj[:, 0, 1] = (i % c) * spec.square_m, (i // c) * spec.square_m
+        fs.append(_refine_focal(obj, np.ascontiguousarray(sub.reshape(-1, 1, 2)), cx, cy, diag)[0])
+    return float(np.std(fs, ddof=1)) if len(fs) >= 2 else 0.0
+
+
+def focal_from_board(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int]) -> tuple[float, float]:
+    """Focal length in pixels from one view of the board.
+
+    Principal point at the image centre, square pixels, no distortion.
+    A closed form from the board homography (Zhang's orthogonality and
+    equal-norm constraints, solved together by least squares in 1/f^2)
+    seeds a golden-section search on f that minimises the PnP reprojection
+    error. The one-sigma uncertainty is the largest of: the noise propagated
+    through the curvature of that error (sigma^2 / (J^T J)); the spread of
+    the estimates from the board's four halves (model error, such as lens
+    distortion, shows up there); half the gap between closed form and
+    refined value.
+
+    Parameters
+    ----------
+    corners_px : ndarray of shape (cols * rows, 2)
+    spec : BoardSpec
+    size_wh : (int, int)
+
+    Returns
+    -------
+    (float, float)
+        ``(f_px, f_std_px)``.
+
+    Raises
+    ------
+    IntrinsicsUnreliable
+        The board is within :data:`MIN_TILT_DEG` of fronto-parallel, or the
+        relative uncertainty exceeds :data:`MAX_REL_FOCAL_STD`.
+    """
+    w, h = size_wh
+    cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    img = np.ascontiguousarray(np.asarray(corners_px, dtype=np.float64).reshape(-1, 1, 2))
+    obj = np.ascontiguousarray(spec.object_points().reshape(-1, 1, 3))
+    diag = math.hypot(w, h)
+    f, f0, (lo, hi) = _refine_focal(obj, img, cx, cy, diag)
+    e0, rvec = _pnp_sse(obj, img, f, cx, cy)
+    tilt = float("nan")
+    if rvec is not None:
+        n_cam = cv2.Rodrigues(rvec)[0][:, 2]
+        tilt = math.degrees(math.acos(min(1.0, abs(float(n_cam[2])))))
+    if not (tilt >= MIN_TILT_DEG):
+        raise IntrinsicsUnreliable(
+            f"the board is tilted only {tilt:.1f} degrees from facing the camera (need {MIN_TILT_DEG:g}): "
+            "one view cannot give the focal length; photograph the board from lower down and further away, "
+            "or calibrate the camera with `arlayout calibrate` and pass --camera"
+        )
+    step = 0.005 * f
+    ep, em = _pnp_sse(obj, img, f + step, cx, cy)[0], _pnp_sse(obj, img, f - step, cx, cy)[0]
+    jtj = (ep + em - 2 * e0) / (2 * step * step)
+    n = img.shape[0]
+    sigma2 = max(e0 / max(2 * n - 7, 1), 1e-6)
+    std_noise = math.sqrt(sigma2 / jtj) if jtj > 0 else float("inf")
+    std = max(std_noise, _half_board_spread(corners_px, spec, cx, cy, diag), 0.5 * abs(f - f0) if f0 else 0.0)
+    if not (std / f <= MAX_REL_FOCAL_STD) or f0 is None and (f <= lo * 1.001 or f >= hi * 0.999):
+        raise IntrinsicsUnreliable(
+            f"the single-view focal estimate {f:.0f} px is too uncertain (+-{std:.0f} px, limit "
+            f"{100 * MAX_REL_FOCAL_STD:g} %): calibrate the camera with `arlayout calibrate` and pass --camera"
+        )
+    return float(f), float(std)

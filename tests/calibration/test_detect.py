@@ -1,0 +1,208 @@
+import cv2
+import numpy as np
+import pytest
+
+from calib_synth import DATA, look_at, need, project, render_board
+from calibration import (
+    BoardCutOff,
+    BoardSpec,
+    CheckerboardNotFound,
+    WrongBoardSize,
+    detect_corners,
+    homography_residual_px,
+    solve_floor_pose,
+)
+
+K_SYN = np.array([[1100.0, 0, 639.5], [0, 1100.0, 479.5], [0, 0, 1]])
+SIZE = (1280, 960)
+# opencv-calib reference intrinsics (data README)
+K_LEFT = np.array([[535.916, 0, 342.283], [0, 535.916, 235.571], [0, 0, 1]])
+D_LEFT = np.array([-0.2664, -0.0386, 0.00178, -0.00028, 0.2384])
+
+
+def _rotate_uv(uv, k, size_wh):
+    """Pixel coordinates after np.rot90(img, -k) (k quarter turns clockwise)."""
+    w, h = size_wh
+    u, v = uv[:, 0].copy(), uv[:, 1].copy()
+    for _ in range(k):
+        u, v = (h - 1) - v, u
+        w, h = h, w
+    return np.stack([u, v], 1)
+
+
+def _synthetic(cols, rows, center=(0.35, -0.75, 0.7), seed=0):
+    spec = BoardSpec(cols, rows, 0.03)
+    target = [0.5 * (cols - 1) * 0.03, 0.5 * (rows - 1) * 0.03, 0]
+    T = look_at(np.add(center, [target[0], target[1], 0]), target)
+    img = render_board(cols, rows, 0.03, K_SYN, T, SIZE, seed=seed)
+    return spec, T, img, project(K_SYN, T, spec.object_points())
+
+
+@pytest.mark.parametrize("k", [0, 1, 2, 3])
+@pytest.mark.parametrize("cols, rows", [(9, 6), (6, 9), (7, 4)])
+def test_odd_even_board_origin_is_rotation_invariant(cols, rows, k):
+    spec, T, img, truth = _synthetic(cols, rows)
+    img_r = np.ascontiguousarray(np.rot90(img, -k))
+    truth_r = _rotate_uv(truth, k, SIZE)
+    det = detect_corners(img_r, spec)
+    assert det.origin_rule == "colour"
+    # the texture's corner 0 has a black outer square: the same physical corner in every rotation
+    np.testing.assert_allclose(det.corners_px, truth_r, atol=0.3)
+    assert det.homography_residual_px < 0.2
+    assert det.detector in ("sb", "classic")
+
+
+@pytest.mark.parametrize("k", [0, 1, 2, 3])
+@pytest.mark.parametrize("cols, rows", [(8, 6), (7, 7)])
+def test_ambiguous_board_origin_nearest_bottom(cols, rows, k):
+    spec, T, img, truth = _synthetic(cols, rows, center=(0.5, -0.6, 0.7))
+    img_r = np.ascontiguousarray(np.rot90(img, -k))
+    det = detect_corners(img_r, spec)
+    c = det.corners_px
+    grid = c.reshape(rows, cols, 2)
+    # handedness: z towards the camera <=> negative signed area in (u, v)
+    q = np.array([grid[0, 0], grid[0, -1], grid[-1, -1], grid[-1, 0]])
+    area = 0.5 * np.sum(q[:, 0] * np.roll(q[:, 1], -1) - np.roll(q[:, 0], -1) * q[:, 1])
+    assert area < 0
+    # corner 0 is the lowest candidate in the image (largest v)
+    cands = [grid[0, 0], grid[-1, -1]] if cols != rows else [grid[0, 0], grid[0, -1], grid[-1, -1], grid[-1, 0]]
+    if cols == rows:
+        assert det.origin_rule == "colour+bottom"
+        cands = [grid[0, 0], grid[-1, -1]]  # the two with a black outer square
+    else:
+        assert det.origin_rule == "bottom"
+        assert any("one odd and one even" in w for w in det.warnings)
+    assert c[0, 1] >= max(p[1] for p in cands) - 1e-9
+    # the corner set is the true one
+    d = np.linalg.norm(c[:, None] - _rotate_uv(truth, k, SIZE)[None], axis=2)
+    assert np.all(d.min(axis=1) < 0.3)
+
+
+def test_homography_residual_of_exact_grid_is_zero_and_grows_with_noise():
+    spec, T, img, truth = _synthetic(9, 6)
+    g = spec.grid_points()
+    assert homography_residual_px(truth, g) < 1e-3
+    noisy = truth + np.random.default_rng(1).normal(0, 0.5, truth.shape)
+    assert 0.3 < homography_residual_px(noisy, g) < 0.7
+
+
+def _left_images():
+    files = sorted((DATA / "opencv-calib").glob("left[0-9][0-9].jpg"))
+    if len(files) != 13:
+        pytest.skip("opencv-calib left01..left14 are absent (see ../shared/data/README.md)")
+    return files
+
+
+def test_opencv_left_views_all_detected_with_camera_above_board():
+    spec = BoardSpec(9, 6, 0.025)
+    detectors = {}
+    for f in _left_images():
+        img = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
+        det = detect_corners(img, spec, name=f.name)
+        detectors[f.name] = det.detector
+        pose = solve_floor_pose(det.corners_px, spec, K_LEFT, D_LEFT)
+        assert pose.height_m > 0, f.name
+        assert pose.rms_px < 1.0, f.name
+        assert det.origin_rule == "colour", f.name
+        # independent check of the colour rule: the outer square beyond corner 0 is dark
+        rvec = cv2.Rodrigues(pose.cam_from_floor[:3, :3])[0]
+        beyond = np.array([[-0.25 * spec.square_m, -0.25 * spec.square_m, 0.0]])
+        uv, _ = cv2.projectPoints(beyond, rvec, pose.cam_from_floor[:3, 3], K_LEFT, D_LEFT)
+        u, v = np.round(uv.ravel()).astype(int)
+        assert img[v - 1 : v + 2, u - 1 : u + 2].mean() < 100, f.name
+    assert len(detectors) == 13
+
+
+def test_birdseye_photos_detected():
+    spec = BoardSpec(12, 12, 0.02)
+    for n in ("IMG_0214.jpg", "IMG_0217.jpg"):
+        img = cv2.imread(str(need(DATA / "learning-opencv3" / "birdseye" / n)))[:, :, ::-1]
+        det = detect_corners(img, spec, name=n)
+        assert det.corners_px.shape == (144, 2)
+        assert det.size_wh == (1200, 1600)
+        assert det.homography_residual_px < 1.0
+        assert det.origin_rule == "bottom"
+
+
+def test_no_board_in_blank_image():
+    img = np.full((480, 640), 128, np.uint8)
+    with pytest.raises(CheckerboardNotFound, match=r"found 0 of 9x6 inner corners in blank\.png; is the whole board in view"):
+        detect_corners(img, BoardSpec(9, 6, 0.025), name="blank.png")
+
+
+def test_no_board_in_real_photo():
+    f = need(DATA / "no-floor" / "nyuv2" / "image.png")
+    with pytest.raises(CheckerboardNotFound, match="found 0 of 9x6 inner corners in image.png"):
+        detect_corners(cv2.imread(str(f)), BoardSpec(9, 6, 0.025), name=f.name)
+
+
+def test_wrong_size_suggests_the_found_one():
+    f = _left_images()[0]
+    with pytest.raises(WrongBoardSize, match=r"no 9x7 board in left01\.jpg, but a 9x6 board was found: pass --board 9x6") as e:
+        detect_corners(cv2.imread(str(f), 0), BoardSpec(9, 7, 0.025), name=f.name)
+    assert e.value.found_size == (9, 6)
+
+
+def test_smaller_size_on_a_larger_board_suggests_the_larger():
+    f = need(DATA / "learning-opencv3" / "birdseye" / "IMG_0214.jpg")
+    with pytest.raises(WrongBoardSize, match="no 9x6 board in IMG_0214.jpg, but a 12x12 board was found: pass --board 12x12"):
+        detect_corners(cv2.imread(str(f), 0), BoardSpec(9, 6, 0.02), name=f.name)
+
+
+def test_board_cut_off_by_the_image_edge():
+    f = _left_images()[0]
+    img = cv2.imread(str(f), 0)[:, :400]  # cuts through the board's right half
+    with pytest.raises(BoardCutOff, match=r"found \d+ of 9x6 inner corners in left01\.jpg .*running off the image edge"):
+        detect_corners(img, BoardSpec(9, 6, 0.025), name=f.name)
+
+
+def test_corners_touching_the_edge_are_cut_off():
+    spec, T, img, truth = _synthetic(9, 6)
+    u_max = truth[:, 0].max()
+    # crop so the outermost corner column lies 4 px (~0.15 square) inside the image: still detectable
+    crop = np.ascontiguousarray(img[:, : int(u_max) + 5])
+    with pytest.raises(BoardCutOff, match="corners reach the image edge"):
+        detect_corners(crop, spec, name="crop.png")
+
+
+def test_bad_image_shape():
+    with pytest.raises(ValueError, match="`image` must have shape"):
+        detect_corners(np.zeros((10, 10, 2), np.uint8), BoardSpec(9, 6, 0.025))
+
+
+@pytest.mark.parametrize("which", [("classic",), ("sb",)])
+def test_each_detector_alone_finds_the_opencv_left_views(which):
+    spec = BoardSpec(9, 6, 0.025)
+    ok = []
+    for f in _left_images():
+        det = detect_corners(cv2.imread(str(f), 0), spec, detectors=which, name=f.name)
+        assert det.detector == which[0]
+        ok.append(f.name)
+    assert len(ok) == 13
+
+
+def test_bad_detectors_argument():
+    with pytest.raises(ValueError, match="`detectors` must be a non-empty tuple"):
+        detect_corners(np.zeros((64, 64), np.uint8), BoardSpec(9, 6, 0.025), detectors=("hough",))
+
+
+def test_small_checker_patch_is_not_a_board():
+    img = np.full((480, 640), 200, np.uint8)
+    for i in range(4):
+        for j in range(4):
+            if (i + j) % 2 == 0:
+                img[200 + 25 * j : 225 + 25 * j, 280 + 25 * i : 305 + 25 * i] = 30
+    with pytest.raises(CheckerboardNotFound, match=r"found 0 of 9x6 inner corners in patch\.png \(only a 3x3 patch"):
+        detect_corners(img, BoardSpec(9, 6, 0.025), name="patch.png")
+
+
+def test_dark_photo_still_detected():
+    spec, T, img, truth = _synthetic(9, 6)
+    dark = (img.astype(np.float64) * 0.12 + 0.5).astype(np.uint8)  # board black 4, white 27 grey levels
+    det = detect_corners(dark, spec)
+    np.testing.assert_allclose(det.corners_px, truth, atol=0.5)
+
+
+def test_bad_image_dtype():
+    with pytest.raises(ValueError, match="`image` must have dtype"):
+        detect_corners(np.zeros((64, 64), np.int32), BoardSpec(9, 6, 0.025))

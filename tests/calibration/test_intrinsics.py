@@ -1,0 +1,191 @@
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from calib_synth import DATA, look_at, need, project, render_board
+from calibration import (
+    BoardSpec,
+    CameraFileError,
+    CameraIntrinsics,
+    IntrinsicsUnreliable,
+    adapt_intrinsics,
+    detect_corners,
+    focal_from_board,
+    load_camera_file,
+    read_camera_file,
+    write_camera_file,
+)
+
+BOOK = DATA / "learning-opencv3" / "birdseye" / "intrinsics.xml"
+
+
+def test_book_intrinsics_rotated_to_portrait():
+    intr = load_camera_file(need(BOOK))
+    assert intr.size_wh == (1600, 1200)
+    assert intr.K[0, 0] == pytest.approx(1747.3845, abs=1e-3)
+    cw, ccw = adapt_intrinsics(intr, (1200, 1600))
+    for c in (cw, ccw):
+        assert c.size_wh == (1200, 1600)
+        assert c.K[0, 0] == pytest.approx(intr.K[1, 1]) and c.K[1, 1] == pytest.approx(intr.K[0, 0])
+        assert any("rotated 90 degrees" in n for n in c.notes)
+    assert cw.K[0, 2] == pytest.approx(1199 - 600) and cw.K[1, 2] == pytest.approx(800)
+    assert ccw.K[0, 2] == pytest.approx(600) and ccw.K[1, 2] == pytest.approx(1599 - 800)
+    assert read_camera_file(BOOK, (1200, 1600), rotation="counter-clockwise").source.endswith("rot90ccw")
+
+
+@pytest.mark.parametrize("clockwise", [True, False])
+def test_rotated_intrinsics_project_like_the_rotated_image(clockwise):
+    W, H = 1600, 1200
+    K = np.array([[1500.0, 0, 830], [0, 1510.0, 570], [0, 0, 1]])
+    D = np.array([0.08, -0.2, 0.003, -0.002, 0.05])
+    intr = CameraIntrinsics(K, D, (W, H), "test")
+    cands = adapt_intrinsics(intr, (H, W))
+    rot = cands[0] if clockwise else cands[1]
+    pts = np.random.default_rng(0).uniform([-0.5, -0.4, 1.5], [0.5, 0.4, 3.0], (50, 3))
+    uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), K, D)
+    uv = uv.reshape(-1, 2)
+    # the same points seen by the camera rolled with the image
+    if clockwise:
+        expected = np.stack([(H - 1) - uv[:, 1], uv[:, 0]], 1)
+        R = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]])
+    else:
+        expected = np.stack([uv[:, 1], (W - 1) - uv[:, 0]], 1)
+        R = np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1.0]])
+    uv2, _ = cv2.projectPoints(pts @ R.T, np.zeros(3), np.zeros(3), rot.K, rot.dist_coeffs)
+    np.testing.assert_allclose(uv2.reshape(-1, 2), expected, atol=1e-6)
+
+
+def test_opencv_stereo_file_without_size():
+    f = need(DATA / "opencv-calib" / "intrinsics.yml")
+    (c,) = adapt_intrinsics(load_camera_file(f), (640, 480))
+    assert c.K[0, 0] == pytest.approx(534.803, abs=1e-3)
+    assert any("no image size" in n for n in c.notes)
+    with pytest.raises(CameraFileError, match="principal point .* is outside the 320x240 photo"):
+        adapt_intrinsics(load_camera_file(f), (320, 240))
+
+
+@pytest.mark.parametrize("ext", ["yml", "xml"])
+def test_write_read_round_trip_and_scaling(tmp_path, ext):
+    K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])
+    intr = CameraIntrinsics(K, [0.1, -0.05, 0, 0, 0], (1280, 960), "test")
+    p = tmp_path / f"cam.{ext}"
+    write_camera_file(p, intr)
+    back = load_camera_file(p)
+    np.testing.assert_allclose(back.K, K)
+    assert back.size_wh == (1280, 960)
+    half = read_camera_file(p, (640, 480))
+    np.testing.assert_allclose(half.K, [[500, 0, 319.5], [0, 500, 239.5], [0, 0, 1]])
+    assert any("scaled K by 0.5" in n for n in half.notes)
+    with pytest.raises(CameraFileError, match=r"for 1280x960 images but the photo is 1000x1000 \(another aspect ratio\)"):
+        read_camera_file(p, (1000, 1000))
+
+
+def test_unparsable_camera_file(tmp_path):
+    p = tmp_path / "cam.yml"
+    p.write_text("this is: [not, { an opencv file\n")
+    with pytest.raises(CameraFileError, match="cam.yml"):
+        load_camera_file(p)
+
+
+def test_missing_camera_file(tmp_path):
+    with pytest.raises(CameraFileError, match="does not exist"):
+        load_camera_file(tmp_path / "nope.yml")
+
+
+def test_camera_file_without_matrix(tmp_path):
+    p = tmp_path / "cam.yml"
+    fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_WRITE)
+    fs.write("image_width", 640)
+    fs.release()
+    with pytest.raises(CameraFileError, match="has no 3x3 camera matrix"):
+        load_camera_file(p)
+
+
+def test_camera_file_bad_matrix(tmp_path):
+    p = tmp_path / "cam.yml"
+    fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_WRITE)
+    fs.write("camera_matrix", -np.eye(3))
+    fs.release()
+    with pytest.raises(CameraFileError, match="is not a valid intrinsic matrix"):
+        load_camera_file(p)
+
+
+def test_camera_file_bad_distortion(tmp_path):
+    p = tmp_path / "cam.yml"
+    fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_WRITE)
+    fs.write("camera_matrix", np.eye(3))
+    fs.write("distortion_coefficients", np.zeros((1, 3)))
+    fs.release()
+    with pytest.raises(CameraFileError, match="must hold 4, 5, 8, 12 or 14"):
+        load_camera_file(p)
+
+
+def test_read_camera_file_rotation_argument():
+    with pytest.raises(ValueError, match="`rotation` must be"):
+        read_camera_file(need(BOOK), (1200, 1600), rotation="left")
+
+
+@pytest.mark.parametrize(
+    "f_px, center, seed",
+    [(1100.0, (0.4, -0.8, 0.7), 0), (900.0, (-0.5, -0.9, 0.6), 1), (1400.0, (0.2, -1.1, 1.0), 2)],
+)
+def test_focal_from_synthetic_views(f_px, center, seed):
+    size = (1280, 960)
+    K = np.array([[f_px, 0, 639.5], [0, f_px, 479.5], [0, 0, 1]])
+    spec = BoardSpec(9, 6, 0.03)
+    tgt = np.array([0.12, 0.075, 0])
+    T = look_at(tgt + center, tgt)
+    img = render_board(9, 6, 0.03, K, T, size, seed=seed)
+    det = detect_corners(img, spec)
+    f, std = focal_from_board(det.corners_px, spec, size)
+    assert abs(f - f_px) / f_px < 0.015
+    assert 0 < std < 0.05 * f
+
+
+def test_fronto_parallel_board_is_unreliable():
+    size = (1280, 960)
+    K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])
+    spec = BoardSpec(9, 6, 0.03)
+    tgt = np.array([0.12, 0.075, 0])
+    T = look_at(tgt + [0.03, -0.05, 0.6], tgt)  # about 5 degrees from straight down
+    det_corners = project(K, T, spec.object_points())
+    with pytest.raises(IntrinsicsUnreliable, match=r"tilted only \d+\.\d degrees .*arlayout calibrate"):
+        focal_from_board(det_corners, spec, size)
+
+
+def test_noisy_weak_view_is_unreliable():
+    size = (1280, 960)
+    K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])
+    spec = BoardSpec(4, 3, 0.03)
+    tgt = np.array([0.045, 0.03, 0])
+    T = look_at(tgt + [0.05, -0.6, 1.5], tgt)  # small, distant board, ~22 degrees tilt, 1 px noise
+    c = project(K, T, spec.object_points()) + np.random.default_rng(3).normal(0, 1.0, (12, 2))
+    with pytest.raises(IntrinsicsUnreliable, match=r"too uncertain \(\+-\d+ px, limit 10 %\).*arlayout calibrate"):
+        focal_from_board(c, spec, size)
+
+
+def test_birdseye_single_view_focal_near_book_value():
+    spec = BoardSpec(12, 12, 0.02)
+    for n, tol in (("IMG_0214.jpg", 0.03), ("IMG_0217.jpg", 0.04)):
+        img = cv2.imread(str(need(DATA / "learning-opencv3" / "birdseye" / n)), 0)
+        det = detect_corners(img, spec)
+        f, std = focal_from_board(det.corners_px, spec, (1200, 1600))
+        assert abs(f - 1750.0) / 1750.0 < tol, (n, f)
+        assert math.isfinite(std) and std > 0
+
+
+def test_empty_camera_file(tmp_path):
+    p = tmp_path / "cam.xml"
+    p.write_text("")
+    with pytest.raises(CameraFileError, match="cam.xml"):
+        load_camera_file(p)
+
+
+def test_thin_prism_terms_cannot_be_rotated():
+    d = np.zeros(12)
+    d[8] = 0.01
+    intr = CameraIntrinsics(np.array([[1000.0, 0, 800], [0, 1000, 600], [0, 0, 1]]), d, (1600, 1200), "camera_file:c.yml")
+    with pytest.raises(CameraFileError, match="cannot rotate thin-prism/tilt distortion terms"):
+        adapt_intrinsics(intr, (1200, 1600))

@@ -1,0 +1,60 @@
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from calib_synth import DATA, look_at, need, render_board
+from calibration import BoardSpec, CameraIntrinsics, calibrate_single_view
+
+BIRDSEYE = DATA / "learning-opencv3" / "birdseye"
+
+
+@pytest.mark.parametrize("n", ["IMG_0214.jpg", "IMG_0217.jpg"])
+def test_birdseye_with_book_camera_file(n):
+    img = cv2.imread(str(need(BIRDSEYE / n)))[:, :, ::-1]
+    cal = calibrate_single_view(img, BoardSpec(12, 12, 0.02), camera_file=BIRDSEYE / "intrinsics.xml", name=n)
+    assert cal.intrinsics_source == "camera_file"
+    assert cal.size_wh == (1200, 1600)
+    assert cal.reprojection_rms_px < 0.9
+    assert cal.K[0, 0] == pytest.approx(1752.333, abs=1e-2)  # landscape fy becomes portrait fx
+    assert any("rotated 90 degrees" in w for w in cal.warnings)
+    assert any("12x12" in w and "one odd and one even" in w for w in cal.warnings)
+    R, t = cal.cam_from_floor[:3, :3], cal.cam_from_floor[:3, 3]
+    assert (-R.T @ t)[2] > 0  # camera above the floor
+    assert cal.focal_std_px is None
+
+
+@pytest.mark.parametrize("n", ["IMG_0214.jpg", "IMG_0217.jpg"])
+def test_birdseye_from_board_alone(n):
+    img = cv2.imread(str(need(BIRDSEYE / n)), 0)
+    cal = calibrate_single_view(img, BoardSpec(12, 12, 0.02), name=n)
+    assert cal.intrinsics_source == "board"
+    # the data README: single-view estimates land within -0.3 % to +3 % of 1760 px (we get -0.4 %, +3.3 %)
+    assert abs(cal.K[0, 0] - 1760.0) / 1760.0 < 0.035
+    assert 0 < cal.focal_std_px < 0.05 * cal.K[0, 0]
+    assert np.all(cal.dist_coeffs == 0)
+
+
+@pytest.mark.parametrize(
+    "f_px, center, size",
+    [(1100.0, (0.45, -0.8, 0.75), (1280, 960)), (1600.0, (-0.3, -1.3, 1.2), (960, 1280))],
+)
+def test_synthetic_end_to_end(f_px, center, size):
+    w, h = size
+    K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1]])
+    spec = BoardSpec(9, 6, 0.03)
+    tgt = np.array([0.12, 0.075, 0])
+    T = look_at(tgt + center, tgt)
+    img = np.repeat(render_board(9, 6, 0.03, K, T, size)[:, :, None], 3, axis=2)
+    cal = calibrate_single_view(img, spec)
+    assert abs(cal.K[0, 0] - f_px) / f_px < 0.015
+    n_true, n_est = T[:3, 2], cal.cam_from_floor[:3, 2]
+    assert math.degrees(math.acos(np.clip(n_true @ n_est, -1, 1))) < 1.0
+    R, t = cal.cam_from_floor[:3, :3], cal.cam_from_floor[:3, 3]
+    assert (-R.T @ t)[2] == pytest.approx(center[2], rel=0.01)
+    assert cal.corners_px.shape == (54, 2)
+    # with the true intrinsics handed in, the same board
+    cal2 = calibrate_single_view(img, spec, camera_file=CameraIntrinsics(K, np.zeros(5), size, "truth"))
+    assert cal2.intrinsics_source == "camera_file"
+    assert (-cal2.cam_from_floor[:3, :3].T @ cal2.cam_from_floor[:3, 3])[2] == pytest.approx(center[2], rel=0.005)
