@@ -150,10 +150,12 @@ CALIBRATE_EXAMPLE = """\
 example:
   arlayout calibrate photos/calib/ --board 9x6 --square 25mm --out camera.yaml
   arlayout calibrate left*.jpg --board 9x6 --square 0.025 --fix-aspect-ratio --out camera.yaml
+  arlayout calibrate shots/ --charuco 7x5 --square 25mm --marker 19mm --out camera.yaml
   arlayout room.jpg --furniture list.yaml --camera camera.yaml ...
 
 --board counts INNER corners (where four squares meet): a board of 10 x 7 squares
-has 9 x 6 inner corners. Take 10 to 20 photos of the board (print one with
+has 9 x 6 inner corners. --charuco counts SQUARES, as OpenCV does; a ChArUco
+board may be partly hidden or cut off in a photo. Take 10 to 20 photos of the board (print one with
 `arlayout board`) from different angles and distances, with the board near every
 part of the frame, all at the same zoom and resolution. Portrait photos of a
 landscape camera are turned back; photos of another size are refused.
@@ -164,7 +166,7 @@ board, flags) and a coverage picture beside it (camera.yaml -> camera-coverage.p
 
 
 def _board_arg(text: str) -> tuple[int, int]:
-    from calibration import BoardSpecError, parse_board
+    from pipeline.calibrate import BoardSpecError, parse_board
 
     try:
         return parse_board(text)
@@ -173,7 +175,7 @@ def _board_arg(text: str) -> tuple[int, int]:
 
 
 def _square_arg(text: str) -> float:
-    from calibration import BoardSpecError, parse_length
+    from pipeline.calibrate import BoardSpecError, parse_length
 
     try:
         return parse_length(text)
@@ -181,9 +183,33 @@ def _square_arg(text: str) -> float:
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
+def _squares_arg(text: str) -> tuple[int, int]:
+    import re
+
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if m is None:
+        raise argparse.ArgumentTypeError(f"cannot read {text!r}: give the ChArUco board's SQUARES as SXxSY, e.g. 7x5")
+    return int(m.group(1)), int(m.group(2))
+
+
 def _add_board_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--board", required=True, type=_board_arg, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--board", type=_board_arg, metavar="COLSxROWS", help="checkerboard: INNER corners, e.g. 9x6 for a board of 10 x 7 squares")
+    g.add_argument("--charuco", type=_squares_arg, metavar="SXxSY", help="ChArUco board instead: SQUARES (not corners), e.g. 7x5 (6 x 4 inner corners)")
     p.add_argument("--square", required=True, type=_square_arg, metavar="SIZE", help="side of one square: metres (0.025) or with a unit (25mm, 2.5cm, 1in)")
+    p.add_argument("--marker", type=_square_arg, default=None, metavar="SIZE", help="ChArUco only: side of one marker (default 0.75 of --square)")
+    p.add_argument("--dict", default="DICT_5X5_100", metavar="NAME", help="ChArUco only: ArUco dictionary (default DICT_5X5_100)")
+
+
+def _board_spec(args):
+    """BoardSpec or CharucoSpec from --board/--charuco, --square, --marker, --dict (raises the packages' spec errors)."""
+    from pipeline.calibrate import BoardSpec
+    from pipeline.calibrate import CharucoSpec
+
+    if args.charuco is not None:
+        marker = args.marker if args.marker is not None else round(0.75 * args.square, 6)
+        return CharucoSpec(args.charuco[0], args.charuco[1], args.square, marker, args.dict)
+    return BoardSpec(args.board[0], args.board[1], args.square)
 
 
 def _main_calibrate(argv: list[str]) -> int:
@@ -210,9 +236,8 @@ def _main_calibrate(argv: list[str]) -> int:
     _setup_logging(args.verbose, args.quiet)
     from pathlib import Path
 
-    from calibration import BoardSpec
-    from calibration.errors import CalibrationError
-    from calibration.multiview import calibrate_detections, coverage_image, detect_views, expand_image_paths, write_camera_file
+    from pipeline.calibrate import CalibrationError
+    from pipeline.calibrate import calibrate_detections, coverage_image, detect_views, expand_image_paths, write_camera_file
     from pipeline.errors import ArlayoutError
     from pipeline.imageio import write_image_atomic
 
@@ -222,7 +247,7 @@ def _main_calibrate(argv: list[str]) -> int:
 
     out = Path(args.out)
     try:
-        spec = BoardSpec(args.board[0], args.board[1], args.square)
+        spec = _board_spec(args)
         paths = expand_image_paths(args.images)
         views = detect_views(paths, spec, subpix_window_px=args.subpix_window, progress=progress)
         calib = calibrate_detections(
@@ -243,6 +268,7 @@ BOARD_EXAMPLE = """\
 example:
   arlayout board --board 9x6 --square 20mm --paper a4 --out board.pdf
   arlayout board --board 9x6 --square 0.03 --paper a3 --out board.pdf --dpi 600
+  arlayout board --charuco 7x5 --square 25mm --marker 19mm --out charuco.pdf
 
 --board counts INNER corners: a board of 10 x 7 squares has 9 x 6 inner corners.
 Writes board.pdf (true scale) and board.png (at --dpi). Print at 100 % ("actual
@@ -263,17 +289,17 @@ def _main_board(argv: list[str]) -> int:
     args = p.parse_args(argv)
     if not 72 <= args.dpi <= 1200:
         p.error(f"--dpi must be from 72 to 1200, got {args.dpi}")
-    from calibration import BoardSpec
-    from calibration.errors import CalibrationError
+    from pipeline.calibrate import CalibrationError
     from pipeline.boardprint import write_board
     from pipeline.errors import ArlayoutError
 
     try:
-        spec = BoardSpec(args.board[0], args.board[1], args.square)
+        spec = _board_spec(args)
         pdf, png = write_board(spec, args.out, paper=args.paper, dpi=args.dpi)
     except (CalibrationError, ArlayoutError, OSError) as e:
         return _fail(e)
-    print(f"wrote {pdf} and {png} ({spec.name} inner corners, {spec.square_m * 1000:g} mm squares, {args.paper}); "
+    what = f"{spec.name} squares" if args.charuco else f"{spec.name} inner corners"
+    print(f"wrote {pdf} and {png} ({what}, {spec.square_m * 1000:g} mm squares, {args.paper}); "
           "print at 100 % and check the 10 cm ruler")
     return 0
 

@@ -13,6 +13,7 @@ BANNED = {
     "synth": {"pipeline", "calibration", "models", "cli", "cv2", "pyrender", "OpenGL", "skimage", "onnxruntime"},
     "pipeline": {"cli"},
 }
+CLI_MAY_IMPORT = {"pipeline"}
 
 
 def _imports(path: Path):
@@ -52,4 +53,12 @@ def test_only_render_touches_opengl():
         for line, name in _imports(f)
         if name.split(".")[0] in ("pyrender", "OpenGL") and f.name != "render.py"
     ]
+    assert not bad, "\n".join(bad)
+
+
+def test_cli_imports_only_pipeline():
+    import sys
+
+    stdlib = set(sys.stdlib_module_names)
+    bad = [f"cli.py:{line} imports {name}" for line, name in _imports(ROOT / "cli.py") if name.split(".")[0] not in stdlib | CLI_MAY_IMPORT]
     assert not bad, "\n".join(bad)

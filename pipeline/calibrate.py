@@ -1,0 +1,32 @@
+"""The calibration helpers that the CLI reaches through the pipeline.
+
+``arlayout calibrate`` (several views of a board, one camera file out) and
+the board options of every command use these; the CLI imports only
+``pipeline``, so this module hands on what it needs from ``calibration``.
+"""
+
+from calibration import BoardSpec, BoardSpecError, CalibrationError, parse_board, parse_length
+from calibration.multiview import (
+    CharucoSpec,
+    calibrate_detections,
+    calibrate_views,
+    coverage_image,
+    detect_views,
+    expand_image_paths,
+    write_camera_file,
+)
+
+__all__ = [
+    "BoardSpec",
+    "BoardSpecError",
+    "CalibrationError",
+    "CharucoSpec",
+    "calibrate_detections",
+    "calibrate_views",
+    "coverage_image",
+    "detect_views",
+    "expand_image_paths",
+    "parse_board",
+    "parse_length",
+    "write_camera_file",
+]
