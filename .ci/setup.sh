@@ -1,16 +1,24 @@
 #!/usr/bin/env bash
 # Set up arlayout on a fresh Debian machine: Mesa's EGL for offscreen rendering
 # (installed only when missing), then a virtual environment in .venv with the
-# package and its test extra. Safe to run again: it does only what is missing.
+# package. With --test it also installs the test extra and Debian's Chromium
+# (the contact-sheet test opens index.html in it). Safe to run again: it does
+# only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+want=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libopengl0)
+extra="."
+if [ "${1:-}" = "--test" ]; then
+    want+=(chromium)
+    extra=".[test]"
+fi
 need=()
-for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libopengl0; do
+for pkg in "${want[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
 done
 if [ ${#need[@]} -gt 0 ]; then
-    echo "installing system packages for EGL rendering: ${need[*]}"
+    echo "installing system packages: ${need[*]}"
     SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
@@ -21,4 +29,4 @@ if [ ! -x .venv/bin/python ]; then
     "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q -e '.[test]'
+.venv/bin/python -m pip install -q -e "$extra"

@@ -1,0 +1,176 @@
+"""Batch folders: outcomes, summary, contact sheet, resuming, and a SIGKILL midway."""
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.batch import DONE_NAME, find_photos, run_batch
+from pipeline.run import OUTPUT_FILES, RunOptions
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL_LIST = """\
+items:
+  - class: sofa
+  - class: armchair
+  - class: plant
+"""
+
+
+def _make_photos(folder: Path, n: int, size=(640, 480)):
+    from pipeline.imageio import write_image_atomic
+    from pipeline.synthroom import random_camera, random_room_spec, render_room
+
+    folder.mkdir(parents=True, exist_ok=True)
+    for k in range(n):
+        rng = np.random.default_rng(100 + k)
+        spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
+        cam = random_camera(rng, size, board_distance_m=(1.6, 2.2))
+        write_image_atomic(folder / f"room{k:02d}.png", render_room(spec, cam).image)
+
+
+@pytest.fixture(scope="module")
+def photo_folder(tmp_path_factory):
+    d = tmp_path_factory.mktemp("photos")
+    _make_photos(d, 4)
+    (d / "notes.jpg").write_text("this is not a photo\n")
+    import cv2
+
+    cv2.imwrite(str(d / "noboard.PNG"), np.full((480, 640, 3), 140, np.uint8))
+    (d / "readme.txt").write_text("not an image suffix: ignored\n")
+    lst = d.parent / "small.yaml"
+    lst.write_text(SMALL_LIST)
+    return d, lst
+
+
+def test_find_photos_is_case_insensitive_and_sorted(photo_folder):
+    d, _ = photo_folder
+    names = [p.name for p in find_photos(d)]
+    assert names == sorted(names)
+    assert "noboard.PNG" in names and "notes.jpg" in names and "readme.txt" not in names
+
+
+@pytest.fixture(scope="module")
+def batch_run(photo_folder, tmp_path_factory):
+    d, lst = photo_folder
+    out = tmp_path_factory.mktemp("batch-out")
+    seen = []
+    res = run_batch(d, lst, out, options=RunOptions(seed=2), workers=1, progress=lambda done, total, o: seen.append((done, total, o.status)))
+    return res, out, seen
+
+
+def test_failures_are_named_and_the_batch_goes_on(batch_run):
+    res, out, seen = batch_run
+    status = {o.photo: (o.status, o.error) for o in res.outcomes}
+    assert status["notes.jpg"] == ("failed", "ImageReadError")
+    assert status["noboard.PNG"][0] == "failed" and status["noboard.PNG"][1] == "CheckerboardNotFound"
+    assert sum(1 for o in res.outcomes if o.status == "ok") == 4
+    line = res.summary_line()
+    assert line.startswith("4 ok, 2 failed:") and "notes.jpg (ImageReadError)" in line
+    assert [s[0] for s in seen] == list(range(1, 7)) and all(s[1] == 6 for s in seen)
+
+
+def test_outputs_summary_and_index(batch_run):
+    res, out, _ = batch_run
+    for k in range(4):
+        for name in OUTPUT_FILES:
+            assert (out / f"room{k:02d}" / name).is_file()
+    assert not any((out / "notes").glob("*.png"))  # nothing misleading for a failed photo
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert len(rows) == 6
+    by = {r["photo"]: r for r in rows}
+    assert by["notes.jpg"]["status"] == "failed" and by["notes.jpg"]["error"] == "ImageReadError"
+    assert by["room00.png"]["status"] == "ok" and int(by["room00.png"]["collisions"]) == 0
+    assert json.loads(by["room00.png"]["timings"])["render"] > 0
+    page = (out / "index.html").read_text()
+    assert page.count("<tr class=") == 6
+    assert 'class="failed"' in page and "room03/.thumbs/composite.jpg" in page
+
+
+def test_rerun_skips_what_is_done(batch_run, photo_folder):
+    res, out, _ = batch_run
+    d, lst = photo_folder
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("scene.json")}
+    res2 = run_batch(d, lst, out, options=RunOptions(seed=2), workers=1)
+    assert [o.status for o in res2.outcomes if o.photo.startswith("room")] == ["skipped"] * 4
+    assert sum(1 for o in res2.outcomes if o.status == "failed") == 2  # failures are retried, and fail again
+    assert before == {p: p.stat().st_mtime_ns for p in out.rglob("scene.json")}
+    # other settings redo everything
+    res3 = run_batch(d, lst, out, options=RunOptions(seed=3), workers=1)
+    assert [o.status for o in res3.outcomes if o.photo.startswith("room")] == ["ok"] * 4
+
+
+def test_cli_exit_code_and_summary_line(photo_folder, tmp_path):
+    d, lst = photo_folder
+    sub = tmp_path / "two"
+    sub.mkdir()
+    shutil.copy(d / "room00.png", sub)
+    shutil.copy(d / "notes.jpg", sub)
+    r = subprocess.run([sys.executable, str(ROOT / "cli.py"), "batch", str(sub), "--furniture", str(lst), "--out", str(tmp_path / "o"), "--workers", "1"], capture_output=True, text=True)
+    assert r.returncode == 1, r.stderr
+    assert "1 ok, 1 failed: notes.jpg (ImageReadError)" in r.stdout
+
+
+def test_sigkill_midway_then_rerun_recovers(photo_folder, tmp_path):
+    d, lst = photo_folder
+    out = tmp_path / "killed"
+    cmd = [sys.executable, str(ROOT / "cli.py"), "batch", str(d), "--furniture", str(lst), "--out", str(out), "--workers", "1", "-q"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and not list(out.glob(f"*/{DONE_NAME}")):
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_first = sorted(p.parent.name for p in out.glob(f"*/{DONE_NAME}"))
+    assert done_first, "the batch was killed before finishing one photo"
+    stamps = {n: (out / n / "scene.json").stat().st_mtime_ns for n in done_first}
+    r = subprocess.run(cmd[:-1], capture_output=True, text=True)
+    assert r.returncode == 1  # the two bad files
+    assert "4 ok" in r.stdout
+    for n in done_first:
+        assert (out / n / "scene.json").stat().st_mtime_ns == stamps[n], f"{n} was redone"
+    for k in range(4):
+        folder = out / f"room{k:02d}"
+        assert (folder / DONE_NAME).is_file()
+        assert not list(folder.glob(".*.tmp")), "a temporary file was left behind"
+        for name in OUTPUT_FILES:
+            assert (folder / name).stat().st_size > 0
+        json.loads((folder / "scene.json").read_text())
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser"):
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.fail("Debian's chromium is not installed; `bash .ci/setup.sh --test` installs it")
+
+
+def test_index_html_shows_every_thumbnail_in_chromium(batch_run, tmp_path):
+    res, out, _ = batch_run
+    chrome = _chromium()
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}",
+             "--allow-file-access-from-files", "--virtual-time-budget=5000"]
+    url = (out / "index.html").resolve().as_uri()
+    dom = subprocess.run([chrome, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120)
+    n_imgs = (out / "index.html").read_text().count("<img ")
+    assert n_imgs >= 4 * 3 + 1  # every ok photo has three thumbnails; the no-board photo has its input
+    assert f"{n_imgs} of {n_imgs} pictures loaded" in dom.stdout, dom.stdout[-2000:]
+    shot = tmp_path / "index.png"
+    subprocess.run([chrome, *flags, f"--screenshot={shot}", "--window-size=1400,2400", url], capture_output=True, timeout=120)
+    import cv2
+
+    img = cv2.imread(str(shot))
+    assert img is not None and img.shape[:2] == (2400, 1400)
+    assert img.std() > 20  # thumbnails, not a blank page
