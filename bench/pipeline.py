@@ -41,7 +41,7 @@ def main() -> int:
     t_import = time.perf_counter() - t0
     rng = np.random.default_rng(5)
     spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
-    cam = random_camera(rng, (w, h), hfov_deg=(65, 65), pitch_down_deg=(35, 35), height_m=(1.5, 1.5), board_distance_m=(2.0, 2.0))
+    cam = random_camera(rng, (w, h), room=spec, hfov_deg=(65, 65), pitch_down_deg=(35, 35), height_m=(1.5, 1.5), board_distance_m=(2.0, 2.0))
     shot = render_room(spec, cam)
     tmp = Path(tempfile.mkdtemp(prefix="arlayout-bench-"))
     photo = write_image_atomic(tmp / "room.jpg", shot.image)

@@ -55,6 +55,8 @@ class RunOptions:
     """Tolerance of the floor polygon's simplification, metres."""
     max_distance_m: float = 12.0
     """The floor polygon is cut at this distance from the camera."""
+    camera_clearance_m: float = 1.6
+    """No furniture within this distance of the point on the floor below the camera."""
 
     @classmethod
     def from_cli(cls, **kw) -> "RunOptions":
@@ -189,11 +191,19 @@ def floor_stage(mask: np.ndarray, camera: Camera, board: Board, segmenter: str, 
     )
 
 
-def layout_stage(furniture, floor: Floor, options: RunOptions):
+def camera_keep_clear(camera: Camera, clearance_m: float):
+    """The floor around the camera's foot point, where furniture would block the view."""
+    if clearance_m <= 0:
+        return ()
+    c = camera.center_floor_m
+    return (shapely.geometry.Point(float(c[0]), float(c[1])).buffer(clearance_m, quad_segs=16),)
+
+
+def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
     """Lay the furniture list out on the floor; returns ``(placements, solver_report)``."""
     from pipeline.layout import solve_furniture_layout
 
-    return solve_furniture_layout(furniture, floor, seed=options.seed)
+    return solve_furniture_layout(furniture, floor, seed=options.seed, keep_clear=camera_keep_clear(camera, options.camera_clearance_m))
 
 
 def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> dict:
@@ -221,14 +231,9 @@ def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> 
 def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray) -> np.ndarray:
     """Render the placements with the photo's camera and composite them with shadows."""
     from pipeline.composite import composite
-    from pipeline.meshes import furniture_mesh
-    from pipeline.render import RenderObject, render_objects
+    from pipeline.render import objects_from_placements, render_objects
 
-    objects = [
-        RenderObject(mesh=furniture_mesh(p.cls, p.size_m, p.color_rgb), floor_from_object=p.floor_from_object(), color_rgb=p.color_rgb)
-        for p in placements
-    ]
-    rr = render_objects(camera, objects)
+    rr = render_objects(camera, objects_from_placements(placements))
     return composite(rgb, rr, mask)
 
 
@@ -280,7 +285,7 @@ def run_photo(
     with _timed(timings, "floor"):
         floor = floor_stage(mask, camera, board, segmenter, options)
     with _timed(timings, "layout"):
-        placements, solver_report = layout_stage(furniture, floor, options)
+        placements, solver_report = layout_stage(furniture, floor, camera, options)
     with _timed(timings, "render"):
         comp = render_stage(rgb, camera, placements, mask)
 

@@ -23,7 +23,7 @@ def synthetic_photo(tmp_path_factory):
 
     rng = np.random.default_rng(11)
     spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
-    cam = random_camera(rng, (1280, 960), hfov_deg=(60, 60), pitch_down_deg=(35, 35), height_m=(1.5, 1.5), board_distance_m=(2.0, 2.0))
+    cam = random_camera(rng, (1280, 960), room=spec, hfov_deg=(60, 60), pitch_down_deg=(35, 35), height_m=(1.5, 1.5), board_distance_m=(2.0, 2.0))
     shot = render_room(spec, cam)
     d = tmp_path_factory.mktemp("synthetic")
     path = write_image_atomic(d / "room.png", shot.image)

@@ -33,7 +33,7 @@ def _make_photos(folder: Path, n: int, size=(640, 480)):
     for k in range(n):
         rng = np.random.default_rng(100 + k)
         spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
-        cam = random_camera(rng, size, board_distance_m=(1.6, 2.2))
+        cam = random_camera(rng, size, room=spec, board_distance_m=(1.6, 2.2))
         write_image_atomic(folder / f"room{k:02d}.png", render_room(spec, cam).image)
 
 

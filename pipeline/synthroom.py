@@ -1,0 +1,804 @@
+"""Synthetic room photos with exact ground truth.
+
+A :class:`RoomSpec` describes a room in the floor frame (origin at the
+board's first inner corner, x along the board's first row, z up, metres):
+floor polygon (rectangular or L-shaped), walls with baseboards and a door
+opening onto a darker space, procedural floor and wall materials, lights,
+and the printed checkerboard lying on the floor. :func:`random_room_spec`
+and :func:`random_camera` draw them from a seeded generator;
+:func:`render_room` renders a photo plus its exact floor mask.
+
+The board is geometry, not a texture: one flat-coloured quad per printed
+cell (squares and a one-square white margin) on a regular grid, at
+``BOARD_Z_M`` (0) in a hole cut out of the floor, so nothing
+blurs or z-fights its corners. Frames are supersampled 3x and box filtered.
+
+Run ``python -m pipeline.synthroom --seed 3 --size 1280x960 --out examples/room.png``
+to write one photo (plus ``--mask-out`` and ``--camera-out`` for its truth).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import shapely
+import shapely.geometry as sg
+
+from pipeline.errors import ArlayoutError
+from pipeline.render import Renderer, SceneLights, Surface, render_surfaces
+from pipeline.scene import Camera, board_object_points
+
+__all__ = [
+    "SynthError",
+    "RoomSpec",
+    "SynthPhoto",
+    "random_room_spec",
+    "random_camera",
+    "render_room",
+    "board_cells",
+    "FLOOR_KINDS",
+    "WALL_KINDS",
+    "BOARD_Z_M",
+    "main",
+]
+
+FLOOR_KINDS = ("wood", "tiles", "carpet", "concrete")
+WALL_KINDS = ("paint", "stripes")
+BOARD_Z_M = 0.0
+"""Height of the printed board above the floor plane: 0, as the floor has a hole where the board lies (no z-fighting)."""
+
+_PAINTS = [
+    (0.93, 0.92, 0.88), (0.90, 0.86, 0.78), (0.82, 0.84, 0.85), (0.75, 0.82, 0.88), (0.78, 0.84, 0.74),
+    (0.92, 0.85, 0.80), (0.70, 0.70, 0.72), (0.95, 0.95, 0.95), (0.86, 0.80, 0.66), (0.66, 0.74, 0.78),
+]
+_FLOOR_BASE = {
+    "wood": [(0.55, 0.36, 0.20), (0.70, 0.52, 0.34), (0.42, 0.27, 0.16), (0.78, 0.64, 0.46), (0.35, 0.24, 0.17)],
+    "tiles": [(0.85, 0.84, 0.80), (0.60, 0.60, 0.60), (0.78, 0.70, 0.58), (0.68, 0.40, 0.28), (0.35, 0.35, 0.37)],
+    "carpet": [(0.55, 0.53, 0.50), (0.45, 0.47, 0.55), (0.62, 0.56, 0.46), (0.40, 0.30, 0.28), (0.30, 0.38, 0.32)],
+    "concrete": [(0.58, 0.58, 0.56), (0.50, 0.50, 0.52), (0.66, 0.64, 0.60)],
+}
+
+
+class SynthError(ArlayoutError):
+    """A synthetic room that cannot be made as asked (bad spec, no camera pose fits)."""
+
+
+@dataclass(frozen=True, eq=False)
+class RoomSpec:
+    """A synthetic room in the floor frame.
+
+    Parameters
+    ----------
+    floor_polygon_m : tuple of (x, y)
+        Floor outline, counter-clockwise, metres, floor frame. Must contain
+        the board with its margin.
+    wall_height_m : float
+    baseboard_height_m : float
+        Height of the baseboard strip at the bottom of every wall (0 for none).
+    baseboard_rgb, wall_rgb, wall_rgb2 : (float, float, float)
+        Colours in [0, 1]; ``wall_rgb2`` is the second stripe colour.
+    wall_kind : str
+        One of :data:`WALL_KINDS`.
+    stripe_m : float
+        Stripe width for ``"stripes"``.
+    floor_kind : str
+        One of :data:`FLOOR_KINDS`.
+    floor_rgb : (float, float, float)
+        Base colour of the floor material.
+    floor_scale_m : float
+        Plank width (wood), tile size (tiles), or noise grain (carpet, concrete).
+    floor_angle_rad : float
+        Orientation of planks and tiles (aligned with the walls).
+    texture_seed : int
+        Seed of the procedural textures and sensor noise.
+    door : (int, float, float, float) or None
+        ``(edge_index, offset_m, width_m, height_m)``: an opening in wall
+        ``edge_index`` (from vertex i to i + 1), starting ``offset_m`` along it.
+    ambient, key_dir_floor, key_intensity, point_light_m, point_intensity
+        Lighting: ambient grey level, a directional light, a point light
+        (position in metres, floor frame, intensity in candela).
+    light_rgb : (float, float, float)
+        Tint of the lights (warm or cool white).
+    board : (int, int, float)
+        ``(cols, rows, square_m)`` of the printed board (inner corners).
+    board_margin_squares : float
+        White margin beyond the outer squares, in squares.
+    noise_std : float
+        Sensor noise, 8-bit levels.
+    vignette : float
+        Lens vignetting: brightness falls by this fraction at the image corners.
+    """
+
+    floor_polygon_m: tuple
+    wall_height_m: float = 2.6
+    baseboard_height_m: float = 0.1
+    baseboard_rgb: tuple = (0.95, 0.95, 0.93)
+    wall_kind: str = "paint"
+    wall_rgb: tuple = (0.9, 0.88, 0.84)
+    wall_rgb2: tuple = (0.8, 0.78, 0.74)
+    stripe_m: float = 0.15
+    floor_kind: str = "wood"
+    floor_rgb: tuple = (0.55, 0.36, 0.2)
+    floor_scale_m: float = 0.15
+    floor_angle_rad: float = 0.0
+    texture_seed: int = 0
+    door: tuple | None = None
+    ambient: float = 0.35
+    key_dir_floor: tuple = (0.2, 0.3, -1.0)
+    key_intensity: float = 2.0
+    point_light_m: tuple | None = None
+    point_intensity: float = 8.0
+    light_rgb: tuple = (1.0, 1.0, 1.0)
+    board: tuple = (9, 6, 0.04)
+    board_margin_squares: float = 1.0
+    noise_std: float = 1.5
+    vignette: float = 0.0
+
+    def __post_init__(self):
+        poly = sg.Polygon(self.floor_polygon_m)
+        if not poly.is_valid or poly.area <= 0:
+            raise SynthError(f"`floor_polygon_m` must be a simple polygon with positive area, got {self.floor_polygon_m}")
+        poly = shapely.geometry.polygon.orient(poly, 1.0)
+        object.__setattr__(self, "floor_polygon_m", tuple(tuple(map(float, c)) for c in poly.exterior.coords[:-1]))
+        cols, rows, sq = self.board
+        if int(cols) < 2 or int(rows) < 2 or not sq > 0:
+            raise SynthError(f"`board` must be (cols >= 2, rows >= 2, square_m > 0), got {self.board}")
+        object.__setattr__(self, "board", (int(cols), int(rows), float(sq)))
+        if not poly.contains(self.board_footprint_m()):
+            raise SynthError("the board (with its margin) must lie inside `floor_polygon_m`; move the room or the board")
+        if self.floor_kind not in FLOOR_KINDS:
+            raise SynthError(f"`floor_kind` must be one of {FLOOR_KINDS}, got {self.floor_kind!r}")
+        if self.wall_kind not in WALL_KINDS:
+            raise SynthError(f"`wall_kind` must be one of {WALL_KINDS}, got {self.wall_kind!r}")
+        if not 0.0 <= self.vignette < 1.0:
+            raise SynthError(f"`vignette` must be in [0, 1), got {self.vignette}")
+        if not self.wall_height_m > 0:
+            raise SynthError(f"`wall_height_m` must be positive, got {self.wall_height_m}")
+        if self.door is not None:
+            e, off, dw, dh = self.door
+            n = len(self.floor_polygon_m)
+            if not 0 <= int(e) < n:
+                raise SynthError(f"`door` edge index must be 0..{n - 1}, got {e}")
+            a, b = np.array(self.floor_polygon_m[int(e)]), np.array(self.floor_polygon_m[(int(e) + 1) % n])
+            L = float(np.linalg.norm(b - a))
+            if off < 0 or off + dw > L or dw <= 0 or not 0 < dh <= self.wall_height_m:
+                raise SynthError(
+                    f"`door` {self.door} does not fit wall {e} (length {L:.2f} m, height {self.wall_height_m} m)"
+                )
+
+    @property
+    def polygon(self) -> sg.Polygon:
+        """The floor outline as a shapely Polygon (counter-clockwise)."""
+        return sg.Polygon(self.floor_polygon_m)
+
+    def board_footprint_m(self) -> sg.Polygon:
+        """The printed board's area with its white margin, floor frame."""
+        cols, rows, s = self.board
+        m = (1.0 + self.board_margin_squares) * s
+        return sg.box(-m, -m, (cols - 1) * s + m, (rows - 1) * s + m)
+
+
+@dataclass(frozen=True, eq=False)
+class SynthPhoto:
+    """A rendered synthetic photo and its ground truth.
+
+    Attributes
+    ----------
+    image : ndarray of shape (H, W, 3) and dtype uint8
+        RGB photo.
+    camera : Camera
+        The exact camera (``intrinsics_source="synthetic"``).
+    floor_mask : ndarray of shape (H, W) and dtype bool
+        Visible floor of the room (board included): pixels at least half
+        covered by it in a flat label render.
+    floor_polygon_m : shapely Polygon
+        The room's floor outline, floor frame.
+    board_spec : (int, int, float)
+        ``(cols, rows, square_m)``.
+    spec : RoomSpec
+    """
+
+    image: np.ndarray
+    camera: Camera
+    floor_mask: np.ndarray
+    floor_polygon_m: sg.Polygon
+    board_spec: tuple
+    spec: RoomSpec
+
+
+# --- random specs and cameras ------------------------------------------------------
+
+
+def _u(rng, lo_hi):
+    lo, hi = lo_hi
+    return float(lo) if lo == hi else float(rng.uniform(lo, hi))
+
+
+def _jitter(rng, rgb, amount=0.04):
+    return tuple(float(np.clip(c + rng.uniform(-amount, amount), 0, 1)) for c in rgb)
+
+
+def random_room_spec(
+    rng: np.random.Generator,
+    *,
+    board=(9, 6, 0.04),
+    shape: str | None = None,
+    size_m=(3.2, 6.5),
+) -> RoomSpec:
+    """Draw a random room around the board.
+
+    Parameters
+    ----------
+    rng : numpy Generator
+    board : (int, int, float)
+        ``(cols, rows, square_m)`` of the printed board.
+    shape : {"rect", "L", None}
+        Room outline; None picks one (rectangles twice as often).
+    size_m : (float, float)
+        Range of the room's side lengths, metres.
+
+    Returns
+    -------
+    RoomSpec
+
+    >>> spec = random_room_spec(np.random.default_rng(0), shape="L")
+    >>> len(spec.floor_polygon_m)
+    6
+    """
+    if shape is None:
+        shape = "L" if rng.random() < 1 / 3 else "rect"
+    if shape not in ("rect", "L"):
+        raise SynthError(f"`shape` must be 'rect', 'L' or None, got {shape!r}")
+    cols, rows, sq = int(board[0]), int(board[1]), float(board[2])
+    W, D = _u(rng, size_m), _u(rng, size_m)
+    if shape == "rect":
+        room = [(0, 0), (W, 0), (W, D), (0, D)]
+    else:
+        W, D = max(W, 4.0), max(D, 4.0)
+        a, b = W * rng.uniform(0.3, 0.5), D * rng.uniform(0.3, 0.5)
+        room = [(0, 0), (W, 0), (W, D - b), (W - a, D - b), (W - a, D), (0, D)]
+    room_poly = sg.Polygon(room)
+    half_diag = 0.5 * math.hypot((cols + 3) * sq, (rows + 3) * sq)
+    inner = room_poly.buffer(-(half_diag + 0.4))
+    if inner.is_empty:
+        raise SynthError(f"a {W:.1f} x {D:.1f} m room is too small for the board; raise `size_m`")
+    minx, miny, maxx, maxy = inner.bounds
+    while True:  # board centre: a uniform random point far enough from the walls
+        q = np.array([rng.uniform(minx, maxx), rng.uniform(miny, maxy)])
+        if inner.contains(sg.Point(q)):
+            break
+    phi = rng.uniform(0, 2 * math.pi)
+    c, s = math.cos(phi), math.sin(phi)
+    Rz = np.array([[c, -s], [s, c]])
+    b_centre = np.array([(cols - 1) * sq / 2, (rows - 1) * sq / 2])
+    poly_floor = [tuple(Rz @ (np.array(p, float) - q) + b_centre) for p in room]
+    # room axes in the floor frame: room x = Rz @ (1, 0)
+    floor_angle = phi
+
+    wall_h = _u(rng, (2.4, 3.0))
+    n = len(poly_floor)
+    door = None
+    if rng.random() < 0.85:
+        lengths = [math.dist(poly_floor[i], poly_floor[(i + 1) % n]) for i in range(n)]
+        ok = [i for i, L in enumerate(lengths) if L >= 1.8]
+        if ok:
+            e = int(rng.choice(ok))
+            dw = _u(rng, (0.75, 0.95))
+            off = _u(rng, (0.3, lengths[e] - dw - 0.3))
+            door = (e, off, dw, _u(rng, (1.95, min(2.15, wall_h - 0.15))))
+    kind = str(rng.choice(FLOOR_KINDS, p=[0.4, 0.3, 0.15, 0.15]))
+    base = _FLOOR_BASE[kind][int(rng.integers(len(_FLOOR_BASE[kind])))]
+    scale = {"wood": (0.09, 0.22), "tiles": (0.2, 0.6), "carpet": (0.01, 0.03), "concrete": (0.3, 1.0)}[kind]
+    paint = _jitter(rng, _PAINTS[int(rng.integers(len(_PAINTS)))])
+    wall_kind = "stripes" if rng.random() < 0.2 else "paint"
+    paint2 = tuple(float(np.clip(c * rng.uniform(0.82, 0.95), 0, 1)) for c in paint)
+    bb_rgb = _jitter(rng, [(0.95, 0.95, 0.93), (0.35, 0.25, 0.18), (0.6, 0.6, 0.6), paint2][int(rng.integers(4))])
+    centroid = np.asarray(sg.Polygon(poly_floor).centroid.coords[0])
+    warm = rng.uniform(-1, 1)  # > 0: warm (tungsten-like) light, < 0: cool (daylight-like)
+    if warm >= 0:
+        light_rgb = (1.0, 1.0 - 0.06 * warm, 1.0 - 0.18 * warm)
+    else:
+        light_rgb = (1.0 + 0.1 * warm, 1.0 + 0.03 * warm, 1.0)
+    light_rgb = tuple(float(c) for c in light_rgb)
+    return RoomSpec(
+        floor_polygon_m=tuple(poly_floor),
+        wall_height_m=wall_h,
+        baseboard_height_m=_u(rng, (0.08, 0.12)),
+        baseboard_rgb=bb_rgb,
+        wall_kind=wall_kind,
+        wall_rgb=paint,
+        wall_rgb2=paint2,
+        stripe_m=_u(rng, (0.08, 0.25)),
+        floor_kind=kind,
+        floor_rgb=_jitter(rng, base, 0.05),
+        floor_scale_m=_u(rng, scale),
+        floor_angle_rad=floor_angle + (math.pi / 2 if rng.random() < 0.5 else 0.0),
+        texture_seed=int(rng.integers(2**31)),
+        door=door,
+        ambient=_u(rng, (0.25, 0.5)),
+        key_dir_floor=(float(rng.uniform(-0.6, 0.6)), float(rng.uniform(-0.6, 0.6)), -1.0),
+        key_intensity=_u(rng, (1.0, 2.5)),
+        point_light_m=(float(centroid[0]), float(centroid[1]), wall_h - 0.3),
+        point_intensity=_u(rng, (2.0, 10.0)),
+        light_rgb=light_rgb,
+        board=(cols, rows, sq),
+        noise_std=_u(rng, (0.5, 3.0)),
+        vignette=_u(rng, (0.0, 0.35)),
+    )
+
+
+def _look_rotation(heading_rad: float, pitch_down_rad: float, roll_rad: float) -> np.ndarray:
+    """``R`` of ``cam_from_floor`` for a camera looking along ``heading``, pitched down, rolled."""
+    f = np.array([
+        math.cos(heading_rad) * math.cos(pitch_down_rad),
+        math.sin(heading_rad) * math.cos(pitch_down_rad),
+        -math.sin(pitch_down_rad),
+    ])
+    x = np.cross(f, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(f, x)
+    c, s = math.cos(roll_rad), math.sin(roll_rad)
+    x, y = c * x + s * y, -s * x + c * y
+    return np.stack([x, y, f])
+
+
+def random_camera(
+    rng: np.random.Generator,
+    size_wh=(640, 480),
+    *,
+    room: RoomSpec | None = None,
+    board=None,
+    hfov_deg=(50, 75),
+    height_m=(1.2, 1.7),
+    pitch_down_deg=(25, 50),
+    board_distance_m=(1.5, 3.5),
+    roll_deg=(0, 0),
+    border_frac: float = 0.04,
+    min_square_px: float = 6.0,
+    max_tries: int = 2000,
+) -> Camera:
+    """Draw a camera that sees the whole board (with its margin).
+
+    Parameters
+    ----------
+    rng : numpy Generator
+    size_wh : (int, int)
+        Image size; the principal point is the image centre, square pixels.
+    room : RoomSpec or None
+        When given, the camera stands inside the room (0.25 m from walls,
+        below the ceiling) with an unobstructed view of the board, and the
+        board comes from ``room.board``.
+    board : (int, int, float) or None
+        Board when ``room`` is None; (9, 6, 0.04) by default.
+    hfov_deg, height_m, pitch_down_deg, board_distance_m, roll_deg : (float, float)
+        Ranges of the horizontal field of view, camera height, downward
+        pitch, distance from the camera centre to the board centre, roll.
+    border_frac : float
+        The board's margin stays this fraction of the image size inside it.
+    min_square_px : float
+        Shortest projected edge of a board square, pixels: poses where the
+        board is too small or too foreshortened for a corner detector are
+        redrawn (0 disables the check).
+    max_tries : int
+        Poses drawn before giving up.
+
+    Returns
+    -------
+    Camera
+
+    Raises
+    ------
+    SynthError
+        When no pose in the ranges satisfies the constraints.
+    """
+    w, h = (int(v) for v in size_wh)
+    if w <= 0 or h <= 0:
+        raise SynthError(f"`size_wh` must be positive, got {size_wh}")
+    bd = room.board if room is not None else (board or (9, 6, 0.04))
+    cols, rows, sq = int(bd[0]), int(bd[1]), float(bd[2])
+    m = 2 * sq
+    margin = np.array([[-m, -m, 0], [(cols - 1) * sq + m, -m, 0],
+                       [(cols - 1) * sq + m, (rows - 1) * sq + m, 0], [-m, (rows - 1) * sq + m, 0]])
+    centre = np.array([(cols - 1) * sq / 2, (rows - 1) * sq / 2, 0.0])
+    grid = board_object_points(cols, rows, sq)
+    poly = room.polygon if room is not None else None
+    inner = poly.buffer(-0.25) if poly is not None else None
+    view_ok = poly.buffer(1e-6) if poly is not None else None
+    for _ in range(max_tries):
+        hfov = math.radians(_u(rng, hfov_deg))
+        f = (w / 2) / math.tan(hfov / 2)
+        K = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1.0]])
+        cam_h = _u(rng, height_m)
+        dist = _u(rng, board_distance_m)
+        if dist <= cam_h * 1.02:
+            continue
+        dh = math.sqrt(dist**2 - cam_h**2)
+        if room is not None and cam_h > room.wall_height_m - 0.3:
+            continue
+        bearing = rng.uniform(0, 2 * math.pi)
+        c_xy = centre[:2] - dh * np.array([math.cos(bearing), math.sin(bearing)])
+        if inner is not None and not inner.contains(sg.Point(c_xy)):
+            continue
+        heading = bearing + math.radians(rng.uniform(-1, 1) * math.degrees(hfov) / 5)
+        R = _look_rotation(heading, math.radians(_u(rng, pitch_down_deg)), math.radians(_u(rng, roll_deg)))
+        C = np.array([c_xy[0], c_xy[1], cam_h])
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = -R @ C
+        cam = Camera(K, np.zeros(5), (w, h), T, "synthetic")
+        uv = cam.project(margin)
+        if not np.all(np.isfinite(uv)):
+            continue
+        bx, by = border_frac * w, border_frac * h
+        if uv[:, 0].min() < bx or uv[:, 0].max() > w - 1 - bx or uv[:, 1].min() < by or uv[:, 1].max() > h - 1 - by:
+            continue
+        if min_square_px > 0:
+            g = cam.project(grid).reshape(rows, cols, 2)
+            edge = min(np.linalg.norm(np.diff(g, axis=1), axis=2).min(), np.linalg.norm(np.diff(g, axis=0), axis=2).min())
+            if edge < min_square_px:
+                continue
+        if view_ok is not None and not all(view_ok.contains(sg.LineString([c_xy, p[:2]])) for p in margin):
+            continue
+        return cam
+    raise SynthError(
+        f"no camera pose in the given ranges sees the whole {cols}x{rows} board after {max_tries} tries; "
+        "widen `board_distance_m`, `pitch_down_deg` or `hfov_deg`, or use a bigger room"
+    )
+
+
+# --- procedural textures -------------------------------------------------------------
+
+
+def _noise(rng, shape_hw, cells):
+    """Smooth value noise in about [-1, 1], (H, W) float32, with ``cells`` random knots across."""
+    H, W = shape_hw
+    cy, cx = max(2, int(round(cells * H / max(H, W)))), max(2, int(cells))
+    g = rng.uniform(-1, 1, (cy + 1, cx + 1)).astype(np.float32)
+    return cv2.resize(g, (W, H), interpolation=cv2.INTER_CUBIC)
+
+
+def _floor_texture(spec: RoomSpec, rng, extent_m, px_per_m):
+    """sRGB uint8 texture of the floor over ``extent_m`` (width, depth) in the material's frame."""
+    tw = max(16, int(round(extent_m[0] * px_per_m)))
+    th = max(16, int(round(extent_m[1] * px_per_m)))
+    X = (np.arange(tw, dtype=np.float32) + 0.5)[None, :] / px_per_m
+    Y = (np.arange(th, dtype=np.float32) + 0.5)[:, None] / px_per_m
+    base = np.asarray(spec.floor_rgb, np.float32)
+    s = spec.floor_scale_m
+    k = spec.floor_kind
+    if k == "wood":
+        row = np.floor(Y / s).astype(np.int64)
+        nrows = int(row.max()) + 2
+        plank_len = s * rng.uniform(5, 10)
+        offs = rng.uniform(0, plank_len, nrows).astype(np.float32)
+        xo = X + offs[row]
+        pid = np.floor(xo / plank_len).astype(np.int64)
+        tint = rng.uniform(-0.12, 0.12, (nrows, int(pid.max()) + 2)).astype(np.float32)
+        t = tint[np.broadcast_to(row, pid.shape), pid]
+        grain = 0.06 * np.sin(2 * np.pi * (Y * rng.uniform(25, 45) + 1.5 * _noise(rng, (th, tw), 12))).astype(np.float32)
+        fine = 0.04 * _noise(rng, (th, tw), max(8, tw // 6))
+        shade = 1 + t + grain + fine
+        seam_w = max(0.003, 1.2 / px_per_m)
+        seam = (np.mod(Y, s) < seam_w) | (np.mod(xo, plank_len) < seam_w)
+        shade = np.where(seam, 0.55, shade)
+    elif k == "tiles":
+        grout = max(0.004, 1.2 / px_per_m)
+        tid_x, tid_y = np.floor(X / s).astype(np.int64), np.floor(Y / s).astype(np.int64)
+        tint = rng.uniform(-0.05, 0.05, (int(tid_y.max()) + 2, int(tid_x.max()) + 2)).astype(np.float32)
+        shade = 1 + tint[tid_y, tid_x] + 0.03 * _noise(rng, (th, tw), max(8, tw // 8))
+        is_grout = (np.mod(X, s) < grout) | (np.mod(Y, s) < grout)
+        grout_level = rng.choice([0.6, 0.75, 1.25])
+        shade = np.where(is_grout, grout_level, shade)
+    elif k == "carpet":
+        shade = 1 + 0.10 * _noise(rng, (th, tw), max(8, tw // 3)) + 0.05 * _noise(rng, (th, tw), 10)
+    else:  # concrete
+        shade = 1 + 0.08 * _noise(rng, (th, tw), 6) + 0.04 * _noise(rng, (th, tw), max(8, tw // 5))
+        speck = rng.random((th, tw)) < 0.004
+        shade = np.where(speck, shade * 0.7, shade)
+    img = np.clip(base[None, None, :] * np.asarray(shade, np.float32)[..., None], 0, 1)
+    return (img * 255 + 0.5).astype(np.uint8)
+
+
+# --- geometry ----------------------------------------------------------------------
+
+
+def board_cells(cols: int, rows: int, square_m: float, margin_squares: float = 1.0):
+    """The printed board as a regular grid of cells, floor frame.
+
+    Returns
+    -------
+    xs : ndarray of shape (cols + 4,)
+        Cell boundaries along x, metres (margin, squares, margin).
+    ys : ndarray of shape (rows + 4,)
+        Cell boundaries along y.
+    black : ndarray of shape (rows + 3, cols + 3) and dtype bool
+        Whether cell (row j, column i) is printed black.
+
+    The squares' first inner corner is at the origin; the square whose
+    corner it is (just below and left of it) is black.
+
+    >>> xs, ys, black = board_cells(3, 2, 0.5)
+    >>> xs.tolist(), black.astype(int).tolist()[1]
+    ([-1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0], [0, 1, 0, 1, 0, 0])
+    """
+    s, m = float(square_m), float(margin_squares) * float(square_m)
+    xs = np.concatenate([[-s - m], -s + s * np.arange(cols + 2), [cols * s + m]])
+    ys = np.concatenate([[-s - m], -s + s * np.arange(rows + 2), [rows * s + m]])
+    j, i = np.mgrid[0 : rows + 3, 0 : cols + 3]
+    inside = (i >= 1) & (i <= cols + 1) & (j >= 1) & (j <= rows + 1)
+    black = inside & ((i - 1 + j - 1) % 2 == 0)
+    return xs, ys, black
+
+
+def _quad_surface(corners, normal, **kw) -> Surface:
+    """One quad (4, 3) as a Surface, vertices counter-clockwise seen from ``normal``."""
+    P = np.asarray(corners, np.float64)
+    N = np.tile(np.asarray(normal, np.float64), (4, 1))
+    return Surface(P, N, np.array([[0, 1, 2], [0, 2, 3]]), **kw)
+
+
+def _merge(quads, normal_list, uvs=None, **kw) -> Surface:
+    """Many quads (k, 4, 3) sharing one material into one Surface."""
+    P = np.asarray(quads, np.float64).reshape(-1, 3)
+    N = np.repeat(np.asarray(normal_list, np.float64), 4, axis=0)
+    k = len(quads)
+    base = (np.arange(k) * 4)[:, None]
+    idx = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]], 0)
+    extra = {}
+    if uvs is not None:
+        extra["texcoord"] = np.asarray(uvs, np.float64).reshape(-1, 2)
+    return Surface(P, N, idx, **extra, **kw)
+
+
+def _board_surface(spec: RoomSpec) -> Surface:
+    cols, rows, sq = spec.board
+    xs, ys, black = board_cells(cols, rows, sq, spec.board_margin_squares)
+    ny, nx = black.shape
+    quads = []
+    colors = []
+    paper, ink = 0.92, 0.004  # vertex colours multiply the lit colour (linear): 0.004 -> about 8 % grey
+    for j in range(ny):
+        for i in range(nx):
+            a, b, c, d = xs[i], xs[i + 1], ys[j], ys[j + 1]
+            quads.append([[a, c, BOARD_Z_M], [b, c, BOARD_Z_M], [b, d, BOARD_Z_M], [a, d, BOARD_Z_M]])
+            colors.append(ink if black[j, i] else paper)
+    quads = np.array(quads)
+    surf = _merge(quads, np.tile([0, 0, 1.0], (len(quads), 1)))
+    vrgb = np.repeat(np.array(colors, np.float64), 4)[:, None] * np.ones(3)
+    return Surface(surf.positions_m, surf.normals, surf.indices, vertex_rgb=vrgb, in_mask=True, roughness=0.95)
+
+
+def _board_outline(spec: RoomSpec) -> list:
+    """The board's outer boundary with every grid vertex on it, counter-clockwise."""
+    cols, rows, sq = spec.board
+    xs, ys, _ = board_cells(cols, rows, sq, spec.board_margin_squares)
+    ring = [(x, ys[0]) for x in xs[:-1]] + [(xs[-1], y) for y in ys[:-1]]
+    ring += [(x, ys[-1]) for x in xs[::-1][:-1]] + [(xs[0], y) for y in ys[::-1][:-1]]
+    return [(float(x), float(y)) for x, y in ring]
+
+
+def _floor_surface(spec: RoomSpec, rng) -> Surface:
+    poly = sg.Polygon(spec.floor_polygon_m, [_board_outline(spec)])
+    tris = shapely.constrained_delaunay_triangles(poly)
+    P = []
+    for t in tris.geoms:
+        c = np.asarray(t.exterior.coords)[:3]
+        if (c[1, 0] - c[0, 0]) * (c[2, 1] - c[0, 1]) - (c[1, 1] - c[0, 1]) * (c[2, 0] - c[0, 0]) < 0:
+            c = c[[0, 2, 1]]
+        P.append(c)
+    P = np.concatenate(P, 0)
+    pos = np.column_stack([P, np.zeros(len(P))])
+    # texture in the material's frame (aligned with the walls)
+    a = spec.floor_angle_rad
+    ca, sa = math.cos(a), math.sin(a)
+    local = P @ np.array([[ca, -sa], [sa, ca]])  # rotate by -a
+    lo = local.min(0)
+    ext = local.max(0) - lo
+    px_per_m = min(200.0, 1024.0 / float(ext.max()))
+    tex = _floor_texture(spec, rng, ext, px_per_m)
+    uv = (local - lo) / ext
+    uv[:, 1] = 1 - uv[:, 1]  # texture rows go down; our texture row 0 is at local y = lo
+    rough = {"wood": 0.6, "tiles": 0.45, "carpet": 1.0, "concrete": 0.85}[spec.floor_kind]
+    return Surface(
+        pos, np.tile([0, 0, 1.0], (len(pos), 1)), np.arange(len(pos)).reshape(-1, 3),
+        texcoord=uv, texture_rgb=tex, in_mask=True, roughness=rough,
+    )
+
+
+def _wall_surfaces(spec: RoomSpec, rng) -> list:
+    pts = np.asarray(spec.floor_polygon_m, np.float64)
+    n = len(pts)
+    H, hb = spec.wall_height_m, spec.baseboard_height_m
+    wall_q, wall_n, wall_uv, bb_q, bb_n, dark = [], [], [], [], [], []
+    dist0 = 0.0
+    for e in range(n):
+        a, b = pts[e], pts[(e + 1) % n]
+        L = float(np.linalg.norm(b - a))
+        d = (b - a) / L
+        inward = np.array([-d[1], d[0], 0.0])  # CCW polygon: interior on the left
+        pieces = [(0.0, L, 0.0, H)]
+        if spec.door is not None and int(spec.door[0]) == e:
+            _, off, dw, dh = spec.door
+            pieces = [(0.0, off, 0.0, H), (off + dw, L, 0.0, H), (off, off + dw, dh, H)]
+            dark.extend(_door_space(a, d, inward, off, dw, dh))
+        for s0, s1, z0, z1 in pieces:
+            if s1 - s0 <= 1e-6:
+                continue
+            p0, p1 = a + d * s0, a + d * s1
+            zb = max(z0, hb) if (z0 == 0.0 and hb > 0) else z0
+            if z0 == 0.0 and hb > 0:
+                bb_q.append([[*p0, 0.0], [*p0, hb], [*p1, hb], [*p1, 0.0]])
+                bb_n.append(inward)
+            wall_q.append([[*p0, zb], [*p0, z1], [*p1, z1], [*p1, zb]])
+            wall_n.append(inward)
+            u0, u1 = (dist0 + s0) / spec.stripe_m / 2, (dist0 + s1) / spec.stripe_m / 2
+            wall_uv.append([[u0, zb], [u0, z1], [u1, z1], [u1, zb]])
+        dist0 += L
+    if spec.wall_kind == "stripes":
+        tex = np.zeros((2, 64, 3), np.uint8)
+        tex[:, :32] = np.round(np.asarray(spec.wall_rgb) * 255)
+        tex[:, 32:] = np.round(np.asarray(spec.wall_rgb2) * 255)
+        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=0.95)
+    else:
+        walls = _merge(wall_q, wall_n, wall_uv, base_rgb=spec.wall_rgb, roughness=0.95)
+    out = [walls]
+    if bb_q:
+        out.append(_merge(bb_q, bb_n, base_rgb=spec.baseboard_rgb, roughness=0.7))
+    # ceiling
+    poly = sg.Polygon(spec.floor_polygon_m)
+    tris = shapely.constrained_delaunay_triangles(poly)
+    P = np.concatenate([np.asarray(t.exterior.coords)[:3] for t in tris.geoms], 0)
+    out.append(Surface(np.column_stack([P, np.full(len(P), H)]), np.tile([0, 0, -1.0], (len(P), 1)),
+                       np.arange(len(P)).reshape(-1, 3), base_rgb=(0.96, 0.96, 0.95), roughness=1.0))
+    if dark:
+        q, nn, col = zip(*dark)
+        for qq, nv, cc in zip(q, nn, col):
+            out.append(_quad_surface(qq, nv, base_rgb=cc, roughness=1.0))
+    return out
+
+
+def _door_space(a, d, inward, off, dw, dh, depth=1.3):
+    """The darker space behind a door: floor, back wall, side walls, top (quads with colour)."""
+    out_dir = -inward[:2]
+    p0, p1 = a + d * (off - 0.4), a + d * (off + dw + 0.4)
+    q0, q1 = p0 + out_dir * depth, p1 + out_dir * depth
+    top = dh + 0.3
+    fl, wl = (0.22, 0.2, 0.18), (0.32, 0.31, 0.3)
+    return [
+        ([[*p0, 0], [*p1, 0], [*q1, 0], [*q0, 0]], np.array([0, 0, 1.0]), fl),
+        ([[*q0, 0], [*q1, 0], [*q1, top], [*q0, top]], np.array([*inward[:2], 0.0]), wl),
+        ([[*p0, 0], [*q0, 0], [*q0, top], [*p0, top]], np.array([*d, 0.0]), wl),
+        ([[*p1, 0], [*p1, top], [*q1, top], [*q1, 0]], np.array([*(-d), 0.0]), wl),
+        ([[*p0, top], [*q0, top], [*q1, top], [*p1, top]], np.array([0, 0, -1.0]), wl),
+    ]
+
+
+# --- rendering ---------------------------------------------------------------------
+
+
+def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = None, ssaa: int = 2) -> SynthPhoto:
+    """Render a synthetic photo of ``spec`` seen by ``camera``.
+
+    Parameters
+    ----------
+    spec : RoomSpec
+    camera : Camera
+        Pinhole camera (distortion is not rendered: give zero ``dist_coeffs``).
+    renderer : Renderer or None
+        Renderer to use; the module's shared one by default.
+    ssaa : int
+        Supersampling factor, on top of the renderer's 4x MSAA.
+
+    Returns
+    -------
+    SynthPhoto
+
+    Raises
+    ------
+    SynthError
+        When the camera has distortion or stands outside the room.
+    """
+    if np.any(camera.dist_coeffs != 0):
+        raise SynthError("render_room renders pinhole photos; give the camera zero `dist_coeffs`")
+    c = camera.center_floor_m
+    if not spec.polygon.contains(sg.Point(c[:2])) or not 0 < c[2] < spec.wall_height_m:
+        raise SynthError(
+            f"the camera at ({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f}) m is outside the room, so walls would hide the "
+            "board; draw it with random_camera(rng, size_wh, room=spec)"
+        )
+    rng = np.random.default_rng(spec.texture_seed)
+    surfaces = [_floor_surface(spec, rng), _board_surface(spec), *_wall_surfaces(spec, rng)]
+    lr = tuple(spec.light_rgb)
+    lights = SceneLights(
+        ambient_rgb=tuple(spec.ambient * c for c in lr),
+        directional=((spec.key_dir_floor, spec.key_intensity, lr),),
+        point=(() if spec.point_light_m is None else ((spec.point_light_m, spec.point_intensity, lr),)),
+    )
+    rgb, cov = render_surfaces(camera, surfaces, lights=lights, ssaa=ssaa, mask=True, renderer=renderer)
+    img = rgb * 255.0
+    if spec.vignette > 0:
+        h, w = img.shape[:2]
+        yy, xx = np.ogrid[0:h, 0:w]
+        r2 = ((xx - (w - 1) / 2) ** 2 + (yy - (h - 1) / 2) ** 2) / (((w - 1) / 2) ** 2 + ((h - 1) / 2) ** 2)
+        img = img * (1.0 - spec.vignette * r2.astype(np.float32))[..., None]
+    if spec.noise_std > 0:
+        nrng = np.random.default_rng(spec.texture_seed + 1)
+        img = img + nrng.normal(0, spec.noise_std, img.shape).astype(np.float32)
+    image = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+    return SynthPhoto(
+        image=image,
+        camera=camera,
+        floor_mask=cov >= 0.5,
+        floor_polygon_m=spec.polygon,
+        board_spec=spec.board,
+        spec=spec,
+    )
+
+
+# --- command line ------------------------------------------------------------------
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--size must look like 1280x960, got {text!r}") from None
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError(f"--size must be positive, got {text!r}")
+    return w, h
+
+
+def _parse_board(text: str) -> tuple[int, int, float]:
+    try:
+        c, r, s = text.lower().split("x")
+        return int(c), int(r), float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--board must look like 9x6x0.04 (cols x rows x square_m), got {text!r}") from None
+
+
+def main(argv=None) -> int:
+    """``python -m pipeline.synthroom``: render one synthetic room photo."""
+    from pipeline.imageio import write_image_atomic
+
+    ap = argparse.ArgumentParser(prog="python -m pipeline.synthroom", description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=0, help="random seed (same seed, same photo)")
+    ap.add_argument("--size", type=_parse_size, default=(1280, 960), help="image size WxH (default 1280x960)")
+    ap.add_argument("--out", required=True, help="output photo (.png or .jpg)")
+    ap.add_argument("--board", type=_parse_board, default=(9, 6, 0.04), help="board cols x rows x square_m")
+    ap.add_argument("--shape", choices=("rect", "L"), default=None, help="room outline (default: random)")
+    ap.add_argument("--mask-out", default=None, help="also write the floor mask as a PNG")
+    ap.add_argument("--camera-out", default=None, help="also write the true camera and room as JSON")
+    a = ap.parse_args(argv)
+    rng = np.random.default_rng(a.seed)
+    try:
+        spec = random_room_spec(rng, board=a.board, shape=a.shape)
+        cam = random_camera(rng, a.size, room=spec)
+        photo = render_room(spec, cam)
+    except ArlayoutError as e:
+        print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    write_image_atomic(a.out, photo.image)
+    if a.mask_out:
+        write_image_atomic(a.mask_out, photo.floor_mask.astype(np.uint8) * 255)
+    if a.camera_out:
+        info = {
+            "K": cam.K.tolist(), "dist_coeffs": cam.dist_coeffs.tolist(), "size_wh": list(cam.size_wh),
+            "cam_from_floor": cam.cam_from_floor.tolist(), "height_m": cam.height_m,
+            "board": list(spec.board), "floor_polygon_m": [list(p) for p in spec.floor_polygon_m],
+            "floor_kind": spec.floor_kind, "seed": a.seed,
+        }
+        with open(a.camera_out, "w", encoding="utf-8") as fh:
+            json.dump(info, fh, indent=2)
+    print(f"wrote {a.out} ({cam.size_wh[0]}x{cam.size_wh[1]}, {spec.floor_kind} floor, "
+          f"camera {cam.height_m:.2f} m high, fx {cam.K[0, 0]:.1f} px)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

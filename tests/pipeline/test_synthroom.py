@@ -1,0 +1,229 @@
+"""Synthetic rooms: exact floor masks, detectable boards, determinism, the CLI."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import cv2
+import numpy as np
+import pytest
+import shapely
+
+from pipeline.render import floor_xy_from_pixels
+from pipeline.scene import Camera, board_object_points
+from pipeline.synthroom import (
+    RoomSpec,
+    SynthError,
+    board_cells,
+    main,
+    random_camera,
+    random_room_spec,
+    render_room,
+)
+
+
+def polygon_raster(camera: Camera, polygon) -> np.ndarray:
+    """Pixels whose centre ray meets the floor inside ``polygon`` (no occlusion), (H, W) bool."""
+    xy, hits = floor_xy_from_pixels(camera)
+    m = np.zeros(hits.shape, bool)
+    pts = xy[hits].astype(np.float64)
+    m[hits] = shapely.contains_xy(polygon, pts[:, 0], pts[:, 1])
+    return m
+
+
+def synth(seed, size_wh=(640, 480), **spec_kw):
+    rng = np.random.default_rng(seed)
+    spec = random_room_spec(rng, **spec_kw)
+    # below 640x480 the 4 cm squares cannot all be 6 px wide: drop that check there
+    cam = random_camera(rng, size_wh, room=spec, min_square_px=6.0 if size_wh[0] >= 640 else 0.0)
+    return render_room(spec, cam)
+
+
+def match_corners(found: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Distance from each true corner to the nearest detected one (detectors may reorder the grid)."""
+    return np.linalg.norm(truth[:, None, :] - found[None, :, :], axis=2).min(axis=1)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_floor_mask_of_a_rectangular_room_is_the_projected_floor_polygon(seed):
+    ph = synth(seed, shape="rect")
+    truth = polygon_raster(ph.camera, ph.floor_polygon_m)
+    iou = (truth & ph.floor_mask).sum() / (truth | ph.floor_mask).sum()
+    assert iou > 0.97
+    assert ph.floor_mask.dtype == bool and ph.floor_mask.shape == (480, 640)
+    assert 0.05 < ph.floor_mask.mean() < 0.98
+
+
+def test_floor_mask_of_an_l_room_is_the_visible_part_of_the_polygon():
+    ph = synth(5, shape="L")
+    truth = polygon_raster(ph.camera, ph.floor_polygon_m)
+    # walls of the inner corner may hide floor, but the mask never leaves the polygon
+    outside = ph.floor_mask & ~truth
+    assert outside.sum() <= 0.005 * ph.floor_mask.sum()
+    assert (truth & ph.floor_mask).sum() > 0.8 * truth.sum() or len(ph.spec.floor_polygon_m) == 6
+
+
+@pytest.mark.parametrize("seed, size_wh", [(0, (640, 480)), (3, (640, 480)), (1, (1280, 960))])
+def test_opencv_finds_the_board_where_the_camera_projects_it(seed, size_wh):
+    ph = synth(seed, size_wh)
+    cols, rows, sq = ph.board_spec
+    gray = cv2.cvtColor(ph.image, cv2.COLOR_RGB2GRAY)
+    ok, corners = cv2.findChessboardCornersSB(gray, (cols, rows), flags=cv2.CALIB_CB_ACCURACY)
+    assert ok, "findChessboardCornersSB missed the board"
+    truth = ph.camera.project(board_object_points(cols, rows, sq))
+    d = match_corners(corners.reshape(-1, 2), truth)
+    assert d.max() < 0.5
+    assert d.mean() < 0.2
+
+
+def test_classic_detector_with_subpixel_refinement_is_accurate():
+    ph = synth(2)
+    cols, rows, sq = ph.board_spec
+    gray = cv2.cvtColor(ph.image, cv2.COLOR_RGB2GRAY)
+    ok, corners = cv2.findChessboardCorners(gray, (cols, rows))
+    assert ok
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 50, 1e-3)
+    corners = cv2.cornerSubPix(gray, corners, (3, 3), (-1, -1), crit)
+    d = match_corners(corners.reshape(-1, 2), ph.camera.project(board_object_points(cols, rows, sq)))
+    assert d.max() < 0.5
+
+
+def test_board_has_a_white_margin_and_black_and_white_squares():
+    ph = synth(1)
+    cols, rows, sq = ph.board_spec
+    gray = cv2.cvtColor(ph.image, cv2.COLOR_RGB2GRAY).astype(float)
+    xs, ys, black = board_cells(cols, rows, sq)
+    cx, cy = (xs[:-1] + xs[1:]) / 2, (ys[:-1] + ys[1:]) / 2
+    vals = {True: [], False: []}
+    margin = []
+    for j in range(len(cy)):
+        for i in range(len(cx)):
+            u, v = ph.camera.project(np.array([[cx[i], cy[j], 0.0]]))[0]
+            g = gray[int(round(v)), int(round(u))]
+            if i in (0, len(cx) - 1) or j in (0, len(cy) - 1):
+                margin.append(g)
+            else:
+                vals[bool(black[j, i])].append(g)
+    assert max(vals[True]) < 70 < 150 < min(vals[False])
+    assert min(margin) > 150
+
+
+def test_renders_are_deterministic_given_the_seed():
+    a = synth(11, (160, 120))
+    b = synth(11, (160, 120))
+    c = synth(12, (160, 120))
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.floor_mask, b.floor_mask)
+    assert a.camera == b.camera
+    assert not np.array_equal(a.image, c.image)
+
+
+def test_random_specs_vary_materials_shapes_and_doors():
+    rng = np.random.default_rng(0)
+    specs = [random_room_spec(rng) for _ in range(40)]
+    assert {s.floor_kind for s in specs} == {"wood", "tiles", "carpet", "concrete"}
+    assert {len(s.floor_polygon_m) for s in specs} == {4, 6}
+    assert sum(s.door is not None for s in specs) > 20
+    assert all(0.08 <= s.baseboard_height_m <= 0.12 for s in specs)
+    for s in specs:
+        assert s.polygon.contains(s.board_footprint_m())
+
+
+def test_random_camera_respects_ranges_and_sees_the_board():
+    rng = np.random.default_rng(4)
+    spec = random_room_spec(rng)
+    for _ in range(5):
+        cam = random_camera(rng, (640, 480), room=spec, height_m=(1.3, 1.5), hfov_deg=(60, 60))
+        assert cam.intrinsics_source == "synthetic"
+        assert 1.3 <= cam.height_m <= 1.5
+        assert np.isclose(2 * np.degrees(np.arctan(320 / cam.K[0, 0])), 60)
+        assert spec.polygon.contains(shapely.Point(cam.center_floor_m[:2]))
+        fp = np.array(spec.board_footprint_m().exterior.coords)[:-1]
+        uv = cam.project(np.c_[fp, np.zeros(4)])
+        assert np.all((uv >= 0) & (uv <= [639, 479]))
+        pitch = np.degrees(np.arcsin(-cam.R[2, 2]))  # optical axis below the horizon
+        assert 25 <= pitch <= 50
+
+
+def test_photo_fields():
+    ph = synth(7, (320, 240))
+    assert ph.image.shape == (240, 320, 3) and ph.image.dtype == np.uint8
+    assert ph.board_spec == (9, 6, 0.04)
+    assert ph.floor_polygon_m.equals(ph.spec.polygon)
+    assert ph.camera.size_wh == (320, 240)
+
+
+def test_cli_writes_photo_mask_and_camera(tmp_path):
+    out, mask, camj = tmp_path / "room.png", tmp_path / "mask.png", tmp_path / "cam.json"
+    rc = main(["--seed", "3", "--size", "320x240", "--out", str(out), "--mask-out", str(mask),
+               "--camera-out", str(camj)])
+    assert rc == 0
+    img = cv2.imread(str(out))
+    assert img.shape == (240, 320, 3)
+    m = cv2.imread(str(mask), cv2.IMREAD_GRAYSCALE)
+    assert set(np.unique(m)) <= {0, 255} and (m > 0).mean() > 0.05
+    import json
+
+    info = json.loads(camj.read_text())
+    assert info["size_wh"] == [320, 240] and info["board"] == [9, 6, 0.04]
+    with pytest.raises(SystemExit):
+        main(["--seed", "3", "--size", "320by240", "--out", str(out)])
+    with pytest.raises(SystemExit):
+        main(["--seed", "3", "--board", "9x6", "--out", str(out)])
+
+
+def test_cli_reports_impossible_rooms(tmp_path, capsys):
+    rc = main(["--seed", "1", "--size", "320x240", "--board", "9x6x0.9", "--out", str(tmp_path / "x.png")])
+    assert rc == 1
+    assert "SynthError" in capsys.readouterr().err
+
+
+def test_board_cells_layout():
+    xs, ys, black = board_cells(9, 6, 0.04)
+    assert len(xs) == 13 and len(ys) == 10 and black.shape == (9, 12)
+    assert np.isclose(xs[0], -0.08) and np.isclose(xs[-1], 9 * 0.04 + 0.04)
+    assert not black[0].any() and not black[:, 0].any() and not black[-1].any()
+    assert black[1, 1] and not black[1, 2]  # the square at the first inner corner's lower left is black
+    assert black.sum() == 35  # 10 x 7 squares, half black
+
+
+def _rect_spec(**kw):
+    return RoomSpec(floor_polygon_m=((-1, -1), (3, -1), (3, 3), (-1, 3)), **kw)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"floor_kind": "lava"}, "`floor_kind` must be one of"),
+        ({"wall_kind": "glass"}, "`wall_kind` must be one of"),
+        ({"wall_height_m": 0}, "`wall_height_m` must be positive"),
+        ({"vignette": 1.0}, r"`vignette` must be in \[0, 1\)"),
+        ({"door": (9, 0.5, 0.8, 2.0)}, "`door` edge index must be"),
+        ({"door": (0, 3.5, 0.8, 2.0)}, "does not fit wall 0"),
+        ({"board": (1, 6, 0.04)}, "`board` must be"),
+        ({"board": (9, 6, 0.5)}, "must lie inside `floor_polygon_m`"),
+    ],
+)
+def test_bad_room_specs_raise(kw, match):
+    with pytest.raises(SynthError, match=match):
+        _rect_spec(**kw)
+
+
+def test_other_synth_errors():
+    with pytest.raises(SynthError, match="simple polygon"):
+        RoomSpec(floor_polygon_m=((0, 0), (1, 1), (0, 1), (1, 0)))
+    with pytest.raises(SynthError, match="`shape` must be"):
+        random_room_spec(np.random.default_rng(0), shape="round")
+    with pytest.raises(SynthError, match="too small for the board"):
+        random_room_spec(np.random.default_rng(0), size_m=(1.0, 1.0))
+    spec = _rect_spec()
+    with pytest.raises(SynthError, match="no camera pose in the given ranges"):
+        random_camera(np.random.default_rng(0), (64, 48), room=spec, board_distance_m=(0.5, 0.6), max_tries=50)
+    with pytest.raises(SynthError, match="`size_wh` must be positive"):
+        random_camera(np.random.default_rng(0), (0, 48))
+    cam = random_camera(np.random.default_rng(0), (64, 48), room=spec, min_square_px=0)
+    with pytest.raises(SynthError, match="zero `dist_coeffs`"):
+        render_room(spec, dataclasses.replace(cam, dist_coeffs=np.array([0.1, 0, 0, 0, 0])))
+    T = cam.cam_from_floor.copy()
+    T[:3, 3] = -cam.R @ np.array([10.0, 0.0, 1.5])  # the same view from 10 m away, outside the walls
+    with pytest.raises(SynthError, match="outside the room"):
+        render_room(spec, dataclasses.replace(cam, cam_from_floor=T))
