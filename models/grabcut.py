@@ -527,6 +527,8 @@ class GrabCutSegmenter:
             # would become floor): GrabCut sees the board painted over with the floor around it
             board_small = (labels == cv2.GC_FGD).astype(np.uint8)
             gc_image = cv2.inpaint(small, board_small, 3, cv2.INPAINT_TELEA) if n_sure_fg else small
+            # GrabCut's k-means draws from OpenCV's global RNG: seed it so the same photo gives the same mask
+            cv2.setRNGSeed(0x5EED)
             cv2.grabCut(gc_image, labels, None, bgd, fgd, cfg.iterations, cv2.GC_INIT_WITH_MASK)
             fg = (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
         t2 = time.perf_counter()

@@ -21,9 +21,10 @@ def synthetic_photo(tmp_path_factory):
     from pipeline.imageio import write_image_atomic
     from pipeline.synthroom import random_camera, random_room_spec, render_room
 
-    rng = np.random.default_rng(11)
-    spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
-    cam = random_camera(rng, (1280, 960), room=spec, hfov_deg=(60, 60), pitch_down_deg=(35, 35), height_m=(1.5, 1.5), board_distance_m=(2.0, 2.0))
+    # a wide view across a 4.5 x 6.5 m room, as a stager would take it
+    rng = np.random.default_rng(21)
+    spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect", size_m=(4.5, 6.5))
+    cam = random_camera(rng, (1280, 960), room=spec, hfov_deg=(70, 70), pitch_down_deg=(25, 25), height_m=(1.6, 1.6), board_distance_m=(2.4, 2.4))
     shot = render_room(spec, cam)
     d = tmp_path_factory.mktemp("synthetic")
     path = write_image_atomic(d / "room.png", shot.image)
@@ -64,7 +65,7 @@ def test_layout_is_clean(synthetic_run):
     report = json.loads((out / "scene.json").read_text())["report"]
     assert report["collisions"] == 0
     assert report["out_of_floor"] == 0
-    assert report["placed"] >= 3
+    assert report["placed"] >= 6
 
 
 def test_outputs_are_complete(synthetic_run, synthetic_photo):
