@@ -19,7 +19,7 @@ commands:
   arlayout batch DIR ...                 furnish every photo in a folder
 
 example:
-  arlayout examples/room.png --furniture examples/living-room.yaml
+  arlayout examples/room.jpg --furniture examples/living-room.yaml
   arlayout photo.jpg --furniture list.yaml --board 9x6 --square 0.025 --camera camera.yaml --out out/photo
 
 --board counts INNER corners: a board of 10 x 7 squares has 9 x 6 inner corners.
@@ -72,6 +72,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed of the layout (same inputs and seed give the same scene.json)")
     p.add_argument("--segmenter", default="auto", help="floor segmenter: auto, grabcut (default auto)")
     p.add_argument("--max-pixels", type=int, default=None, metavar="N", help="refuse photos with more pixels than this (default 100000000)")
+    p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K (default 1)")
+    p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
+    p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
 
@@ -80,7 +83,8 @@ def _options(args):
     from pipeline.run import RunOptions
 
     return RunOptions.from_cli(
-        board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels
+        board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels,
+        scenario=args.scenario, variants=args.variants, format=args.format,
     )
 
 
@@ -304,7 +308,112 @@ def _main_board(argv: list[str]) -> int:
     return 0
 
 
-SUBCOMMANDS = {"batch": _main_batch, "calibrate": _main_calibrate, "board": _main_board}
+RENDER_EXAMPLE = """\
+example:
+  arlayout room.jpg --furniture list.yaml --out out/room
+  (edit out/room/scene.json by hand: an object's pos_m, its yaw_rad, delete one)
+  arlayout render out/room/scene.json
+  arlayout render out/room/scene.json --out out/room-edit --photo photos/room.jpg --json
+
+Calibration and segmentation are not redone: scene.json keeps the camera and the
+floor, mask.png beside it the floor mask. The original photo is found by name
+beside the run's folder (or from a batch's record); else give --photo. Its bytes
+must be those recorded in scene.json (sha256).
+Rewrites composite.png, plan.png, overlay.png and scene.json (report recomputed).
+Overlaps and objects off the floor are reported and named; they do not change the
+exit code (0). Exit code 1 when scene.json, the photo or the mask cannot be had.
+"""
+
+
+def _main_render(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="arlayout render", description="Re-render a scene after a hand edit of its scene.json, re-checking its hard constraints.",
+        epilog=RENDER_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scene", metavar="OUT/scene.json", help="scene.json of an arlayout run, edited or not")
+    p.add_argument("--out", "-o", metavar="DIR", default=None, help="output folder (default: the scene's own folder, overwritten)")
+    p.add_argument("--photo", metavar="PATH", default=None, help="the original photo, when it is not found by name")
+    p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    args = p.parse_args(argv)
+    _setup_logging(args.verbose, args.quiet)
+    from pipeline.errors import USER_ERRORS
+    from pipeline.rerender import rerender_scene
+
+    try:
+        res = rerender_scene(args.scene, out_dir=args.out, photo=args.photo)
+    except USER_ERRORS as e:
+        return _fail(e)
+    if args.json:
+        print(json.dumps(res.summary(), indent=2))
+    if not args.quiet:
+        for line in res.problems:
+            print(f"warning: {line}", file=sys.stderr)
+        print(res.summary_line(), file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+SEGMENT_EXAMPLE = """\
+example:
+  arlayout segment photo.jpg --out mask.png
+  arlayout segment photo.jpg --out mask.png --board 9x6 --square 25mm
+  arlayout segment photo.jpg --out mask.png --segmenter onnx --segmenter-model my-ade20k.yaml
+
+Writes the floor mask (white = floor) at the photo's size. Works on any photo:
+without --board there are no priors; with --board the board is found and its
+priors are used (the board is floor, nothing above the horizon is).
+--segmenter auto (default) runs the shipped model refined by GrabCut and falls
+back to GrabCut alone when the model is missing or implausible; which ran and
+why is printed. --segmenter-model takes a model card (YAML beside an .onnx).
+"""
+
+
+def _main_segment(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="arlayout segment", description="Write the floor mask of a photo.",
+                                epilog=SEGMENT_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("photo", help="photo (JPEG, PNG, WebP, TIFF), with or without a board")
+    p.add_argument("--out", "-o", required=True, metavar="MASK.png", help="mask to write (PNG, 255 = floor)")
+    p.add_argument("--segmenter", default="auto", help="auto, onnx or grabcut (default auto)")
+    p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of the network for onnx/auto (default: the shipped model)")
+    p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of a board on the floor: use its priors (default: no board, no priors)")
+    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square (with --board; default 0.04)")
+    p.add_argument("--camera", default=None, metavar="CAMERA.yaml", help="OpenCV camera file (with --board)")
+    p.add_argument("--prob-out", default=None, metavar="PROB.png", help="also write the floor probability (0..255)")
+    p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    args = p.parse_args(argv)
+    _setup_logging(args.verbose, args.quiet)
+    from pipeline.errors import USER_ERRORS
+    from pipeline.floor import segment_floor
+    from pipeline.imageio import read_photo, write_image_atomic
+    from pipeline.run import RunOptions, calibrate_stage
+
+    try:
+        photo = read_photo(args.photo)
+        camera = board = None
+        if args.board is not None:
+            opts = RunOptions.from_cli(board=args.board, square=args.square, camera_file=args.camera)
+            camera, board, _ = calibrate_stage(photo.rgb, opts, name=photo.path.name)
+        seg = segment_floor(photo.rgb, camera, board, segmenter=args.segmenter, model_card=args.segmenter_model)
+        write_image_atomic(args.out, seg.mask.astype("uint8") * 255)
+        if args.prob_out:
+            write_image_atomic(args.prob_out, (seg.probability * 255 + 0.5).astype("uint8"))
+    except (*USER_ERRORS, OSError) as e:
+        return _fail(e)
+    reason = seg.info.get("auto", {}).get("reason", f"{args.segmenter} was asked for")
+    summary = {"photo": args.photo, "mask": args.out, "segmenter": seg.segmenter, "reason": reason,
+               "floor_fraction": round(seg.floor_fraction, 4), "board": board is not None}
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    elif not args.quiet:
+        print(f"wrote {args.out}: {100 * seg.floor_fraction:.1f} % floor by {seg.segmenter} ({reason})"
+              + ("" if board is not None else "; no board, no priors"))
+    return 0
+
+
+SUBCOMMANDS = {"batch": _main_batch, "render": _main_render, "calibrate": _main_calibrate, "board": _main_board, "segment": _main_segment}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -183,3 +183,90 @@ console_table:
   surface: true
   min_clearance_front: 0.5
   aliases: [hall_table, sofa_table]
+
+# --- small objects: placed on surfaces (tables, shelves) by CAPS, not on the floor ---
+#   small: true              skipped by the floor-level solver; pipeline/semantics.yaml
+#                            says what each may rest on
+book:
+  description: hardback book lying flat
+  size: [0.15, 0.22, 0.035]
+  color: "#7a2e2a"
+  small: true
+
+plate:
+  description: dinner plate
+  size: [0.26, 0.26, 0.025]
+  color: "#f2f0ea"
+  small: true
+
+cup:
+  description: tea cup
+  size: [0.08, 0.08, 0.1]
+  color: "#e9e4d8"
+  small: true
+  aliases: [glass, tumbler]
+
+mug:
+  description: coffee mug
+  size: [0.09, 0.09, 0.1]
+  color: "#3d5a80"
+  small: true
+
+fork:
+  description: table fork
+  size: [0.025, 0.19, 0.01]
+  color: "#c0c0c0"
+  small: true
+
+knife:
+  description: table knife
+  size: [0.02, 0.22, 0.01]
+  color: "#c8c8c8"
+  small: true
+
+carafe:
+  description: water carafe
+  size: [0.14, 0.14, 0.3]
+  color: "#cfe3ea"
+  small: true
+  aliases: [jug, pitcher]
+
+vase:
+  description: flower vase
+  size: [0.14, 0.14, 0.3]
+  color: "#5c7f8a"
+  small: true
+
+table_lamp:
+  description: lamp standing on a table or nightstand
+  size: [0.3, 0.3, 0.5]
+  color: "#efe6cf"
+  small: true
+  aliases: [desk_lamp, bedside_lamp]
+
+small_plant:
+  description: pot plant for a shelf or table
+  size: [0.25, 0.25, 0.4]
+  color: "#4f7d3a"
+  small: true
+  aliases: [pot_plant]
+
+laptop:
+  description: closed laptop
+  size: [0.34, 0.24, 0.02]
+  color: "#8d9096"
+  small: true
+
+monitor:
+  description: computer monitor on its stand
+  size: [0.6, 0.2, 0.45]
+  color: "#222226"
+  small: true
+  aliases: [screen]
+
+cushion:
+  description: scatter cushion
+  size: [0.4, 0.4, 0.15]
+  color: "#c9a66b"
+  small: true
+  aliases: [pillow]

@@ -35,12 +35,13 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     errs: list[type[BaseException]] = [ArlayoutError]
     from calibration.errors import CalibrationError
     from models.errors import SegmenterError
+    from synth.caps import CapsError
     from synth.layout import LayoutInputError
 
     from pipeline.meshes import MeshError
     from pipeline.scene import SceneFileError
 
-    errs += [CalibrationError, SegmenterError, LayoutInputError, MeshError, SceneFileError]
+    errs += [CalibrationError, SegmenterError, LayoutInputError, CapsError, MeshError, SceneFileError]
     return tuple(errs)
 
 

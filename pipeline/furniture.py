@@ -32,6 +32,17 @@ Top level
     fields (see *Constraints*).
 ``version`` (optional)
     The schema version; only ``1`` is known.
+``semantics`` (optional)
+    Additions to the CAPS semantic database (``pipeline/semantics.yaml``),
+    same layout: ``classes:`` (new classes, or fields overriding a class's)
+    and ``scenarios:``. A new class with ``size_m`` that is not furniture is a
+    small object usable in ``items`` without a ``size``::
+
+        semantics:
+          classes:
+            teapot: {is_a: small_object, size_m: [0.2, 0.15, 0.18], parents: {table: 1}}
+          scenarios:
+            tea time: {teapot: {coffee_table: 1}}
 
 Item keys
 ---------
@@ -76,6 +87,15 @@ Item keys
     ``[x, y]`` or ``[x, y, yaw_deg]`` in the floor frame (metres; degrees
     counter-clockwise, 0 = front faces +y): pins the item, shortcut for an
     ``at`` constraint. Only for an entry of count 1.
+``on``
+    What the entry's items rest on: a reference (or a list of them) to
+    furniture in the list, or ``floor``: "put N objects of class C on
+    surface S", e.g. ``{class: book, count: 100, on: bookshelf}``. Small
+    classes (catalogue ``small: true``: book, plate, cup, ...) without ``on``
+    go wherever the semantic database and the run's scenario send them.
+    Items that are small or ``on`` furniture are placed by CAPS on the
+    surfaces of the placed furniture, not by the floor solver; ``on`` may
+    not name such an item (objects pile on each other by themselves).
 
 References
 ----------
@@ -252,6 +272,13 @@ class FurnitureItem:
         Free floor wanted in front of the item, metres.
     custom : bool
         True for a class that is not in the catalogue.
+    small : bool
+        A small object (book, plate, ...): placed on surfaces by CAPS, not by
+        the floor-level solver.
+    on : tuple of str, or None
+        What the item rests on (the ``on:`` key): item ids (any of their
+        surfaces), ``("floor",)``, or None (small objects: wherever the
+        semantic database and the scenario send them; furniture: the floor).
     where : str
         ``"file, line N, items[i]"``: where the entry is, for messages.
     """
@@ -267,7 +294,14 @@ class FurnitureItem:
     floor_covering: bool = False
     min_clearance_front_m: float = 0.0
     custom: bool = False
+    small: bool = False
+    on: tuple[str, ...] | None = None
     where: str = field(default="", compare=False)
+
+    @property
+    def on_surface(self) -> bool:
+        """Whether CAPS places it (a small object, or anything put ``on`` another item), not the floor solver."""
+        return self.small or (self.on is not None and self.on != ("floor",))
 
 
 @dataclass(frozen=True)
@@ -311,11 +345,15 @@ class FurnitureList:
         Item shortcuts first (in item order), then the ``constraints`` list.
     source : str
         The file path, or the ``source`` name given to the parser.
+    semantics : dict or None
+        The ``semantics:`` section (``classes:``, ``scenarios:``), validated
+        against the shipped semantic database, as plain Python values.
     """
 
     items: tuple[FurnitureItem, ...]
     constraints: tuple[ConstraintSpec, ...]
     source: str
+    semantics: Mapping[str, Any] | None = field(default=None, hash=False)
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -344,7 +382,7 @@ class CatalogueEntry:
         Default colour, 0..1.
     against_wall : bool
         Default for items of this class.
-    large, surface, floor_covering : bool
+    large, surface, floor_covering, small : bool
         See :class:`FurnitureItem`.
     min_clearance_front_m : float
         Free floor wanted in front, metres.
@@ -363,6 +401,7 @@ class CatalogueEntry:
     floor_covering: bool = False
     min_clearance_front_m: float = 0.0
     aliases: tuple[str, ...] = ()
+    small: bool = False
     description: str = ""
 
 
@@ -450,7 +489,11 @@ class _Doc:
         out: dict[str, tuple[Node, Node]] = {}
         for key_node, value_node in self.pairs(node, path):
             self.tick(key_node)
-            if not isinstance(key_node, ScalarNode) or key_node.tag != _YAML_STR:
+            # YAML 1.1 reads a bare `on:` as the boolean true; as a key it is the word
+            named = isinstance(key_node, ScalarNode) and (
+                key_node.tag == _YAML_STR or (key_node.tag == _YAML_BOOL and key_node.value in allowed)
+            )
+            if not named:
                 raise self.error(key_node, path, f"keys must be names, got {self.show(key_node)}")
             key = key_node.value
             sub = f"{path}.{key}" if path else key
@@ -764,6 +807,90 @@ register_constraint_type(ConstraintType(
     doc="pins `subject` at `xy` (and `yaw`, if given)",
 ))
 
+# --- the layout solver's further constraint types and group forms (issue 5) ---
+
+
+def _check_wall_distance(params: Mapping[str, Any]) -> str | None:
+    if params.get("min_m", 0.0) > params["max_m"]:
+        return f"`min` ({params['min_m']} m) is more than `max` ({params['max_m']} m); swap them"
+    return None
+
+
+register_constraint_type(ConstraintType(
+    "heat_point",
+    refs=(RefField("subject"), RefField("relative_to", required=False, single=True)),
+    params=(ParamField("xy", "xy", required=True, doc="[x, y] target of the centre of mass, metres"),),
+    doc="the centre of mass of `subject` at `xy` (floor frame, or an offset in `relative_to`'s frame)",
+))
+register_constraint_type(ConstraintType(
+    "focal_point",
+    refs=(RefField("subject"), RefField("focus", single=True)),
+    params=(ParamField("distance", "length", required=True, doc="distance of the centres from the focus, metres"),
+            ParamField("tolerance", "length", default=0.1, doc="allowed error, metres (default 0.1)"),
+            ParamField("face", "bool", default=True, doc="also turn to face the focus (default true)")),
+    distinct=(("subject", "focus"),),
+    doc="`subject` gathers at `distance` around `focus` (which stays put) and faces it",
+))
+register_constraint_type(ConstraintType(
+    "traffic_lane",
+    refs=(RefField("subject"), RefField("origin", single=True)),
+    params=(ParamField("vector", "xy", required=True, doc="[x, y] of the lane in `origin`'s frame (y = its front), metres"),
+            ParamField("width", "length", default=1.0, doc="width of the free lane, metres (default 1)")),
+    distinct=(("subject", "origin"),),
+    doc="`subject` keeps out of a lane of `width` along `vector` from `origin`",
+))
+register_constraint_type(ConstraintType(
+    "symmetry",
+    refs=(RefField("subject"), RefField("focus", single=True)),
+    distinct=(("subject", "focus"),),
+    doc="the centre of mass of `subject` on the axis straight in front of `focus`",
+))
+register_constraint_type(ConstraintType(
+    "visual_balance",
+    refs=(),
+    doc="the area-weighted centre of all furniture near the centre of the floor",
+))
+register_constraint_type(ConstraintType(
+    "parallel_to_wall",
+    refs=(RefField("subject"),),
+    doc="`subject`'s sides parallel to the nearest wall",
+))
+register_constraint_type(ConstraintType(
+    "wall_distance",
+    refs=(RefField("subject"),),
+    params=(ParamField("min", "length", default=0.0, doc="least gap of the back to a wall, metres (default 0)"),
+            ParamField("max", "length", required=True, doc="largest gap, metres")),
+    check=_check_wall_distance,
+    doc="`subject`'s back between `min` and `max` metres from a wall, facing away from it",
+))
+register_constraint_type(ConstraintType(
+    "stack",
+    refs=(RefField("subject", single=True), RefField("target", single=True)),
+    distinct=(("subject", "target"),),
+    doc="`subject` stands on top of `target` (same floor position)",
+))
+register_constraint_type(ConstraintType(
+    "row",
+    refs=(RefField("subject"),),
+    params=(ParamField("gap", "length", default=0.05, doc="gap between neighbours, metres (default 0.05)"),
+            ParamField("rigid", "bool", default=False, doc="a rigid row instead of members sliding along it")),
+    doc="group: `subject` in a row (a line segment), in list order",
+))
+register_constraint_type(ConstraintType(
+    "arc",
+    refs=(RefField("subject"),),
+    params=(ParamField("radius", "length", required=True, doc="radius of the arc, metres"),
+            ParamField("gap", "length", default=0.05, doc="gap between neighbours, metres (default 0.05)")),
+    doc="group: `subject` along a circular arc, in list order, bulging away from its centre",
+))
+register_constraint_type(ConstraintType(
+    "around",
+    refs=(RefField("subject"), RefField("target", single=True)),
+    params=(ParamField("gap", "length", default=0.1, doc="gap to the target's sides, metres (default 0.1)"),),
+    distinct=(("subject", "target"),),
+    doc="rigid group: `subject` evenly around `target`, facing it (chairs round a table)",
+))
+
 
 def describe_constraint_types() -> str:
     """A Markdown reference of the registered constraint types, for the README.
@@ -906,7 +1033,7 @@ def _size(doc: _Doc, node: Node, path: str) -> tuple[float, float, float]:
 
 _CATALOGUE_KEYS = (
     "size", "color", "against_wall", "large", "surface", "floor_covering",
-    "min_clearance_front", "aliases", "description",
+    "min_clearance_front", "aliases", "description", "small",
 )
 
 
@@ -983,6 +1110,7 @@ def _parse_catalogue(text: str, source: str) -> dict[str, CatalogueEntry]:
             ),
             aliases=tuple(aliases),
             description=_string(doc, m["description"][1], _sub(cls, "description"), "text") if "description" in m else "",
+            small=opt_bool("small"),
         )
     clash = sorted(set(alias_of) & set(out))
     if clash:
@@ -1022,9 +1150,9 @@ def load_catalogue(path: str | os.PathLike | None = None) -> dict[str, Catalogue
 
 # --- the list -----------------------------------------------------------------
 
-_TOP_KEYS = ("items", "constraints", "version")
+_TOP_KEYS = ("items", "constraints", "version", "semantics")
 _SHORTCUTS = ("near", "face", "away")
-_ITEM_KEYS = ("class", "id", "count", "size", "color", "mesh", "against_wall") + _SHORTCUTS + ("at",)
+_ITEM_KEYS = ("class", "id", "count", "size", "color", "mesh", "against_wall") + _SHORTCUTS + ("at", "on")
 
 
 @dataclass
@@ -1042,6 +1170,7 @@ class _Entry:
     at: tuple[Node, str] | None
     wall_node: Node | None  # the explicit `against_wall` value, if any
     ids: list[str] = field(default_factory=list)
+    on: tuple[Node, str] | None = None  # the `on` value and its path
 
 
 def _resolve_class(cls: str, catalogue: Mapping[str, CatalogueEntry]) -> str:
@@ -1158,9 +1287,11 @@ def _read_entry(
         floor_covering=entry.floor_covering if entry else False,
         min_clearance_front_m=entry.min_clearance_front_m if entry else 0.0,
         custom=entry is None,
+        small=entry.small if entry else False,
         where=doc.where(node, path),
     )
-    return _Entry(index, node, cls, user_id, id_node, count, proto, shortcuts, at, wall_node)
+    on = (m["on"][1], _sub(path, "on")) if "on" in m else None
+    return _Entry(index, node, cls, user_id, id_node, count, proto, shortcuts, at, wall_node, on=on)
 
 
 class _Resolver:
@@ -1295,6 +1426,9 @@ def _parse_list(
         v = doc.value(vnode, "version") if isinstance(vnode, ScalarNode) and vnode.tag == _YAML_INT else None
         if v not in SCHEMA_VERSIONS:
             raise doc.error(vnode, "version", f"version {doc.show(vnode)} is not known; this arlayout reads version 1")
+    semantics = None
+    if "semantics" in top:
+        semantics, catalogue = _read_semantics(doc, top["semantics"][1], catalogue)
     items_node = top["items"][1]
     item_nodes = doc.sequence(items_node, "items", "a list of furniture entries (each line starting with `- `)")
     if not item_nodes:
@@ -1332,6 +1466,7 @@ def _parse_list(
             items.append(dataclasses.replace(e.proto, id=iid))
 
     resolver = _Resolver(doc, items, catalogue)
+    items = _resolve_on(doc, resolver, entries, items)
     constraints: list[ConstraintSpec] = []
     for e in entries:
         for tname, vnode, vpath in e.shortcuts:
@@ -1358,7 +1493,123 @@ def _parse_list(
                 "names this item; remove one of the two"
             )
     items = [dataclasses.replace(it, against_wall=True) if it.id in wall_ids else it for it in items]
-    return FurnitureList(tuple(items), tuple(constraints), source)
+    return FurnitureList(tuple(items), tuple(constraints), source, semantics)
+
+
+def _resolve_on(doc: _Doc, resolver: _Resolver, entries: Sequence[_Entry], items: list[FurnitureItem]) -> list[FurnitureItem]:
+    """Resolve each entry's ``on:`` to item ids (or ``("floor",)``); CAPS items may not carry others."""
+    on_of: dict[str, tuple[str, ...]] = {}
+    caps_ids: set[str] = set()
+    nodes: dict[str, tuple[Node, str]] = {}
+    by_id = {it.id: it for it in items}
+    for e in entries:
+        on = None
+        if e.on is not None:
+            vnode, vpath = e.on
+
+            def is_floor(n: Node) -> bool:
+                return isinstance(n, ScalarNode) and n.tag == _YAML_STR and normalize_class(n.value) == "floor"
+
+            if is_floor(vnode):
+                on = ("floor",)
+            else:
+                subs = doc.sequence(vnode, vpath, "a list of references") if isinstance(vnode, SequenceNode) else []
+                if subs and any(is_floor(n) for n in subs):  # `on: [table, floor]`: the table's surfaces or the floor
+                    got: list[str] = []
+                    for i, n in enumerate(subs):
+                        for iid in (["floor"] if is_floor(n) else resolver.field(n, f"{vpath}[{i}]")):
+                            if iid not in got:
+                                got.append(iid)
+                    on = tuple(got)
+                else:
+                    on = resolver.field(vnode, vpath)
+                if set(on) & set(e.ids):
+                    raise doc.error(vnode, vpath, f"names the entry's own item(s) ({', '.join(sorted(set(on) & set(e.ids)))}); "
+                                    "name the furniture they rest on, or `floor`")
+            if e.at is not None and on != ("floor",):
+                raise doc.error(e.at[0], e.at[1], "`at` pins an item on the floor, but this entry is put `on` another "
+                                "item; drop one of the two")
+        for iid in e.ids:
+            if on is not None:
+                on_of[iid] = on
+                nodes[iid] = e.on  # type: ignore[assignment]
+            if e.proto.small or (on is not None and on != ("floor",)):
+                caps_ids.add(iid)
+    for iid, on in on_of.items():
+        bad = [t for t in on if t in caps_ids]
+        if bad:
+            vnode, vpath = nodes[iid]
+            raise doc.error(
+                vnode, vpath, f"names {', '.join(bad)}, which {'is' if len(bad) == 1 else 'are'} itself placed on a "
+                f"surface ({by_id[bad[0]].cls}); `on` names furniture standing on the floor (objects still pile on "
+                "each other by themselves)"
+            )
+    return [dataclasses.replace(it, on=on_of.get(it.id)) for it in items]
+
+
+def _read_semantics(
+    doc: _Doc, node: Node, catalogue: Mapping[str, CatalogueEntry]
+) -> tuple[dict, Mapping[str, CatalogueEntry]]:
+    """The ``semantics:`` section, validated class by class against the shipped database.
+
+    Returns the section as plain values, and the catalogue extended by every
+    class of the section that is not in it but has a ``size_m`` (a new small
+    object: accepted in ``items`` without a ``size``).
+    """
+    from pipeline.semantics_io import load_semantics
+    from synth.caps.semantics import CapsError, SemanticDB, merge_semantics
+
+    top = doc.mapping(node, "semantics", ("classes", "scenarios"), "a mapping with `classes:` and/or `scenarios:`")
+    section: dict[str, dict] = {}
+    located: list[tuple[str, str, Node, str]] = []
+    base = load_semantics()
+    for key in ("classes", "scenarios"):
+        if key not in top:
+            continue
+        knode = top[key][1]
+        kpath = f"semantics.{key}"
+        if not isinstance(knode, MappingNode):
+            raise doc.error(knode, kpath, f"must be a mapping of names to fields, got {doc.show(knode)}")
+        section[key] = {}
+        for name_node, value_node in doc.pairs(knode, kpath):
+            name = _string(doc, name_node, kpath, "a class name" if key == "classes" else "a scenario name")
+            vpath = _sub(kpath, name)
+            if key == "classes" and not _CLASS_RE.match(name):
+                raise doc.error(name_node, vpath, "class names are lower case letters, digits and `_`, starting with a letter")
+            value = doc.value(value_node, vpath)
+            if value is None:
+                value = {}
+            if not isinstance(value, dict):
+                raise doc.error(value_node, vpath, f"must be a mapping of fields, got {doc.show(value_node)}")
+            section[key][name] = value
+            located.append((key, name, value_node, vpath))
+    try:
+        db = SemanticDB(merge_semantics(base, section))
+    except CapsError as err:
+        first_err: tuple = (node, "semantics", err)
+        part: dict[str, dict] = {}
+        for key, name, value_node, vpath in located:  # the first entry that breaks it, for its line
+            part.setdefault(key, {})[name] = section[key][name]
+            try:
+                SemanticDB(merge_semantics(base, part))
+            except CapsError as e:
+                first_err = (value_node, vpath, e)
+                break
+        raise doc.error(first_err[0], first_err[1], f"{first_err[2]}; see pipeline/semantics.yaml for the fields") from None
+    extended = dict(catalogue)
+    for name, spec in section.get("classes", {}).items():
+        cls = normalize_class(name)
+        if cls in extended or _resolve_class(cls, catalogue) != cls or spec.get("size_m") is None:
+            continue
+        if db.info(cls).abstract or db.is_a(cls, "furniture"):
+            continue  # furniture stands on the floor: give its `size` in `items` like any custom class
+        try:
+            size = tuple(float(v) for v in spec["size_m"])
+        except (TypeError, ValueError):
+            continue  # refused above by the database's own check
+        extended[cls] = CatalogueEntry(cls=cls, size_m=size, color_rgb=(0.6, 0.6, 0.6), against_wall=False, small=True,
+                                       description="small object from the list's semantics section")
+    return section, extended
 
 
 def _build_shortcut(doc: _Doc, resolver: _Resolver, ctype: ConstraintType, e: _Entry, vnode: Node, vpath: str) -> ConstraintSpec:

@@ -57,6 +57,12 @@ class RunOptions:
     """The floor polygon is cut at this distance from the camera."""
     camera_clearance_m: float = 1.6
     """No furniture within this distance of the point on the floor below the camera."""
+    variants: int = 1
+    """Composite this many layouts (solver seeds seed, seed+1, ...): composite-1 ... composite-K."""
+    format: str = "png"
+    """Image format of the composites: png, or jpg (composite.jpg beside composite.png)."""
+    scenario: str | None = None
+    """Scenario of the semantic database for small objects (``"after supper"``); None: the classes' own weights."""
 
     @classmethod
     def from_cli(cls, **kw) -> "RunOptions":
@@ -122,16 +128,24 @@ def _timed(timings: dict, name: str):
 # --- stages ------------------------------------------------------------------
 
 
-def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = None):
-    """Board detection, intrinsics and floor pose; returns ``(Camera, Board, warnings)``."""
-    from calibration import calibrate_single_view, parse_board, parse_length
+def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = None, exif=None):
+    """Board detection, intrinsics and floor pose; returns ``(Camera, Board, warnings)``.
+
+    Intrinsics come from ``options.camera_file``, else from ``exif`` (the
+    photo's :class:`pipeline.imageio.ExifInfo`: its 35 mm equivalent focal
+    length, checked against the board), else from the board alone; the
+    camera's ``intrinsics_source`` (``"camera_file"``, ``"exif"``, ``"board"``)
+    and ``focal_std_px`` say which, and the warnings say why.
+    """
+    from calibration import BoardSpec, calibrate_single_view, parse_board, parse_length
 
     cols, rows = parse_board(options.board)
     square_m = parse_length(options.square)
-    from calibration import BoardSpec
-
     spec = BoardSpec(cols, rows, square_m)
-    cal = calibrate_single_view(rgb, spec, camera_file=options.camera_file, name=name)
+    exif_kw = {}
+    if exif is not None and options.camera_file is None:
+        exif_kw = {"exif_focal_35mm": exif.focal_35mm, "exif_focal_mm": exif.focal_mm}
+    cal = calibrate_single_view(rgb, spec, camera_file=options.camera_file, name=name, **exif_kw)
     camera = Camera(
         K=cal.K,
         dist_coeffs=cal.dist_coeffs,
@@ -160,16 +174,30 @@ def floor_priors(camera: Camera, board: Board | None):
     return Priors(sure_floor_px=tuple(sure), horizon=tuple(float(v) for v in horizon_line(camera)), floor_side_sign=-1)
 
 
-def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options: RunOptions):
-    """Floor mask (H, W) bool and the name of the segmenter that made it."""
-    from models.segment import get_segmenter
+def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options: RunOptions, *,
+                  return_info: bool = False):
+    """Floor mask (H, W) bool and the name of the segmenter that ran (for ``Floor.segmenter``).
 
-    name = options.segmenter
-    if name == "auto":
-        name = "grabcut"  # the only segmenter until a trained model ships
-    seg = get_segmenter(name)
-    result = seg.segment(rgb, priors=floor_priors(camera, board))
-    return result.mask, name
+    ``auto`` runs the shipped model refined by GrabCut (``"onnx+grabcut"``),
+    or GrabCut alone (``"grabcut"``) when the model file is missing or its
+    output is implausible; ``options.segmenter_model`` (when the options
+    have it) names another model card. With ``return_info`` a third value,
+    a JSON-able dict, says which ran and why (``ran``, ``reason``,
+    ``floor_fraction``) for ``scene.json``.
+    """
+    from pipeline.floor import segment_floor
+
+    seg = segment_floor(rgb, camera, board, segmenter=options.segmenter,
+                        model_card=getattr(options, "segmenter_model", None))
+    if not return_info:
+        return seg.mask, seg.segmenter
+    auto = seg.info.get("auto", {})
+    info = {"requested": options.segmenter, "ran": seg.segmenter,
+            "reason": auto.get("reason", f"{options.segmenter} was asked for"),
+            "floor_fraction": round(seg.floor_fraction, 4),
+            "seconds": round(float(seg.info.get("seconds", {}).get("auto_total",
+                                                                   seg.info.get("seconds", {}).get("total", 0.0))), 4)}
+    return seg.mask, seg.segmenter, info
 
 
 def floor_stage(mask: np.ndarray, camera: Camera, board: Board, segmenter: str, options: RunOptions) -> Floor:
@@ -200,10 +228,30 @@ def camera_keep_clear(camera: Camera, clearance_m: float):
 
 
 def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
-    """Lay the furniture list out on the floor; returns ``(placements, solver_report)``."""
+    """Lay the furniture list out: the floor-standing pieces by the floor solver, then small objects by CAPS.
+
+    Returns ``(placements, report)``: the floor furniture in list order, then
+    the small objects (with ``support`` and their base height in ``pos_m[2]``);
+    the report is the floor solver's, with CAPS's ``unplaced`` items added and
+    its own summary under ``caps``.
+    """
+    from pipeline.caps_stage import place_small_objects, split_furniture
     from pipeline.layout import solve_furniture_layout
 
-    return solve_furniture_layout(furniture, floor, seed=options.seed, keep_clear=camera_keep_clear(camera, options.camera_clearance_m))
+    keep_clear = camera_keep_clear(camera, options.camera_clearance_m)
+    floor_list, caps_items = split_furniture(furniture)
+    if floor_list.items:
+        placements, report = solve_furniture_layout(floor_list, floor, seed=options.seed, keep_clear=keep_clear)
+    else:
+        placements, report = [], {"unplaced": [], "unplaced_reasons": {}}
+    small, caps_report = place_small_objects(
+        furniture, placements, floor, scenario=options.scenario, seed=options.seed, keep_clear=keep_clear
+    )
+    report = dict(report)
+    report["unplaced"] = list(report.get("unplaced", [])) + caps_report["unplaced"]
+    report["unplaced_reasons"] = {**report.get("unplaced_reasons", {}), **caps_report["unplaced_reasons"]}
+    report["caps"] = {k: v for k, v in caps_report.items() if k not in ("unplaced", "unplaced_reasons")}
+    return list(placements) + small, report
 
 
 def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> dict:
@@ -228,13 +276,43 @@ def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> 
     return {"collisions": collisions, "out_of_floor": out, "in_forbidden": forb}
 
 
-def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray) -> np.ndarray:
-    """Render the placements with the photo's camera and composite them with shadows."""
-    from pipeline.composite import composite
-    from pipeline.render import objects_from_placements, render_objects
+def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, *, board: Board | None = None,
+                 light_override: dict | None = None):
+    """Render the placements with the photo's camera (lens distortion included) and composite them with shadows.
 
-    rr = render_objects(camera, objects_from_placements(placements))
-    return composite(rgb, rr, mask)
+    The light is estimated from the photo (:func:`pipeline.light.estimate_lighting`);
+    frames up to 4 Mpx are supersampled 2x on top of 4x MSAA. With a
+    ``board``, a virtual copy of it is rendered at the recovered pose and its
+    corners measured against the detected ones (``board_alignment_px``).
+
+    Returns
+    -------
+    composite : ndarray of shape (H, W, 3) and dtype uint8
+    report_extra : dict
+        ``lighting``, ``render_ssaa``, ``lens_distortion_rendered`` and,
+        with a board, ``board_alignment_px`` (None when it cannot be measured).
+    """
+    from pipeline.composite import composite
+    from pipeline.light import estimate_lighting
+    from pipeline.render import BoardAlignmentError, board_alignment_px, objects_from_placements, render_objects
+
+    w, h = camera.size_wh
+    ssaa = 2 if w * h <= 4_000_000 else 1
+    light = estimate_lighting(rgb, mask, camera, override=light_override)
+    objects = objects_from_placements(placements)
+    rr = render_objects(camera, objects, light=light, ssaa=ssaa)
+    extra = {
+        "lighting": light.to_dict(),
+        "render_ssaa": ssaa,
+        "lens_distortion_rendered": bool(np.any(np.asarray(camera.dist_coeffs) != 0)),
+    }
+    if board is not None:
+        try:
+            extra["board_alignment_px"] = round(board_alignment_px(camera, board), 4)
+        except BoardAlignmentError as e:
+            log.warning("board alignment not measured: %s", e)
+            extra["board_alignment_px"] = None
+    return composite(rgb, rr, mask), extra
 
 
 # --- the whole run ---------------------------------------------------------------
@@ -278,7 +356,7 @@ def run_photo(
         photo = read_photo(photo_path, max_pixels=options.max_pixels)
     rgb = photo.rgb
     with _timed(timings, "calibrate"):
-        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name)
+        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif)
         warnings += w
     with _timed(timings, "segment"):
         mask, segmenter = segment_stage(rgb, camera, board, options)
@@ -287,14 +365,25 @@ def run_photo(
     with _timed(timings, "layout"):
         placements, solver_report = layout_stage(furniture, floor, camera, options)
     with _timed(timings, "render"):
-        comp = render_stage(rgb, camera, placements, mask)
+        comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
+    variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
+    for k in range(1, max(1, options.variants)):
+        with _timed(timings, f"variant{k + 1}"):
+            vp, _ = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k))
+            variants.append((options.seed + k, vp, render_stage(rgb, camera, vp, mask)[0]))
 
     report = dict(solver_report)
-    report.update(measure_layout(placements, floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
+    # objects resting on furniture are checked by CAPS on their own surface; here the floor-standing ones
+    on_floor = [p for p in placements if p.support in (None, "floor")]
+    report.update(measure_layout(on_floor, floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
     report["placed"] = len(placements)
     report["floor_mask_fraction"] = float(mask.mean())
     report["board_reprojection_rms_px"] = board.reprojection_rms_px
     report["warnings"] = list(warnings)
+    report.update(render_report)
+    if variants:
+        report["variants"] = [{"seed": options.seed, "placed": len(placements)}] + [
+            {"seed": sd, "placed": len(vp)} for sd, vp, _ in variants]
     config = options.to_config()
     config["furniture"] = Path(furniture_path).name
     config["segmenter_used"] = segmenter
@@ -303,29 +392,48 @@ def run_photo(
     out = None
     if write:
         with _timed(timings, "write"):
-            out = write_outputs(out_dir if out_dir is not None else default_out_dir(photo_path), scene, rgb, comp, mask, timings)
+            out = write_outputs(out_dir if out_dir is not None else default_out_dir(photo_path), scene, rgb, comp, mask, timings,
+                                variants=[c for _, _, c in variants], image_format=options.format)
     for msg in warnings:
         log.warning(msg)
     return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings))
 
 
-def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict) -> Path:
-    """Write every output of one run, each file atomically; ``timings.json`` last."""
+def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict,
+                  *, variants=(), image_format: str = "png") -> Path:
+    """Write every output of one run, each file atomically; ``timings.json`` last.
+
+    ``composite.png``, ``plan.png``, ``overlay.png``, ``mask.png``,
+    ``scene.json``, ``scene.glb`` (:mod:`pipeline.export`); with
+    ``image_format="jpg"`` also ``composite.jpg``; with ``variants`` (the
+    composites of further layouts) ``composite-1`` (this scene's) to
+    ``composite-K`` in the chosen format.
+    """
+    from pipeline.export import scene_glb_bytes
     from pipeline.imageio import encode_image, write_bytes_atomic
     from pipeline.plots import draw_overlay, draw_plan
     from pipeline.scene import write_scene
 
+    if image_format not in ("png", "jpg"):
+        raise ArlayoutError(f"unknown image format {image_format!r}; use --format png or --format jpg")
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise ArlayoutError(f"{out}: cannot create the output folder ({e.strerror}); choose another with --out") from e
+    ext = "." + image_format
     blobs = {
         "composite.png": encode_image(comp),
         "plan.png": encode_image(draw_plan(scene.floor, scene.placements, board=scene.board, camera=scene.camera)),
         "overlay.png": encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask)),
         "mask.png": encode_image(mask.astype(np.uint8) * 255),
+        "scene.glb": scene_glb_bytes(scene),
     }
+    if image_format == "jpg":
+        blobs["composite.jpg"] = encode_image(comp, ".jpg", jpeg_quality=92)
+    if variants:
+        for k, c in enumerate([comp, *variants], start=1):
+            blobs[f"composite-{k}{ext}"] = encode_image(c, ext, jpeg_quality=92)
     try:
         for name, data in blobs.items():
             write_bytes_atomic(out / name, data)

@@ -49,7 +49,7 @@ classes:
     is_a: shelf
     size_m: [0.9, 0.3, 1.8]
     surfaces:
-      - {kind: shelves, count: 5, bottom_m: 0.08, board_m: 0.02, inset_m: 0.02}
+      - {kind: shelves, count: 5, bottom_m: 0.08, board_m: 0.02, inset_m: 0.03}   # inside its 2.5 cm sides
       - {kind: top, inset_m: 0.01}
   wall_shelf:
     is_a: shelf
@@ -136,6 +136,8 @@ classes:
     can_support: false
     parents: {shelf: 1, floor: 0.5}
     orientation: {object: free}
+  table_lamp:    {is_a: lamp}             # the catalogue's name (its `lamp` is the floor lamp)
+  small_plant:   {is_a: plant}            # the catalogue's `plant` stands on the floor
   laptop:
     is_a: small_object
     size_m: [0.34, 0.24, 0.02]

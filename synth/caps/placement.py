@@ -63,10 +63,11 @@ class PlaceRequest:
     ----------
     cls : str
     count : int
-    on : str or None
+    on : str, tuple of str, or None
         A supporting object's id (any of its surfaces), a surface id
-        (``"bookshelf/shelf2"``), ``"floor"``, or None: anywhere its class may
-        rest, by the scenario weights.
+        (``"bookshelf/shelf2"``), ``"floor"``, a tuple of these (any of their
+        surfaces, chosen by area), or None: anywhere its class may rest, by
+        the scenario weights.
     ids : tuple of str, optional
         Ids of the new objects (default ``"<cls>_<k>"``).
     size_m : (width, depth, height), optional
@@ -89,7 +90,7 @@ class PlaceRequest:
 
     cls: str
     count: int = 1
-    on: str | None = None
+    on: str | tuple[str, ...] | None = None
     ids: tuple[str, ...] | None = None
     size_m: tuple | None = None
     overrides: dict = field(default_factory=dict)
@@ -415,22 +416,27 @@ class CapsLayout:
     def _surfaces_for(self, info: ClassInfo, req: PlaceRequest) -> list[Surface]:
         if req.on is None:
             return [s for s in self.surfaces.values() if self.db.may_rest_directly(info, self.hosts[s.owner_id])]
-        if req.on in self.surfaces:
-            surfs = [self.surfaces[req.on]]
-        elif req.on in self.supports:
-            surfs = [s for s in self.surfaces.values() if s.owner_id == req.on]
-            if not surfs:
-                raise RequestError(f"`{req.on}` ({self.supports[req.on].cls}) has no support surfaces")
-        else:
-            known = ", ".join(sorted([*self.supports, *self.surfaces]))
-            raise RequestError(f"request for `{req.cls}`: no surface or supporting object `{req.on}`; known: {known}")
-        host = self.hosts[surfs[0].owner_id]
-        if not self.db.may_rest_directly(info, host):
-            raise RequestError(
-                f"class `{info.name}` may not rest on `{req.on}` ({host.name}); it may rest on "
-                f"{sorted(k for k, w in info.parents.items())}. Add `{host.name}` to its `parents` in the semantics"
-            )
-        return surfs
+        out: list[Surface] = []
+        for on in ((req.on,) if isinstance(req.on, str) else tuple(req.on)):
+            if on in self.surfaces:
+                surfs = [self.surfaces[on]]
+            elif on in self.supports:
+                surfs = [s for s in self.surfaces.values() if s.owner_id == on]
+                if not surfs:
+                    raise RequestError(f"`{on}` ({self.supports[on].cls}) has no support surfaces")
+            else:
+                known = ", ".join(sorted([*self.supports, *self.surfaces]))
+                raise RequestError(f"request for `{req.cls}`: no surface or supporting object `{on}`; known: {known}")
+            host = self.hosts[surfs[0].owner_id]
+            if not self.db.may_rest_directly(info, host):
+                raise RequestError(
+                    f"class `{info.name}` may not rest on `{on}` ({host.name}); it may rest on "
+                    f"{sorted(k for k, w in info.parents.items())}. Add `{host.name}` to its `parents` in the semantics"
+                )
+            out += [s for s in surfs if all(s.id != t.id for t in out)]
+        if not out:
+            raise RequestError(f"request for `{req.cls}`: `on` names no surface; give an id, a surface id or `floor`")
+        return out
 
     def _place_obj(self, o: _Obj) -> tuple[bool, str]:
         req = o.req

@@ -3,6 +3,7 @@
 Each item::
 
     {class: book, count: 100, on: bookshelf_1}            # "put N objects of class C on surface S"
+    {class: cup, count: 4, on: [table_1, counter_1]}      # on any of these (by surface area)
     {class: plate, count: 8}                              # wherever the scenario sends plates
     {class: fork, near: [{anchor: plate_1, distance_m: 0.15, density: directional, direction_deg: 90}]}
     {class: cup, on: desk_1, away: [{anchor: laptop_1, distance_m: 0.2}], overrides: {can_support: true}}
@@ -65,7 +66,8 @@ def request_from_dict(item: dict, where: str = "objects[0]") -> PlaceRequest:
         raise RequestError(f"{where}: `count` must be a whole number >= 0, got {count!r}")
     kw["count"] = count
     if item.get("on") is not None:
-        kw["on"] = str(item["on"])
+        on = item["on"]
+        kw["on"] = tuple(str(v) for v in on) if isinstance(on, (list, tuple)) else str(on)
     if item.get("ids") is not None:
         kw["ids"] = tuple(str(i) for i in item["ids"])
     if item.get("size_m") is not None:

@@ -55,6 +55,9 @@ def test_catalogue_has_the_common_classes_with_realistic_sizes():
     for name, e in cat.items():
         assert e.cls == name
         w, d, h = e.size_m
+        if e.small:  # books, plates, cups...: placed on surfaces by CAPS
+            assert 0.005 <= h <= 0.6 and 0.01 <= min(w, d) and max(w, d) <= 0.7, name
+            continue
         assert 0.25 <= w <= 2.5 and 0.25 <= d <= 2.5, name
         assert (0.005 <= h <= 0.03) if e.floor_covering else (0.35 <= h <= 2.2), name
         assert all(0.0 <= c <= 1.0 for c in e.color_rgb)

@@ -201,6 +201,18 @@ def test_secondary_distribution_favours_objects(db):
     assert total == 100 and 0.8 <= on_a / total <= 0.97
 
 
+def test_on_several_objects_spreads_over_them_only(db):
+    sup = [SupportObject("a", "dining_table", (1.6, 0.9, 0.75), (0, 0, 0)),
+           SupportObject("b", "dining_table", (1.6, 0.9, 0.75), (3, 0, 0)),
+           SupportObject("c", "dining_table", (1.6, 0.9, 0.75), (6, 0, 0))]
+    res = place_objects([PlaceRequest("plate", 12, on=("a", "b"))], sup, db, seed=4)
+    assert not res.unplaced and {p.surface_id for p in res.placements} == {"a/top", "b/top"}
+    with pytest.raises(RequestError, match="`on` names no surface"):
+        place_objects([PlaceRequest("plate", 1, on=())], sup, db)
+    with pytest.raises(RequestError, match="no surface or supporting object `zz`"):
+        place_objects([PlaceRequest("plate", 1, on=("a", "zz"))], sup, db)
+
+
 def test_floor_is_a_surface_with_furniture_forbidden(db):
     floor = shapely.Polygon([(0, 0), (4, 0), (4, 3), (0, 3)], [[(1.8, 1.3), (2.2, 1.3), (2.2, 1.7), (1.8, 1.7)]])
     table = SupportObject("t", "table", (1.2, 0.8, 0.75), (1.0, 1.0, 0.0), 0.5)
