@@ -5,11 +5,9 @@ floor polygon, with only the polygon's ``wall`` edges counting as walls.
 Floor coverings (rugs) do not collide with furniture: they are laid out
 afterwards, centred under what they are ``near`` when that fits on the floor.
 
-The furniture list speaks of gaps between footprints; the solver's distance
-constraints are between centres. A gap is turned into a centre distance by
-adding half of each footprint's smaller side, which is exact for two pieces
-facing each other front to front (sofa and coffee table, chairs at a table's
-long side) and conservative otherwise.
+The furniture list speaks of gaps between footprints; so does the solver's
+``Distance(..., between="footprints")`` (closest points of the oriented
+footprints), which is what this stage uses.
 """
 
 from __future__ import annotations
@@ -25,18 +23,51 @@ from pipeline.scene import Floor, Placement
 __all__ = ["solve_furniture_layout", "layout_items"]
 
 
-def _half_min(item) -> float:
-    return 0.5 * min(item.size_m[0], item.size_m[1])
+#: Classes whose yaw is free even when nothing else fixes it (round, or turned by whoever uses them).
+FREE_YAW_CLASSES = frozenset({"plant", "floor_lamp", "office_chair", "stool", "round_table"})
+
+
+def _around_offsets(target, members) -> tuple:
+    """Rigid offsets: ``target`` at the origin, ``members`` evenly round it facing it (on its sides)."""
+    w, d = 0.5 * target.size_m[0], 0.5 * target.size_m[1]
+    out = [(0.0, 0.0, 0.0)]
+    n = len(members)
+    for k, (m, gap) in enumerate(members):
+        phi = -0.5 * math.pi + 2.0 * math.pi * k / n  # the first one in front (-y side)
+        ux, uy = math.cos(phi), math.sin(phi)
+        # where the ray from the centre leaves the table's rectangle
+        t = min(w / abs(ux) if abs(ux) > 1e-9 else math.inf, d / abs(uy) if abs(uy) > 1e-9 else math.inf)
+        r = t + gap + 0.5 * m.size_m[1]
+        out.append((r * ux, r * uy, math.atan2(ux, -uy)))
+    return tuple(out)
 
 
 def layout_items(furniture, *, exclude=()):
-    """The synth requests for a furniture list: ``(items, constraints, pinned_ids)``."""
-    from synth import Distance, Facing, LayoutItem
+    """The synth request for a furniture list: ``(items, constraints, pinned_ids, groups)``.
+
+    Every constraint type of :data:`pipeline.furniture.CONSTRAINT_TYPES` maps
+    to the solver: ``distance``, ``near``, ``away`` to footprint-gap
+    :class:`synth.Distance`; ``face`` to :class:`synth.Facing`; ``at`` pins;
+    ``against_wall`` (``gap``) and ``wall_distance`` (``min``, ``max``) to the
+    wall constraint with a gap range; ``parallel_to_wall``; ``heat_point``,
+    ``focal_point``, ``traffic_lane``, ``symmetry``, ``visual_balance``,
+    ``stack``; the group forms ``row`` (segment group, or rigid),
+    ``arc`` and ``around`` (a rigid group round a table). Items that are
+    neither against a wall nor facing anything nor in a group turn parallel
+    to the nearest wall, except :data:`FREE_YAW_CLASSES`.
+    """
+    from synth import (
+        ArcGroup, Distance, Facing, FocalPoint, HeatPoint, LayoutItem, RigidGroup, SegmentGroup, Stack, Symmetry,
+        TrafficLane, VisualBalance,
+    )
 
     by_id = {it.id: it for it in furniture.items}
     pins = {}
     wall = {it.id: it.against_wall for it in furniture.items}
-    constraints = []
+    wall_gap: dict[str, tuple[float, float]] = {}
+    parallel: set[str] = set()
+    faces: set[str] = set()
+    grouped: set[str] = set()
     for c in furniture.constraints:
         refs = {k: tuple(v) for k, v in c.refs.items()}
         p = dict(c.params)
@@ -44,30 +75,51 @@ def layout_items(furniture, *, exclude=()):
             (sid,) = refs["subject"]
             x, y = p["xy_m"]
             pins[sid] = (float(x), float(y), float(p.get("yaw_rad") or 0.0))
-            continue
-        if c.type == "against_wall":
+        elif c.type == "against_wall":
             for sid in refs["subject"]:
                 wall[sid] = True
-            continue
+                wall_gap[sid] = (0.0, float(p.get("gap_m", 0.05)))
+        elif c.type == "wall_distance":
+            for sid in refs["subject"]:
+                wall[sid] = True
+                wall_gap[sid] = (float(p.get("min_m", 0.0)), float(p["max_m"]))
+        elif c.type == "parallel_to_wall":
+            parallel.update(refs["subject"])
+        elif c.type in ("face", "focal_point") and p.get("face", True) is not False:
+            faces.update(refs["subject"])
+        elif c.type in ("row", "arc", "around", "stack"):
+            grouped.update(refs["subject"])
+            grouped.update(refs.get("target", ()))
     items = []
     for it in furniture.items:
         if it.id in exclude:
             continue
+        on_wall = bool(wall[it.id]) and it.id not in pins
+        free = not on_wall and it.id not in faces and it.id not in grouped and it.cls not in FREE_YAW_CLASSES
         items.append(
             LayoutItem(
                 id=it.id,
                 cls=it.cls,
                 size_m=tuple(it.size_m),
-                against_wall=bool(wall[it.id]) and it.id not in pins,
+                against_wall=on_wall,
                 pinned=pins.get(it.id),
                 clearance_front_m=float(it.min_clearance_front_m),
                 priority=float(np.prod(it.size_m[:2])) + (10.0 if it.large else 0.0),
+                parallel_to_wall=(free or it.id in parallel) and not on_wall,
+                wall_gap_m=wall_gap.get(it.id) if on_wall else None,
             )
         )
     kept = {i.id for i in items}
-    for c in furniture.constraints:
-        refs = {k: tuple(v) for k, v in c.refs.items()}
+    constraints: list = []
+    groups: list = []
+
+    def keep(ids):
+        return tuple(i for i in ids if i in kept)
+
+    for k, c in enumerate(furniture.constraints):
+        refs = {key: tuple(v) for key, v in c.refs.items()}
         p = dict(c.params)
+        pairs = []
         if c.type == "distance":
             pairs = [(a, b, p.get("min_m"), p.get("max_m")) for a in refs["a"] for b in refs["b"]]
         elif c.type == "near":
@@ -75,39 +127,87 @@ def layout_items(furniture, *, exclude=()):
         elif c.type == "away":
             pairs = [(a, b, p.get("min_m", 1.5), None) for a in refs["subject"] for b in refs["target"]]
         elif c.type == "face":
-            for a in refs["subject"]:
-                for b in refs["target"]:
-                    if a in kept and b in kept and a != b:
-                        constraints.append(Facing(a, b))
-            continue
-        elif c.type in ("at", "against_wall"):
+            constraints += [Facing(a, b) for a in keep(refs["subject"]) for b in keep(refs["target"]) if a != b]
+        elif c.type == "heat_point":
+            rel = refs.get("relative_to", (None,))[0]
+            subj = keep(refs["subject"])
+            if subj and (rel is None or rel in kept):
+                constraints.append(HeatPoint(subj, tuple(p["xy_m"]), relative_to=rel))
+        elif c.type == "focal_point":
+            (focus,) = refs["focus"]
+            subj = keep(refs["subject"])
+            if subj and focus in kept:
+                tol = min(float(p.get("tolerance_m", 0.1)), float(p["distance_m"]))
+                constraints.append(FocalPoint(focus, subj, float(p["distance_m"]), tol, face=bool(p.get("face", True))))
+        elif c.type == "traffic_lane":
+            (origin,) = refs["origin"]
+            subj = keep(refs["subject"])
+            if subj and origin in kept:
+                constraints.append(TrafficLane(subj, origin, tuple(p["vector_m"]), 0.5 * float(p.get("width_m", 1.0))))
+        elif c.type == "symmetry":
+            (focus,) = refs["focus"]
+            subj = keep(refs["subject"])
+            if subj and focus in kept:
+                constraints.append(Symmetry(subj, focus))
+        elif c.type == "visual_balance":
+            constraints.append(VisualBalance())
+        elif c.type == "stack":
+            (top,), (bottom,) = refs["subject"], refs["target"]
+            if top in kept and bottom in kept:
+                constraints.append(Stack(top, bottom))
+        elif c.type in ("row", "arc"):
+            subj = keep(refs["subject"])
+            if not subj:
+                continue
+            gap = float(p.get("gap_m", 0.05))
+            widths = [by_id[i].size_m[0] for i in subj]
+            pitch = max(widths) + gap
+            length = pitch * len(subj)
+            gid = f"{c.type}-{k + 1}"
+            if c.type == "row" and p.get("rigid"):
+                x0 = -0.5 * pitch * (len(subj) - 1)
+                groups.append(RigidGroup(gid, subj, tuple((x0 + pitch * j, 0.0, 0.0) for j in range(len(subj)))))
+            elif c.type == "row":
+                groups.append(SegmentGroup(gid, subj, length, spacing_m=pitch))
+            else:
+                r = float(p["radius_m"])
+                if r <= 0:
+                    raise FurnitureListError(f"{c.where}: `radius` must be a positive length, got {r}")
+                groups.append(ArcGroup(gid, subj, r, min(2.0 * math.pi, length / r), spacing_m=pitch))
+        elif c.type == "around":
+            (target,) = refs["target"]
+            subj = tuple(i for i in keep(refs["subject"]) if i != target)
+            if subj and target in kept:
+                offs = _around_offsets(by_id[target], [(by_id[i], float(p.get("gap_m", 0.1))) for i in subj])
+                groups.append(RigidGroup(f"around-{k + 1}", (target,) + subj, offs))
+        elif c.type in ("at", "against_wall", "wall_distance", "parallel_to_wall"):
             continue
         else:
             raise FurnitureListError(f"{c.where}: constraint type `{c.type}` is not supported by the layout solver yet")
         for a, b, lo, hi in pairs:
             if a not in kept or b not in kept or a == b:
                 continue
-            extra = _half_min(by_id[a]) + _half_min(by_id[b])
-            lo_c = 0.0 if lo is None else float(lo) + extra
-            hi_c = math.inf if hi is None else float(hi) + extra
-            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c)))
-    return items, constraints, set(pins)
+            lo_c = 0.0 if lo is None else float(lo)
+            hi_c = math.inf if hi is None else float(hi)
+            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c), between="footprints"))
+    return items, constraints, set(pins), groups
 
 
-def _rug_pose(rug, target: Placement | None, free: shapely.geometry.Polygon, floor: Floor, rng) -> tuple[float, float, float] | None:
-    """A pose for a floor covering: under its target when that fits on the floor, else anywhere on it."""
+def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[float, float, float] | None:
+    """A pose for a floor covering: under its target when that fits on the free floor, else anywhere on it."""
     cands = []
     if target is not None:
         cands.append((float(target.pos_m[0]), float(target.pos_m[1]), target.yaw_rad))
-    c = free.representative_point()
-    cands.append((c.x, c.y, 0.0))
-    grown = floor.polygon.buffer(1e-6)
+    if not free.is_empty:
+        c = free.representative_point()
+        cands.append((c.x, c.y, 0.0))
+    grown = free.buffer(1e-6)
     for x, y, yaw in cands:
         p = Placement(rug.id, rug.cls, rug.size_m, (x, y, 0.0), yaw)
         if grown.contains(p.footprint_m()):
             return x, y, yaw
     # search the floor for a spot that holds it
-    minx, miny, maxx, maxy = floor.polygon.bounds
+    minx, miny, maxx, maxy = free.bounds if not free.is_empty else floor.polygon.bounds
     for _ in range(400):
         x, y = rng.uniform(minx, maxx), rng.uniform(miny, maxy)
         for yaw in (0.0, math.pi / 2):
@@ -117,8 +217,11 @@ def _rug_pose(rug, target: Placement | None, free: shapely.geometry.Polygon, flo
     return None
 
 
-def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0):
+def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):
     """Lay ``furniture`` out on ``floor``.
+
+    ``keep_clear`` are extra polygons no furniture may touch (for example the
+    floor right in front of the camera, where furniture would fill the picture).
 
     Returns
     -------
@@ -130,15 +233,17 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0):
     from synth import solve_layout
 
     coverings = [it for it in furniture.items if it.floor_covering]
-    items, constraints, _ = layout_items(furniture, exclude={it.id for it in coverings})
+    items, constraints, _, groups = layout_items(furniture, exclude={it.id for it in coverings})
     res = solve_layout(
         items,
         floor.polygon,
         floor.wall_segments_m(),
-        forbidden=floor.forbidden,
+        forbidden=tuple(floor.forbidden) + tuple(keep_clear),
         seed=seed,
         constraints=constraints,
+        groups=groups,
     )
+    below = {c.refs["subject"][0]: c.refs["target"][0] for c in furniture.constraints if c.type == "stack"}
     by_id = {it.id: it for it in furniture.items}
     placed: dict[str, Placement] = {}
     for k, li in enumerate(items):
@@ -149,17 +254,19 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0):
             id=it.id,
             cls=it.cls,
             size_m=it.size_m,
-            pos_m=(float(res.pos_m[k, 0]), float(res.pos_m[k, 1]), 0.0),
+            pos_m=(float(res.pos_m[k, 0]), float(res.pos_m[k, 1]), float(res.z_m[k])),
             yaw_rad=float(res.yaw_rad[k]),
             color_rgb=it.color_rgb,
             mesh=it.mesh,
-            support="floor",
+            support=below.get(li.id, "floor"),
         )
     report = dict(res.report)
     unplaced = list(report.get("unplaced", []))
     reasons = dict(report.get("unplaced_reasons", {}))
     rng = np.random.default_rng(seed)
     free = floor.polygon
+    for z in keep_clear:
+        free = free.difference(z)
     near = {}
     for c in furniture.constraints:
         if c.type in ("near", "distance"):

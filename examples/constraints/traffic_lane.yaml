@@ -1,0 +1,7 @@
+# traffic_lane: keep a lane `width` wide free along `vector` (in the origin's frame) from the origin.
+items:
+  - tv_stand
+  - {class: chair, count: 3}
+constraints:
+  - {type: at, subject: tv_stand, xy: [1.5, 0.3], yaw: 0}
+  - {type: traffic_lane, subject: chair, origin: tv_stand, vector: [0, 2.5], width: 0.8}

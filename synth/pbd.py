@@ -1,0 +1,586 @@
+"""The position-based dynamics loop (Weiss et al., Algorithm 1), in numba.
+
+One iteration reads as three verbs: update the stiffnesses; project the
+standing constraints (wall distance and orientation, pairwise distance,
+facing, visual balance); generate the pair constraints (spatial-grid broad
+phase) and project accessibility and collision (SAT narrow phase) on them;
+finally project containment, the constraint that must hold at the end.
+Projections are Gauss-Seidel: each sees the previous one's result; the
+order of pairs alternates between forward and backward sweeps (the paper's
+interleaving).
+
+The problem (everything but the pose) travels as one :class:`Problem`
+namedtuple of flat arrays (numba reads its fields by name); see
+:data:`PROBLEM_FIELDS` for the shape and meaning of each.
+
+Collision constraints may be projected in a batch instead (``jacobi``):
+the corrections of all pairs are summed per object and applied averaged,
+scaled by 1.2 (Macklin et al.), as the paper's batch mode.
+
+The energy of eq. (1), ``E = sqrt(sum_j gamma_j C_j^2)``, is evaluated on
+the state before each iteration; the best state seen is returned (one that
+meets the hard constraints beats any that does not, then lower energy
+wins), and the loop ends when the best has not improved (by a relative
+``rel_tol``) for ``patience`` iterations, or the energy is below 1e-9, or
+after ``max_iters`` iterations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from collections import namedtuple
+
+from .constraints import (
+    CONSTRAINT_TYPES,
+    T_GROUP,
+    T_HEAT,
+    T_LANE,
+    T_STACKING,
+    T_SYMMETRY,
+    T_ACCESSIBILITY,
+    T_BALANCE,
+    T_COLLISION,
+    T_CONTAINMENT,
+    T_DISTANCE,
+    T_ORIENTATION,
+    T_WALL_DISTANCE,
+    T_WALL_ORIENTATION,
+    accessibility_value,
+    balance_value,
+    collision_value,
+    containment_value,
+    distance_value,
+    facing_value,
+    nearest_wall,
+    parallel_value,
+    project_parallel,
+    project_accessibility,
+    project_balance,
+    project_collision,
+    project_containment,
+    project_distance,
+    project_facing,
+    project_wall,
+    project_wall_collision,
+    stiffness,
+    wall_values,
+    gap_value,
+    project_gap,
+    sphere_collision_value,
+    project_sphere_collision,
+    lane_value,
+    project_lane,
+    mass_centre_value,
+    project_mass_centre,
+    stack_value,
+    project_stack,
+    project_rigid,
+    rigid_residual,
+    curve_values,
+    project_curve,
+)
+
+__all__ = ["candidate_pairs", "evaluate", "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
+           "COLLIDE_OBB", "COLLIDE_SPHERE", "COLLIDE_OFF"]
+
+N_TYPES = len(CONSTRAINT_TYPES)
+
+
+@numba.njit(cache=True)
+def candidate_pairs(pos, radius):
+    """Pairs ``(i, j), i < j`` whose bounding circles overlap, via a uniform grid (spatial hash).
+
+    The cell size follows the typical radius (twice the 90th percentile),
+    so a few large objects (a stage, a carousel) do not make the grid
+    coarse; objects larger than half a cell are tested against all others.
+
+    Parameters
+    ----------
+    pos : ndarray of shape (n, 2), float64
+        Centres.
+    radius : ndarray of shape (n,), float64
+        Bounding-circle radii (footprint plus clearance plus margin); 0
+        leaves a particle out (group particles).
+
+    Returns
+    -------
+    ndarray of shape (p, 2), int64
+        Deterministic for given inputs.
+    """
+    n = pos.shape[0]
+    if n < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    rs = np.sort(radius)
+    r90 = rs[min(n - 1, int(0.9 * n))]
+    xmin = pos[:, 0].min()
+    ymin = pos[:, 1].min()
+    wx = pos[:, 0].max() - xmin
+    wy = pos[:, 1].max() - ymin
+    cell = max(2.0 * r90, math.sqrt(max(wx * wy, 1e-12) / n), 1e-9)
+    nx = int(wx / cell) + 1
+    ny = int(wy / cell) + 1
+    big = radius > 0.5 * cell
+    cid = np.empty(n, dtype=np.int64)
+    cx = np.empty(n, dtype=np.int64)
+    cy = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cx[i] = min(nx - 1, int((pos[i, 0] - xmin) / cell))
+        cy[i] = min(ny - 1, int((pos[i, 1] - ymin) / cell))
+        cid[i] = cx[i] * ny + cy[i]
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(n):
+        start[cid[i] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[fill[cid[i]]] = i
+        fill[cid[i]] += 1
+    bigs = np.flatnonzero(big)
+    out = np.empty((0, 2), dtype=np.int64)
+    for sweep in range(2):  # count, then fill
+        m = 0
+        for i in range(n):
+            if radius[i] <= 0.0:
+                continue
+            if big[i]:
+                for j in range(i + 1, n):
+                    if radius[j] <= 0.0:
+                        continue
+                    dx = pos[j, 0] - pos[i, 0]
+                    dy = pos[j, 1] - pos[i, 1]
+                    rr = radius[i] + radius[j]
+                    if dx * dx + dy * dy < rr * rr:
+                        if sweep == 1:
+                            out[m, 0] = i
+                            out[m, 1] = j
+                        m += 1
+                continue
+            for gx in range(max(0, cx[i] - 1), min(nx, cx[i] + 2)):
+                for gy in range(max(0, cy[i] - 1), min(ny, cy[i] + 2)):
+                    c = gx * ny + gy
+                    for t in range(start[c], start[c + 1]):
+                        j = order[t]
+                        if j <= i or big[j] or radius[j] <= 0.0:
+                            continue
+                        dx = pos[j, 0] - pos[i, 0]
+                        dy = pos[j, 1] - pos[i, 1]
+                        rr = radius[i] + radius[j]
+                        if dx * dx + dy * dy < rr * rr:
+                            if sweep == 1:
+                                out[m, 0] = i
+                                out[m, 1] = j
+                            m += 1
+            for b in bigs:  # a small i with a big j > i (big i found its pairs above)
+                if b <= i:
+                    continue
+                dx = pos[b, 0] - pos[i, 0]
+                dy = pos[b, 1] - pos[i, 1]
+                rr = radius[i] + radius[b]
+                if dx * dx + dy * dy < rr * rr:
+                    if sweep == 1:
+                        out[m, 0] = i
+                        out[m, 1] = b
+                    m += 1
+        if sweep == 0:
+            out = np.empty((m, 2), dtype=np.int64)
+    return out
+
+
+@numba.njit(cache=True)
+def bounding_radius(half, clear, margin):
+    """Radius (n,) of a circle around each footprint and its clearance boxes, plus ``margin``."""
+    n = half.shape[0]
+    r = np.empty(n)
+    for i in range(n):
+        ex = half[i, 0] + max(clear[i, 1], clear[i, 3])
+        ey = half[i, 1] + max(clear[i, 0], clear[i, 2])
+        r[i] = math.sqrt(ex * ex + ey * ey) + margin
+    return r
+
+
+COLLIDE_OBB, COLLIDE_SPHERE, COLLIDE_OFF = 0, 1, 2
+
+#: Fields of :class:`Problem`: (name, what it holds). n particles (objects, then group particles).
+PROBLEM_FIELDS = (
+    ("half", "(n, 2) float64: half width, half depth (0 for group particles)"),
+    ("height", "(n,) float64: heights, metres"),
+    ("inv_mass", "(n,) float64: inverse masses, 0 = pinned"),
+    ("z_inv", "(n,) float64: inverse mass of the vertical coordinate (0 = stands on the floor)"),
+    ("solid", "(n,) bool: has a footprint (False for group particles)"),
+    ("clear", "(n, 4) float64: clearance depths back, left, front, right"),
+    ("against", "(n,) bool: back against the nearest wall"),
+    ("parallel", "(n,) bool: edges parallel to the nearest wall"),
+    ("wall_gap", "(n, 2) float64: range (lo, hi) of the back's gap to the wall; hi <= lo: equality at lo"),
+    ("segs", "(m, 4) float64: region boundary edges (region on the left)"),
+    ("reflex", "(r, 2) float64: reflex vertices of the region"),
+    ("walls", "(k, 4) float64: wall segments"),
+    ("wall_n", "(k, 2) float64: inward wall normals"),
+    ("dist_idx", "(d, 2) int64: distance pairs (i, j)"),
+    ("dist_lim", "(d, 2) float64: (lo, hi)"),
+    ("dist_anchor", "(d,) bool: j does not move (focal point)"),
+    ("dist_mode", "(d,) int64: 0 between centres, 1 between footprints"),
+    ("face_idx", "(f, 2) int64: i faces j"),
+    ("lane_idx", "(L, 2) int64: object i keeps out of the lane from particle j"),
+    ("lane_par", "(L, 3) float64: lane vector (x, y) in j's frame, lane half width"),
+    ("lane_anchor", "(L,) bool: j does not move"),
+    ("mc_ptr", "(H + 1,) int64: CSR offsets into mc_mem of each mass-centre constraint"),
+    ("mc_mem", "(h,) int64: members"),
+    ("mc_wt", "(h,) float64: their weights (mass or area)"),
+    ("mc_kind", "(H,) int64: 0 heat point / balance, 1 symmetry"),
+    ("mc_par", "(H, 2) float64: target (or direction for symmetry)"),
+    ("mc_ref", "(H,) int64: particle the target is relative to, -1 = floor frame"),
+    ("mc_type", "(H,) int64: constraint type index (heat_point, symmetry, visual_balance)"),
+    ("stack_idx", "(s, 2) int64: (below, above)"),
+    ("rg_ptr", "(G + 1,) int64: CSR offsets of rigid groups"),
+    ("rg_mem", "(g,) int64: members"),
+    ("rg_local", "(g, 3) float64: member pose (x, y, yaw) in the group frame"),
+    ("rg_group", "(G,) int64: the group's particle"),
+    ("cg_ptr", "(C + 1,) int64: CSR offsets of curve groups"),
+    ("cg_mem", "(c,) int64: members in parametric order"),
+    ("cg_group", "(C,) int64: the group's particle"),
+    ("cg_kind", "(C,) int64: 0 segment, 1 arc"),
+    ("cg_par", "(C, 5) float64: curve parameters (see constraints.curve_point)"),
+    ("cg_tol", "(C,) float64: allowed distance from the curve"),
+    ("cg_gap", "(C,) float64: least arc-length spacing of consecutive members"),
+    ("weights", "(T,) float64: energy weights"),
+    ("k0", "(T,) float64"),
+    ("m_rate", "(T,) float64"),
+    ("mode", "(T,) int64: stiffness schedules"),
+    ("radius", "(n,) float64: broad-phase radius (footprint, clearance, margin)"),
+    ("sphere_r", "(n,) float64: bounding-circle radius of the footprint (sphere collisions)"),
+    ("collide", "int: 0 oriented footprints (SAT), 1 bounding circles (eq. 15), 2 off"),
+    ("jacobi", "bool: batch (Jacobi, x1.2) collision projection instead of Gauss-Seidel"),
+    ("margin", "float: gap the projections aim for"),
+)
+
+Problem = namedtuple("Problem", [f for f, _ in PROBLEM_FIELDS])
+Problem.__doc__ = "The layout problem as flat arrays; fields: " + "; ".join(f"``{a}`` {b}" for a, b in PROBLEM_FIELDS)
+
+
+@numba.njit(cache=True)
+def _add(sq, mx, cnt, t, c):
+    a = abs(c)
+    sq[t] += c * c
+    if a > mx[t]:
+        mx[t] = a
+    if a > 1e-6:
+        cnt[t] += 1
+
+
+@numba.njit(cache=True)
+def _vertical_overlap(z, height, i, j):
+    return abs(z[i] - z[j]) < 0.5 * (height[i] + height[j]) - 1e-9
+
+
+@numba.njit(cache=True)
+def evaluate(pos, yaw, z, P):
+    """Energy (eq. 1) of a state and its per-type residuals.
+
+    Collision and containment are measured on the footprints themselves
+    (no margin), so a valid layout has zero residual there; the wall
+    distance targets a gap of ``margin`` (where containment puts the back).
+    Collisions count only between solid objects whose vertical extents
+    overlap, and not at all with ``P.collide == COLLIDE_OFF``.
+
+    Returns
+    -------
+    energy : float
+    sq : ndarray of shape (N_TYPES,), float64
+        Sum of squared constraint values per type.
+    mx : ndarray of shape (N_TYPES,), float64
+        Largest absolute constraint value per type.
+    cnt : ndarray of shape (N_TYPES,), int64
+        Number of constraints per type whose value exceeds 1e-6.
+    """
+    n = pos.shape[0]
+    sq = np.zeros(N_TYPES)
+    mx = np.zeros(N_TYPES)
+    cnt = np.zeros(N_TYPES, dtype=np.int64)
+    half = P.half
+    pairs = candidate_pairs(pos, P.radius)
+    for p in range(pairs.shape[0]):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        if not (P.solid[i] and P.solid[j]) or not _vertical_overlap(z, P.height, i, j):
+            continue
+        if P.collide != COLLIDE_OFF:
+            c, nx_, ny_ = collision_value(pos, yaw, half, i, j, 0.0)
+            if c > 0.0:
+                _add(sq, mx, cnt, T_COLLISION, c)
+        for a in range(2):
+            jj = j if a == 0 else i
+            ii = i if a == 0 else j
+            for f in range(4):
+                c, nx_, ny_ = accessibility_value(pos, yaw, half, P.clear, jj, ii, f)
+                if c > 0.0:
+                    _add(sq, mx, cnt, T_ACCESSIBILITY, c)
+    walls = P.walls
+    for i in range(n):
+        if not P.solid[i]:
+            continue
+        c_sq, c_mx = containment_value(pos, yaw, half, i, P.segs, P.reflex, 0.0)
+        sq[T_CONTAINMENT] += c_sq
+        mx[T_CONTAINMENT] = max(mx[T_CONTAINMENT], c_mx)
+        cnt[T_CONTAINMENT] += c_mx > 1e-6
+        if P.against[i] and walls.shape[0] > 0:
+            w = nearest_wall(pos[i], walls, 2.0 * half[i, 0])
+            cd, ce, cy = wall_values(pos, yaw, half, i, walls, P.wall_n, w, P.wall_gap[i, 0], P.wall_gap[i, 1])
+            _add(sq, mx, cnt, T_WALL_DISTANCE, cd)
+            _add(sq, mx, cnt, T_WALL_DISTANCE, ce)
+            _add(sq, mx, cnt, T_WALL_ORIENTATION, cy)
+        elif P.parallel[i] and walls.shape[0] > 0:
+            w = nearest_wall(pos[i], walls, 0.0)
+            _add(sq, mx, cnt, T_WALL_ORIENTATION, parallel_value(yaw, i, P.wall_n, w))
+    for q in range(P.dist_idx.shape[0]):
+        i = P.dist_idx[q, 0]
+        j = P.dist_idx[q, 1]
+        if P.dist_mode[q] == 1:
+            c, ux, uy = gap_value(pos, yaw, half, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
+        else:
+            c, ux, uy = distance_value(pos, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
+        _add(sq, mx, cnt, T_DISTANCE, c)
+    for q in range(P.face_idx.shape[0]):
+        _add(sq, mx, cnt, T_ORIENTATION, facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1]))
+    for q in range(P.lane_idx.shape[0]):
+        c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
+                               P.lane_par[q, 1], P.lane_par[q, 2])
+        _add(sq, mx, cnt, T_LANE, c)
+    for q in range(P.mc_kind.shape[0]):
+        a0 = P.mc_ptr[q]
+        a1 = P.mc_ptr[q + 1]
+        c, ex, ey = mass_centre_value(pos, yaw, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
+                                      P.mc_par[q, 1], P.mc_ref[q])
+        _add(sq, mx, cnt, P.mc_type[q], c)
+    for q in range(P.stack_idx.shape[0]):
+        cz, cx, cy = stack_value(pos, z, P.height, P.stack_idx[q, 0], P.stack_idx[q, 1])
+        _add(sq, mx, cnt, T_STACKING, cz)
+        _add(sq, mx, cnt, T_STACKING, cx)
+        _add(sq, mx, cnt, T_STACKING, cy)
+    for q in range(P.rg_group.shape[0]):
+        a0 = P.rg_ptr[q]
+        a1 = P.rg_ptr[q + 1]
+        err = rigid_residual(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1])
+        sq[T_GROUP] += err
+        mx[T_GROUP] = max(mx[T_GROUP], math.sqrt(err))
+        cnt[T_GROUP] += err > 1e-12
+    for q in range(P.cg_group.shape[0]):
+        a0 = P.cg_ptr[q]
+        a1 = P.cg_ptr[q + 1]
+        c_sq, c_mx = curve_values(pos, yaw, P.cg_group[q], P.cg_kind[q], P.cg_par[q], P.cg_mem[a0:a1],
+                                  P.cg_tol[q], P.cg_gap[q])
+        sq[T_GROUP] += c_sq
+        mx[T_GROUP] = max(mx[T_GROUP], c_mx)
+        cnt[T_GROUP] += c_mx > 1e-6
+    e = 0.0
+    for t in range(N_TYPES):
+        e += P.weights[t] * sq[t]
+    return math.sqrt(e), sq, mx, cnt
+
+
+@numba.njit(cache=True)
+def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt):
+    half = P.half
+    pairs = candidate_pairs(pos, P.radius)
+    npairs = pairs.shape[0]
+    for t in range(npairs):
+        p = t if forward else npairs - 1 - t
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        if not (P.solid[i] and P.solid[j]) or not _vertical_overlap(z, P.height, i, j):
+            continue
+        for f in range(4):
+            project_accessibility(pos, yaw, half, P.clear, P.inv_mass, j, i, f, kk[T_ACCESSIBILITY])
+            project_accessibility(pos, yaw, half, P.clear, P.inv_mass, i, j, f, kk[T_ACCESSIBILITY])
+    if P.collide == COLLIDE_OFF:
+        return
+    if P.jacobi:
+        dp[:, :] = 0.0
+        dcnt[:] = 0.0
+    for t in range(npairs):
+        p = t if forward else npairs - 1 - t
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        if not (P.solid[i] and P.solid[j]) or not _vertical_overlap(z, P.height, i, j):
+            continue
+        if P.jacobi:
+            # batch: measure on the state at the start of the sweep, apply averaged
+            wsum = P.inv_mass[i] + P.inv_mass[j]
+            if wsum <= 0.0:
+                continue
+            if P.collide == COLLIDE_SPHERE:
+                c, ux, uy = sphere_collision_value(pos, P.sphere_r, i, j)
+                c = -c
+                nx, ny = -ux, -uy
+            else:
+                c, nx, ny = collision_value(pos, yaw, half, i, j, P.margin)
+            if c <= 0.0:
+                continue
+            s = kk[T_COLLISION] * c / wsum
+            dp[i, 0] -= s * P.inv_mass[i] * nx
+            dp[i, 1] -= s * P.inv_mass[i] * ny
+            dp[j, 0] += s * P.inv_mass[j] * nx
+            dp[j, 1] += s * P.inv_mass[j] * ny
+            dcnt[i] += 1.0
+            dcnt[j] += 1.0
+        elif P.collide == COLLIDE_SPHERE:
+            project_sphere_collision(pos, P.sphere_r, P.inv_mass, i, j, kk[T_COLLISION])
+        elif wall_of[i] >= 0 and wall_of[i] == wall_of[j]:
+            project_wall_collision(pos, yaw, half, P.inv_mass, i, j, P.walls, wall_of[i], kk[T_COLLISION], P.margin)
+        else:
+            project_collision(pos, yaw, half, P.inv_mass, i, j, kk[T_COLLISION], P.margin)
+    if P.jacobi:
+        for i in range(pos.shape[0]):
+            if dcnt[i] > 0.0:
+                pos[i, 0] += 1.2 * dp[i, 0] / dcnt[i]
+                pos[i, 1] += 1.2 * dp[i, 1] / dcnt[i]
+
+
+@numba.njit(cache=True)
+def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
+    """One iteration of constraint projections (Algorithm 1, lines 6-9), in place.
+
+    Order: wall distance and orientation, pairwise distance, orientation,
+    traffic lanes, heat point / symmetry / balance, stacking, curve groups,
+    then the regenerated pair constraints (accessibility, collision), the
+    layout boundaries and finally rigid groups. Odd iterations sweep each
+    list forwards, even ones backwards (interleaving).
+    """
+    n = pos.shape[0]
+    half = P.half
+    forward = l % 2 == 1
+    walls = P.walls
+    if walls.shape[0] > 0:
+        for t in range(n):
+            i = t if forward else n - 1 - t
+            wall_of[i] = -1
+            if not P.solid[i]:
+                continue
+            if P.against[i]:
+                w = nearest_wall(pos[i], walls, 2.0 * half[i, 0])
+                wall_of[i] = w
+                project_wall(pos, yaw, half, P.inv_mass, i, walls, P.wall_n, w, kk[T_WALL_DISTANCE],
+                             kk[T_WALL_ORIENTATION], P.wall_gap[i, 0], P.wall_gap[i, 1])
+            elif P.parallel[i]:
+                w = nearest_wall(pos[i], walls, 0.0)
+                project_parallel(yaw, P.inv_mass, i, P.wall_n, w, kk[T_WALL_ORIENTATION])
+    nd = P.dist_idx.shape[0]
+    for t in range(nd):
+        q = t if forward else nd - 1 - t
+        i = P.dist_idx[q, 0]
+        j = P.dist_idx[q, 1]
+        if P.dist_mode[q] == 1:
+            project_gap(pos, yaw, half, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q],
+                        kk[T_DISTANCE])
+        else:
+            project_distance(pos, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q],
+                             kk[T_DISTANCE])
+    nf = P.face_idx.shape[0]
+    for t in range(nf):
+        q = t if forward else nf - 1 - t
+        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], kk[T_ORIENTATION])
+    nl = P.lane_idx.shape[0]
+    for t in range(nl):
+        q = t if forward else nl - 1 - t
+        project_lane(pos, yaw, half, P.inv_mass, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
+                     P.lane_par[q, 1], P.lane_par[q, 2], P.lane_anchor[q], kk[T_LANE])
+    nh = P.mc_kind.shape[0]
+    for t in range(nh):
+        q = t if forward else nh - 1 - t
+        a0 = P.mc_ptr[q]
+        a1 = P.mc_ptr[q + 1]
+        project_mass_centre(pos, yaw, P.inv_mass, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
+                            P.mc_par[q, 1], P.mc_ref[q], kk[P.mc_type[q]])
+    for q in range(P.stack_idx.shape[0]):  # bottom-up: the builder lists stacks from the floor up
+        project_stack(pos, z, P.height, P.inv_mass, P.z_inv, P.stack_idx[q, 0], P.stack_idx[q, 1],
+                      kk[T_STACKING])
+    for q in range(P.cg_group.shape[0]):
+        a0 = P.cg_ptr[q]
+        a1 = P.cg_ptr[q + 1]
+        project_curve(pos, yaw, P.inv_mass, P.cg_group[q], P.cg_kind[q], P.cg_par[q], P.cg_mem[a0:a1],
+                      P.cg_tol[q], P.cg_gap[q], kk[T_GROUP])
+    _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt)
+    for t in range(n):
+        i = t if forward else n - 1 - t
+        if P.solid[i]:
+            project_containment(pos, yaw, half, P.inv_mass, i, P.segs, P.reflex, kk[T_CONTAINMENT], P.margin,
+                                not P.against[i])
+    for q in range(P.rg_group.shape[0]):  # inner groups first (the builder's order)
+        a0 = P.rg_ptr[q]
+        a1 = P.rg_ptr[q + 1]
+        project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1], kk[T_GROUP])
+
+
+@numba.njit(cache=True)
+def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol):
+    """Iterate Algorithm 1 from ``(pos, yaw, z)``; return the best state seen.
+
+    Parameters
+    ----------
+    pos : ndarray of shape (n, 2), float64
+        Initial centres (copied, not modified).
+    yaw : ndarray of shape (n,), float64
+        Initial yaws (copied).
+    z : ndarray of shape (n,), float64
+        Initial heights of the centres (copied).
+    P : Problem
+    max_iters, patience : int
+    rel_tol : float
+        Relative decrease of the best energy that counts as an improvement.
+
+    Returns
+    -------
+    best_pos : ndarray of shape (n, 2)
+    best_yaw : ndarray of shape (n,)
+    best_z : ndarray of shape (n,)
+    best_energy : float
+    iterations : int
+        Number of projection sweeps run.
+    """
+    pos = pos.copy()
+    yaw = yaw.copy()
+    z = z.copy()
+    n = pos.shape[0]
+    wall_of = np.full(n, -1, dtype=np.int64)
+    dp = np.zeros((n, 2))
+    dcnt = np.zeros(n)
+    best_pos = pos.copy()
+    best_yaw = yaw.copy()
+    best_z = z.copy()
+    best_e = np.inf
+    best_l = 0
+    iters = 0
+    best_feasible = False
+    any_e = np.inf
+    kk = np.empty(N_TYPES)
+    for l in range(1, max_iters + 2):
+        e, sq, mx, cnt = evaluate(pos, yaw, z, P)
+        # a state that meets the hard constraints (no overlap, on the floor)
+        # beats any that does not; among equals the lower energy wins. The
+        # search goes on while either the best feasible or the best overall
+        # energy improves.
+        feasible = sq[T_COLLISION] + sq[T_CONTAINMENT] <= 1e-18
+        if e < any_e * (1.0 - rel_tol) - 1e-12:
+            any_e = e
+            best_l = l
+        if best_e == np.inf or (feasible and not best_feasible) or (
+            feasible == best_feasible and e < best_e * (1.0 - rel_tol) - 1e-12
+        ):
+            best_e = e
+            best_l = l
+            best_feasible = feasible
+            best_pos[:, :] = pos
+            best_yaw[:] = yaw
+            best_z[:] = z
+        if e <= 1e-9 or l - best_l >= patience or l > max_iters:
+            break
+        iters = l
+        for t in range(N_TYPES):
+            kk[t] = stiffness(P.k0[t], P.m_rate[t], l, P.mode[t])
+        project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt)
+    return best_pos, best_yaw, best_z, best_e, iters

@@ -1,0 +1,136 @@
+"""The furniture list's constraint types and group forms added for the full solver (issue 5).
+
+Every registered type has an example in ``examples/constraints/``; each
+example loads, maps to the solver and is laid out on a 4 x 5 m room with
+the constraint met.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely.geometry
+
+from pipeline.errors import FurnitureListError
+from pipeline.furniture import CONSTRAINT_TYPES, load_furniture_list, parse_furniture_list
+from pipeline.layout import layout_items, solve_furniture_layout
+from pipeline.scene import Floor
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "constraints"
+ROOM = Floor(shapely.geometry.box(0, 0, 4, 5), ("wall",) * 4)
+
+
+def _solve(name, seed=0):
+    fl = load_furniture_list(EXAMPLES / f"{name}.yaml")
+    placements, report = solve_furniture_layout(fl, ROOM, seed=seed)
+    assert report["collisions"] == 0 and report["out_of_floor"] == 0 and report["unplaced"] == []
+    return fl, {p.id: p for p in placements}, report
+
+
+def _poly(p):
+    return p.footprint_m()
+
+
+def test_every_constraint_type_has_an_example():
+    names = {p.stem for p in EXAMPLES.glob("*.yaml")}
+    for t in CONSTRAINT_TYPES:
+        assert t in names, f"examples/constraints/{t}.yaml is missing"
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.yaml")), ids=lambda p: p.stem)
+def test_examples_load_map_and_solve(path):
+    fl = load_furniture_list(path)
+    kind = path.stem.split("_rigid")[0]
+    assert kind in {c.type for c in fl.constraints}
+    items, constraints, pins, groups = layout_items(fl)
+    assert len(items) == len(fl.items)
+    _solve(path.stem)
+
+
+def test_distance_near_away_are_footprint_gaps():
+    _, p, _ = _solve("distance")
+    assert 0.35 - 0.01 <= _poly(p["sofa"]).distance(_poly(p["coffee_table"])) <= 0.5 + 0.01
+    _, p, _ = _solve("near")
+    assert _poly(p["side_table"]).distance(_poly(p["armchair"])) <= 0.2 + 0.01
+    _, p, _ = _solve("away")
+    assert _poly(p["plant"]).distance(_poly(p["tv_stand"])) >= 1.5 - 0.01
+
+
+def _wall_gap(pl):
+    walls = [shapely.geometry.LineString(w) for w in ROOM.wall_segments_m()]
+    return min(w.distance(_poly(pl)) for w in walls)
+
+
+def test_wall_types():
+    _, p, _ = _solve("against_wall")
+    assert _wall_gap(p["bookshelf"]) <= 0.05 + 0.005
+    _, p, _ = _solve("wall_distance")
+    assert 0.2 - 0.01 <= _wall_gap(p["sofa"]) <= 0.4 + 0.01
+    _, p, _ = _solve("parallel_to_wall")
+    assert abs(math.remainder(p["dining_table"].yaw_rad, math.pi / 2)) < 1e-3
+
+
+def test_pins_heat_focal_symmetry_lane_balance():
+    _, p, _ = _solve("at")
+    assert np.allclose(p["desk"].pos_m[:2], (1.0, 1.0)) and math.isclose(p["desk"].yaw_rad, math.pi / 2)
+    _, p, _ = _solve("heat_point")
+    assert np.linalg.norm((p["chair-1"].pos_m[:2] + p["chair-2"].pos_m[:2]) / 2 - (1.5, 1.0)) < 0.05
+    _, p, _ = _solve("focal_point")
+    for a in ("armchair-1", "armchair-2"):
+        assert abs(np.linalg.norm(p[a].pos_m[:2] - p["tv_stand"].pos_m[:2]) - 1.8) <= 0.2 + 0.02
+    _, p, _ = _solve("symmetry")
+    tv = p["tv_stand"]
+    axis = np.array([-math.sin(tv.yaw_rad), math.cos(tv.yaw_rad)])
+    m = (p["armchair-1"].pos_m[:2] + p["armchair-2"].pos_m[:2]) / 2 - tv.pos_m[:2]
+    assert abs(m[0] * axis[1] - m[1] * axis[0]) < 0.05
+    _, p, _ = _solve("traffic_lane")
+    lane = shapely.geometry.LineString([(1.5, 0.3), (1.5, 2.8)])
+    for k in (1, 2, 3):
+        assert lane.distance(_poly(p[f"chair-{k}"])) >= 0.4 - 0.02
+    _, _, rep = _solve("visual_balance")
+    assert rep["residuals"]["visual_balance"]["count"] == 1
+
+
+def test_stacks_and_groups():
+    _, p, _ = _solve("stack")
+    assert p["book-a"].support == "base" and p["book-b"].support == "book-a"
+    assert math.isclose(p["book-a"].pos_m[2], p["base"].size_m[2], abs_tol=1e-4)
+    assert np.allclose(p["book-b"].pos_m[:2], p["base"].pos_m[:2], atol=2e-3)
+    _, p, rep = _solve("row_rigid")
+    d1 = np.linalg.norm(p["left"].pos_m[:2] - p["single_bed"].pos_m[:2])
+    d2 = np.linalg.norm(p["right"].pos_m[:2] - p["single_bed"].pos_m[:2])
+    assert math.isclose(d1, d2, abs_tol=1e-4) and rep["residuals"]["group"]["max"] < 1e-4
+    _, p, rep = _solve("around")
+    table = p["dining_table"]
+    for k in range(1, 5):
+        c = p[f"chair-{k}"]
+        to_table = table.pos_m[:2] - c.pos_m[:2]
+        front = np.array([-math.sin(c.yaw_rad), math.cos(c.yaw_rad)])
+        assert front @ to_table / np.linalg.norm(to_table) > 0.999
+    for name in ("row", "arc"):
+        _, p, rep = _solve(name)
+        assert rep["residuals"]["group"]["max"] < 0.05
+
+
+def test_free_items_turn_parallel_to_walls_but_round_ones_do_not():
+    fl = parse_furniture_list("items: [coffee_table, plant, armchair, tv_stand]\n"
+                              "constraints: [{type: face, subject: armchair, target: tv_stand}]\n")
+    items, *_ = layout_items(fl)
+    flags = {it.id: it.parallel_to_wall for it in items}
+    assert flags == {"coffee_table": True, "plant": False, "armchair": False, "tv_stand": False}
+
+
+@pytest.mark.parametrize("entry,match", [
+    ("{type: wall_distance, subject: sofa, min: 0.5, max: 0.2}", r"`min` \(0.5 m\) is more than `max`"),
+    ("{type: wall_distance, subject: sofa}", r"`wall_distance` needs `max`"),
+    ("{type: heat_point, subject: sofa}", r"`heat_point` needs `xy`"),
+    ("{type: focal_point, subject: sofa, focus: sofa, distance: 1}", r"`subject` and `focus` both name `sofa`"),
+    ("{type: traffic_lane, subject: sofa, origin: [sofa, plant], vector: [0, 1]}", r"takes one item in `origin`"),
+    ("{type: stack, subject: plant, target: plant}", r"`subject` and `target` both name `plant`"),
+    ("{type: arc, subject: sofa}", r"`arc` needs `radius`"),
+    ("{type: around, subject: plant, target: sofa, gap: -1}", r"gap"),
+])
+def test_new_constraint_errors(entry, match):
+    with pytest.raises(FurnitureListError, match=match):
+        parse_furniture_list(f"items: [sofa, plant]\nconstraints:\n  - {entry}\n")
