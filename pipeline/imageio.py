@@ -9,7 +9,9 @@ final name.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -20,10 +22,106 @@ import numpy as np
 
 from pipeline.errors import ImageReadError
 
-__all__ = ["Photo", "read_photo", "write_bytes_atomic", "write_image_atomic", "encode_image", "DEFAULT_MAX_PIXELS"]
+__all__ = ["Photo", "ExifInfo", "read_exif", "read_photo", "write_bytes_atomic", "write_image_atomic", "encode_image", "DEFAULT_MAX_PIXELS"]
 
 DEFAULT_MAX_PIXELS = 100_000_000
 """Photos with more pixels than this are refused before decoding (``--max-pixels`` overrides)."""
+
+
+@dataclass(frozen=True)
+class ExifInfo:
+    """The few EXIF tags calibration uses; None where the photo does not have them.
+
+    Parameters
+    ----------
+    focal_35mm : float or None
+        ``FocalLengthIn35mmFilm`` (0xA405), millimetres: the focal length a
+        36 x 24 mm frame would need for the same field of view.
+    focal_mm : float or None
+        ``FocalLength`` (0x920A), the lens's true focal length in millimetres
+        (needs the sensor size to mean anything in pixels).
+    make, model : str or None
+        Camera maker and model (0x010F, 0x0110).
+    orientation : int or None
+        EXIF orientation (0x0112, 1 to 8), already applied to ``Photo.rgb``.
+
+    >>> ExifInfo().focal_35mm is None
+    True
+    """
+
+    focal_35mm: float | None = None
+    focal_mm: float | None = None
+    make: str | None = None
+    model: str | None = None
+    orientation: int | None = None
+
+    def info(self) -> dict:
+        """The tags present, for ``scene.json``."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+
+
+_EXIF_IFD = 0x8769
+_TAG_FOCAL_35MM, _TAG_FOCAL_MM = 0xA405, 0x920A
+_TAG_MAKE, _TAG_MODEL, _TAG_ORIENTATION = 0x010F, 0x0110, 0x0112
+
+
+def _positive(v) -> float | None:
+    try:
+        f = float(v)  # Pillow gives IFDRational for rational tags; 0/0 becomes nan
+    except (TypeError, ValueError, ZeroDivisionError):
+        return None
+    return f if math.isfinite(f) and f > 0 else None
+
+
+def _text(v) -> str | None:
+    if isinstance(v, bytes):
+        v = v.decode("utf-8", "replace")
+    if not isinstance(v, str):
+        return None
+    v = v.replace("\x00", "").strip()
+    return v or None
+
+
+def read_exif(data: bytes) -> ExifInfo:
+    """The focal length, make, model and orientation tags of an encoded image.
+
+    Tags are looked for in the EXIF sub-IFD (0x8769) first, then in the main
+    IFD. A photo without EXIF, or whose EXIF cannot be parsed, gives an
+    empty :class:`ExifInfo` (never an error: EXIF is optional).
+
+    Parameters
+    ----------
+    data : bytes
+        The file's bytes (JPEG, TIFF, PNG or WebP).
+
+    Returns
+    -------
+    ExifInfo
+    """
+    try:
+        from io import BytesIO
+
+        from PIL import Image
+
+        with Image.open(BytesIO(data)) as im:
+            exif = im.getexif()
+            sub = exif.get_ifd(_EXIF_IFD)
+    except Exception:
+        return ExifInfo()
+
+    def tag(t):
+        v = sub.get(t)
+        return exif.get(t) if v is None else v
+
+    f35 = _positive(tag(_TAG_FOCAL_35MM))
+    orient = exif.get(_TAG_ORIENTATION)
+    return ExifInfo(
+        focal_35mm=f35,
+        focal_mm=_positive(tag(_TAG_FOCAL_MM)),
+        make=_text(exif.get(_TAG_MAKE)),
+        model=_text(exif.get(_TAG_MODEL)),
+        orientation=int(orient) if isinstance(orient, int) and 1 <= orient <= 8 else None,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,11 +136,14 @@ class Photo:
         Where it was read from.
     sha256 : str
         Hex digest of the file's bytes.
+    exif : ExifInfo
+        Focal length and camera tags from the file's EXIF (empty without).
     """
 
     rgb: np.ndarray
     path: Path
     sha256: str
+    exif: ExifInfo = ExifInfo()
 
     @property
     def size_wh(self) -> tuple[int, int]:
@@ -93,20 +194,21 @@ def read_photo(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS)
     n = _header_pixels(data)
     if n is not None and n > max_pixels:
         raise ImageReadError(
-            f"{p}: {n / 1e6:.0f} megapixels is over the limit of {max_pixels / 1e6:.0f}; "
-            "if the photo is genuine, raise the limit with --max-pixels"
+            f"{p}: {n / 1e6:.1f} megapixels ({n} pixels) is over the limit of {max_pixels} pixels; "
+            f"if the photo is genuine, raise the limit with --max-pixels {n}"
         )
     buf = np.frombuffer(data, dtype=np.uint8)
+    # a JPEG cut short may decode (grey at the bottom) or not at all: either way say it is truncated
+    if _looks_truncated(data):
+        raise ImageReadError(f"{p}: the JPEG ends early (truncated file); copy the photo again")
     bgr = cv2.imdecode(buf, cv2.IMREAD_COLOR)
     if bgr is None:
         raise ImageReadError(f"{p}: not a readable image (JPEG, PNG, WebP or TIFF expected); is it a photo?")
-    if _looks_truncated(data):
-        raise ImageReadError(f"{p}: the JPEG ends early (truncated file); copy the photo again")
     h, w = bgr.shape[:2]
     if min(h, w) < 16:
         raise ImageReadError(f"{p}: {w}x{h} pixels is too small to hold a checkerboard; use the full-size photo")
     rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-    return Photo(rgb=rgb, path=p, sha256=hashlib.sha256(data).hexdigest())
+    return Photo(rgb=rgb, path=p, sha256=hashlib.sha256(data).hexdigest(), exif=read_exif(data))
 
 
 def _looks_truncated(data: bytes) -> bool:
@@ -117,11 +219,22 @@ def _looks_truncated(data: bytes) -> bool:
     return not tail.endswith(b"\xff\xd9")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    """Write ``data`` to ``path`` through a temporary file and a rename.
+
+    The file gets the permissions a plain ``open(path, "w")`` would give it
+    (``mkstemp`` alone would leave it readable by its owner only).
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

@@ -24,7 +24,6 @@ import dataclasses
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -569,20 +568,9 @@ def dumps_scene(scene: Scene) -> str:
 
 def write_scene(scene: Scene, path: str | os.PathLike) -> Path:
     """Write ``scene`` to ``path`` atomically (temporary file, then rename)."""
-    path = Path(path)
-    text = dumps_scene(scene)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    from pipeline.imageio import write_bytes_atomic
+
+    return write_bytes_atomic(path, dumps_scene(scene).encode("utf-8"))
 
 
 def read_scene(path: str | os.PathLike) -> Scene:
