@@ -13,6 +13,8 @@ from .errors import (
     CameraFileError,
     CheckerboardNotFound,
     IntrinsicsUnreliable,
+    MultipleBoards,
+    NoWhiteBorder,
     PoseImplausible,
     WrongBoardSize,
 )
@@ -20,6 +22,7 @@ from .intrinsics import (
     CameraIntrinsics,
     adapt_intrinsics,
     focal_from_board,
+    focal_from_exif,
     load_camera_file,
     read_camera_file,
     write_camera_file,
@@ -31,8 +34,9 @@ __all__ = [
     "BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning",
     "Detection", "detect_corners", "orient_corners", "homography_residual_px",
     "CalibrationError", "BoardSpecError", "CheckerboardNotFound", "WrongBoardSize", "BoardCutOff",
+    "NoWhiteBorder", "MultipleBoards",
     "CameraFileError", "IntrinsicsUnreliable", "PoseImplausible",
     "CameraIntrinsics", "load_camera_file", "adapt_intrinsics", "read_camera_file", "write_camera_file",
-    "focal_from_board", "Pose", "solve_floor_pose", "max_plausible_rms_px",
+    "focal_from_board", "focal_from_exif", "Pose", "solve_floor_pose", "max_plausible_rms_px",
     "SingleViewCalibration", "calibrate_single_view",
 ]

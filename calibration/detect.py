@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 
 from .board import BoardSpec, board_ambiguity_warning
-from .errors import BoardCutOff, CheckerboardNotFound, WrongBoardSize
+from .errors import BoardCutOff, CheckerboardNotFound, MultipleBoards, NoWhiteBorder, WrongBoardSize
 
 __all__ = ["Detection", "detect_corners", "orient_corners", "homography_residual_px", "to_gray"]
 
@@ -56,6 +56,8 @@ _DIAGNOSE_BUDGET_S = 1.5
 #: (the outer squares, and the sub-pixel window, would run off the image).
 _BORDER_PX = 2.0
 _BORDER_SQUARES = 0.25
+#: Vertical stretches of the search copy tried when the board is not found as is.
+_STRETCH_V = (2.0,)
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,6 +86,9 @@ class Detection:
         Width and height of the image.
     warnings : tuple of str
         Things the caller should pass on to the user.
+    search_stretch_v : float
+        Vertical stretch of the search copy the board was found on (1 = none;
+        2 for boards seen at grazing angles, see :func:`detect_corners`).
     """
 
     corners_px: np.ndarray
@@ -94,6 +99,7 @@ class Detection:
     search_scale: float
     size_wh: tuple
     warnings: tuple = ()
+    search_stretch_v: float = 1.0
 
     def __post_init__(self):
         c = np.array(self.corners_px, dtype=np.float64)
@@ -349,28 +355,47 @@ def _resize(gray: np.ndarray, max_side_px: int) -> tuple[np.ndarray, float]:
     return small, small.shape[1] / w
 
 
-def _to_full(c: np.ndarray, s: float) -> np.ndarray:
+def _to_full(c: np.ndarray, s) -> np.ndarray:
+    """Search-copy pixels to full-resolution pixels; ``s`` is one scale or ``(sx, sy)``."""
     c = np.asarray(c, dtype=np.float64).reshape(-1, 2)
-    return (c + 0.5) / s - 0.5
+    return (c + 0.5) / np.asarray(s, dtype=np.float64).reshape(-1)[None, :] - 0.5
 
 
-def _run_detectors(small, s, gray, spec, deadline, detectors, *, retry=False):
-    """Run the detectors on ``small``; a retry at a larger scale runs only the plain SB search
-    (a failing classic search on a 2500 px image can take over ten seconds)."""
+def _stretch(small: np.ndarray, s: float, stretch_v: float) -> tuple[np.ndarray, tuple[float, float]]:
+    """``small`` stretched vertically by ``stretch_v``; returns the copy and its (sx, sy) scale to full size."""
+    h, w = small.shape
+    hs = max(8, round(h * stretch_v))
+    big = cv2.resize(small, (w, hs), interpolation=cv2.INTER_LINEAR)
+    return big, (s, s * hs / h)
+
+
+def _run_detectors(small, s, spec, deadline, detectors, *, mode="quick"):
+    """Run the detectors on ``small`` (corners returned at full resolution via scale ``s``).
+
+    ``mode`` is ``"quick"`` (plain SB and the fast classic search; when only
+    the classic one finds the board, exhaustive SB as well, so that both can
+    be compared), ``"stretched"`` (plain SB and fast classic only: exhaustive SB
+    on a failing stretched copy takes seconds), ``"thorough"`` (exhaustive SB, classic with histogram
+    normalisation on a copy of at most 800 px) or ``"sb"`` (plain SB only: a
+    failing classic search on a 2500 px image can take over ten seconds).
+    """
     found = []
     pattern = spec.pattern_size
-    if "sb" in detectors:
+    sb, classic = "sb" in detectors, "classic" in detectors and mode != "sb"
+    if sb and mode != "thorough":
         ok, c = cv2.findChessboardCornersSB(small, pattern, flags=_SB_FLAGS)
-        if not ok and not retry and time.perf_counter() < deadline:
-            ok, c = cv2.findChessboardCornersSB(small, pattern, flags=_SB_FLAGS_EXHAUSTIVE)
         if ok:
             found.append(("sb", _to_full(c, s)))
-    if "classic" not in detectors or retry:
-        return found
-    ok, c = cv2.findChessboardCorners(small, pattern, flags=_CLASSIC_FLAGS)
-    if ok:
-        found.append(("classic", _to_full(c, s)))
-    elif not found and time.perf_counter() < deadline:
+    if classic and mode != "thorough":
+        ok, c = cv2.findChessboardCorners(small, pattern, flags=_CLASSIC_FLAGS)
+        if ok:
+            found.append(("classic", _to_full(c, s)))
+    sb_exhaustive = mode == "thorough" or (mode == "quick" and found and found[0][0] == "classic")
+    if sb and sb_exhaustive and time.perf_counter() < deadline:
+        ok, c = cv2.findChessboardCornersSB(small, pattern, flags=_SB_FLAGS_EXHAUSTIVE)
+        if ok:
+            found.insert(0, ("sb", _to_full(c, s)))
+    if "classic" in detectors and mode == "thorough" and not found and time.perf_counter() < deadline:
         tiny, st = _resize(small, _CLASSIC_NORMALIZE_SIDE_PX)
         ok, c = cv2.findChessboardCorners(tiny, pattern, flags=_CLASSIC_FLAGS_NORMALIZE)
         if ok:
@@ -394,10 +419,14 @@ def detect_corners(
     """Find the board's inner corners, refined to sub-pixel at full resolution.
 
     Both ``cv2.findChessboardCornersSB`` and ``cv2.findChessboardCorners``
-    (adaptive threshold, fast check; when both fail, once more with
-    histogram normalisation on a copy of at most 800 px) search a copy whose
-    longest side is ``max_side_px``; if neither finds the board and the photo is
-    larger, the SB detector tries again at twice that size while time is left. Corners
+    (adaptive threshold, fast check) search a copy whose longest side is
+    ``max_side_px``. When neither finds the board, further tries run while
+    time is left, cheapest first: both on that copy stretched vertically by 2
+    (a board seen at a grazing angle, far away from an upright camera, is
+    squashed vertically into slanted slivers that neither detector takes for
+    squares, and the stretch undoes most of that); exhaustive SB and the
+    classic detector with histogram normalisation on a copy of at most
+    800 px; when the photo is larger than the copy, SB at twice its size. Corners
     are refined with ``cv2.cornerSubPix`` (half-window 0.4 of the smallest
     square side in pixels, 2 to 25 px) and ordered by the rule in the module
     docstring; the detector whose corners a homography fits best wins.
@@ -425,6 +454,12 @@ def detect_corners(
 
     Raises
     ------
+    MultipleBoards
+        A second board of the same size is in view (checked on the search
+        copy with the found board painted over).
+    NoWhiteBorder
+        The board is found only with its grey levels inverted, and the ring
+        around it is dark: its outer squares touch a dark floor.
     BoardCutOff
         Corners touch the image edge, or only a part of the board was found.
     WrongBoardSize
@@ -440,15 +475,33 @@ def detect_corners(
     gray = to_gray(image)
     h, w = gray.shape
     small, s = _resize(gray, max_side_px)
-    found = _run_detectors(small, s, gray, spec, deadline, detectors)
-    if not found and s < 1.0 and "sb" in detectors and time.perf_counter() < deadline - 1.0:
-        small2, s2 = _resize(gray, 2 * max_side_px)
-        if s2 > s:
-            found = _run_detectors(small2, s2, gray, spec, deadline, detectors, retry=True)
-            if found:
-                s = s2
-    found = [f for f in found if _is_checker_grid(gray, f[1].reshape(spec.rows, spec.cols, 2))]
+
+    def valid(cands):
+        return [f for f in cands if _is_checker_grid(gray, f[1].reshape(spec.rows, spec.cols, 2))]
+
+    # tries in order of cost; each runs only while nothing has been found and time is left
+    tries = [("quick", lambda: (small, s), 1.0)]
+    # a board seen at a grazing angle (far away, an upright camera) is squashed vertically into
+    # slanted slivers that neither detector takes for squares; a vertically stretched copy undoes most of it
+    tries += [("stretched", lambda sv=sv: _stretch(small, s, sv), sv) for sv in _STRETCH_V]
+    tries.append(("thorough", lambda: (small, s), 1.0))
+    if s < 1.0 and "sb" in detectors:
+        tries.append(("sb", lambda: _resize(gray, 2 * max_side_px), 1.0))
+    found, stretch_v = [], 1.0
+    for i, (mode, make, sv) in enumerate(tries):
+        if i > 0 and time.perf_counter() > deadline - (1.0 if mode == "sb" else 0.0):
+            break
+        img_i, s_i = make()
+        if mode == "sb" and s_i <= s:
+            continue
+        found = valid(_run_detectors(img_i, s_i, spec, deadline, detectors, mode=mode))
+        if found:
+            stretch_v = sv
+            if mode == "sb":
+                s = s_i
+            break
     if not found:
+        _check_white_border(small, s, gray, spec, name)
         _diagnose(small, s, spec, name, time.perf_counter() + _DIAGNOSE_BUDGET_S)
 
     results = []
@@ -472,6 +525,7 @@ def detect_corners(
             f"({int(np.sum(margin < limit))} closer than {limit:.0f} px, a quarter square or 2 px): re-frame so the whole "
             "board, with its white border, is in view"
         )
+    _check_single_board(small, small.shape[1] / w, gray, spec, corners, name, deadline)
     amb = board_ambiguity_warning(spec)
     if amb:
         warns = tuple(warns) + (amb,)
@@ -484,6 +538,80 @@ def detect_corners(
         search_scale=s,
         size_wh=(w, h),
         warnings=warns,
+        search_stretch_v=stretch_v,
+    )
+
+
+def _board_quad_px(grid: np.ndarray, out_squares: float) -> np.ndarray:
+    """Image corners (4, 2) of the board grown by ``out_squares`` squares beyond its outermost inner corners."""
+    rows, cols = grid.shape[:2]
+    gx, gy = np.meshgrid(np.arange(cols, dtype=np.float64), np.arange(rows, dtype=np.float64))
+    H, _ = cv2.findHomography(np.stack([gx.ravel(), gy.ravel()], 1), grid.reshape(-1, 2), 0)
+    m = out_squares
+    q = np.array([[-m, -m], [cols - 1 + m, -m], [cols - 1 + m, rows - 1 + m], [-m, rows - 1 + m]])
+    return cv2.perspectiveTransform(q.reshape(-1, 1, 2), H).reshape(-1, 2)
+
+
+def _check_single_board(small, s, gray, spec, corners, name, deadline):
+    """Raise MultipleBoards when a second board of the same size is in view.
+
+    The found board, with its margin, is painted over on the search copy;
+    ``cv2.checkChessboard`` (a few milliseconds) then says whether another
+    board may be there, and only then do the detectors look for it.
+    """
+    grid = (corners.reshape(spec.rows, spec.cols, 2) + 0.5) * s - 0.5
+    masked = small.copy()
+    quad = _board_quad_px(grid, 2.2)
+    cv2.fillConvexPoly(masked, np.round(quad).astype(np.int32), int(np.median(small)))
+    if not cv2.checkChessboard(masked, spec.pattern_size):
+        return
+    others = [
+        c for _, c in _run_detectors(masked, s, spec, max(deadline, time.perf_counter() + 1.0), DETECTORS, mode="stretched")
+        if _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))
+    ]
+    if not others:
+        return
+    centres = [corners.mean(axis=0), others[0].mean(axis=0)]
+    raise MultipleBoards(
+        f"found two {spec.name} boards{_name_part(name)}, centred near ({centres[0][0]:.0f}, {centres[0][1]:.0f}) and "
+        f"({centres[1][0]:.0f}, {centres[1][1]:.0f}) px: the floor frame would be ambiguous; leave one board in view "
+        "(remove or cover the others) and take the photo again",
+        centres,
+    )
+
+
+def _check_white_border(small, s, gray, spec, name):
+    """Raise NoWhiteBorder when the board is found only with its grey levels inverted.
+
+    A board whose outer squares touch a dark floor has no edge the detectors
+    can find; inverted, the dark floor becomes the white margin such a board
+    lacks, and the classic detector finds it. The ring of the margin, in the
+    photo, must then be dark (as dark as the black squares) to confirm.
+    """
+    inv = 255 - small
+    ok, c = cv2.findChessboardCorners(inv, spec.pattern_size, flags=_CLASSIC_FLAGS)
+    if not ok:
+        return
+    c = _to_full(c, s)
+    grid = c.reshape(spec.rows, spec.cols, 2)
+    if not _is_checker_grid(255 - gray, grid):
+        return
+    rows, cols = grid.shape[:2]
+    gx, gy = np.meshgrid(np.arange(cols, dtype=np.float64), np.arange(rows, dtype=np.float64))
+    H, _ = cv2.findHomography(np.stack([gx.ravel(), gy.ravel()], 1), grid.reshape(-1, 2), 0)
+    cx, cy = np.meshgrid(np.arange(cols - 1) + 0.5, np.arange(rows - 1) + 0.5)
+    cells = _sample(gray, H, np.stack([cx.ravel(), cy.ravel()], 1))
+    dark, light = np.percentile(cells, 25), np.percentile(cells, 75)
+    ring = np.concatenate([
+        np.stack([np.arange(-1, cols + 1, dtype=np.float64), np.full(cols + 2, y)], 1) for y in (-1.5, rows + 0.5)
+    ] + [np.stack([np.full(rows + 2, x), np.arange(-1, rows + 1, dtype=np.float64)], 1) for x in (-1.5, cols + 0.5)])
+    margin = _sample(gray, H, ring)
+    if np.all(np.isnan(margin)) or np.nanmedian(margin) > 0.5 * (dark + light):
+        return
+    raise NoWhiteBorder(
+        f"the {spec.name} board{_name_part(name)} has no white border: its outer squares touch a dark floor "
+        f"(grey {np.nanmedian(margin):.0f} around it, its white squares {light:.0f}), so its edge cannot be found; "
+        "print it with a white margin of at least one square (`arlayout board` does) or lay it on white paper"
     )
 
 

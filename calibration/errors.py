@@ -13,6 +13,8 @@ __all__ = [
     "CheckerboardNotFound",
     "WrongBoardSize",
     "BoardCutOff",
+    "NoWhiteBorder",
+    "MultipleBoards",
     "CameraFileError",
     "IntrinsicsUnreliable",
     "PoseImplausible",
@@ -44,6 +46,21 @@ class WrongBoardSize(CheckerboardNotFound):
 
 class BoardCutOff(CheckerboardNotFound):
     """The board runs off the image edge, so not all of its inner corners are visible."""
+
+
+class NoWhiteBorder(CheckerboardNotFound):
+    """The board's outer squares touch a dark floor: without a white margin its edge cannot be found."""
+
+
+class MultipleBoards(CheckerboardNotFound):
+    """More than one board of the given size is in view, so the floor frame would be ambiguous.
+
+    ``centres_px`` holds the ``(u, v)`` centre of each board found.
+    """
+
+    def __init__(self, message: str, centres_px):
+        super().__init__(message)
+        self.centres_px = tuple(tuple(float(x) for x in c) for c in centres_px)
 
 
 class CameraFileError(CalibrationError):

@@ -1,4 +1,4 @@
-"""Camera intrinsics: from an OpenCV camera file, or estimated from the board.
+"""Camera intrinsics: from an OpenCV camera file, from EXIF focal lengths, or estimated from the board.
 
 Camera files are OpenCV FileStorage YAML or XML with ``camera_matrix`` and
 ``distortion_coefficients`` (``M1``/``D1``, ``cameraMatrix``/``distCoeffs``
@@ -27,6 +27,10 @@ __all__ = [
     "read_camera_file",
     "write_camera_file",
     "focal_from_board",
+    "focal_from_exif",
+    "FULL_FRAME_DIAGONAL_MM",
+    "EXIF_35MM_REL_STD",
+    "EXIF_SENSOR_REL_STD",
     "MIN_TILT_DEG",
     "MAX_REL_FOCAL_STD",
 ]
@@ -37,6 +41,18 @@ _D_KEYS = ("distortion_coefficients", "distCoeffs", "dist_coeffs", "D1", "D")
 MIN_TILT_DEG = 12.0
 #: ... and a relative one-sigma focal uncertainty below this.
 MAX_REL_FOCAL_STD = 0.10
+#: Diagonal of the 36 x 24 mm frame that 35 mm equivalent focal lengths refer to.
+FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
+#: One-sigma relative error assumed for a focal length from ``FocalLengthIn35mmFilm``:
+#: the tag is a whole number of millimetres (26 mm +- 0.5 mm is already +-1.9 %), makers
+#: differ on whether it matches the diagonal or the width, and lens distortion
+#: correction crops the frame a little.
+EXIF_35MM_REL_STD = 0.03
+#: One-sigma relative error assumed for ``FocalLength`` with a stated sensor width
+#: (nominal sensor sizes and focal lengths are rounded by their makers).
+EXIF_SENSOR_REL_STD = 0.02
+#: Plausible 35 mm equivalent focal lengths (fisheye to long telephoto); outside, EXIF is ignored.
+EXIF_35MM_RANGE_MM = (8.0, 1200.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -252,6 +268,67 @@ def write_camera_file(path: str | os.PathLike, intr: CameraIntrinsics) -> None:
         fs.write("distortion_coefficients", np.asarray(intr.dist_coeffs).reshape(1, -1))
     finally:
         fs.release()
+
+
+def focal_from_exif(
+    size_wh: tuple[int, int],
+    *,
+    focal_35mm: float | None = None,
+    focal_mm: float | None = None,
+    sensor_width_mm: float | None = None,
+) -> tuple[float, float, str] | None:
+    """Focal length in pixels from EXIF focal lengths.
+
+    With a 35 mm equivalent focal length ``F`` the photo's diagonal is
+    matched to the 36 x 24 mm frame's (:data:`FULL_FRAME_DIAGONAL_MM`,
+    43.27 mm): ``f_px = F * hypot(w, h) / 43.27``. This holds for a photo of
+    the whole sensor in any orientation (the diagonal does not rotate); a
+    photo cropped to another aspect ratio after the fact is off by the crop.
+    With the lens's true focal length and the sensor's width (its long
+    side), ``f_px = focal_mm * max(w, h) / sensor_width_mm``. The 35 mm
+    equivalent wins when both are given (it needs no sensor size).
+
+    Parameters
+    ----------
+    size_wh : (int, int)
+        Photo size, pixels.
+    focal_35mm, focal_mm, sensor_width_mm : float, optional
+        Millimetres; None when unknown.
+
+    Returns
+    -------
+    (float, float, str) or None
+        ``(f_px, f_std_px, how)`` with ``how`` saying which tags were used,
+        or None when the values given are not enough (``focal_mm`` without
+        a sensor width).
+
+    Raises
+    ------
+    ValueError
+        A value that is not a positive finite number, or a 35 mm equivalent
+        outside 8 to 1200 mm (not a camera's).
+
+    >>> f, std, how = focal_from_exif((4032, 3024), focal_35mm=26)
+    >>> round(f), round(std)
+    (3029, 91)
+    """
+    w, h = (int(v) for v in size_wh)
+    for name, v in (("focal_35mm", focal_35mm), ("focal_mm", focal_mm), ("sensor_width_mm", sensor_width_mm)):
+        if v is not None and not (math.isfinite(float(v)) and float(v) > 0):
+            raise ValueError(f"`{name}` must be a positive number of millimetres or None, got {v!r}")
+    if focal_35mm is not None:
+        lo, hi = EXIF_35MM_RANGE_MM
+        if not lo <= float(focal_35mm) <= hi:
+            raise ValueError(
+                f"`focal_35mm` = {float(focal_35mm):g} mm is not a 35 mm equivalent focal length of a camera "
+                f"({lo:g} to {hi:g} mm); the EXIF tag is wrong: leave it out"
+            )
+        f = float(focal_35mm) * math.hypot(w, h) / FULL_FRAME_DIAGONAL_MM
+        return f, EXIF_35MM_REL_STD * f, f"EXIF 35 mm equivalent focal length {float(focal_35mm):g} mm"
+    if focal_mm is not None and sensor_width_mm is not None:
+        f = float(focal_mm) * max(w, h) / float(sensor_width_mm)
+        return f, EXIF_SENSOR_REL_STD * f, f"EXIF focal length {float(focal_mm):g} mm on a {float(sensor_width_mm):g} mm wide sensor"
+    return None
 
 
 def _closed_form_f(H: np.ndarray, cx: float, cy: float) -> float | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -9,11 +10,17 @@ import numpy as np
 
 from .board import BoardSpec
 from .detect import detect_corners, to_gray
-from .errors import PoseImplausible
-from .intrinsics import CameraIntrinsics, adapt_intrinsics, focal_from_board, load_camera_file
+from .errors import IntrinsicsUnreliable, PoseImplausible
+from .intrinsics import CameraIntrinsics, adapt_intrinsics, focal_from_board, focal_from_exif, load_camera_file
 from .pose import solve_floor_pose
 
-__all__ = ["SingleViewCalibration", "calibrate_single_view"]
+__all__ = ["SingleViewCalibration", "calibrate_single_view", "EXIF_BOARD_MAX_DISAGREEMENT", "BOARD_OVERRIDES_EXIF_SIGMAS"]
+
+#: EXIF and board focal estimates further apart than this (relative) are reported.
+EXIF_BOARD_MAX_DISAGREEMENT = 0.08
+#: ... and when they are also more than this many combined standard deviations apart,
+#: the board is used instead of EXIF (the photo was cropped or digitally zoomed, or the tag is wrong).
+BOARD_OVERRIDES_EXIF_SIGMAS = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -22,7 +29,7 @@ class SingleViewCalibration:
 
     ``K`` (3, 3), ``dist_coeffs`` (n,), ``size_wh`` (w, h),
     ``cam_from_floor`` (4, 4; floor metres to OpenCV camera),
-    ``intrinsics_source`` (``"camera_file"`` or ``"board"``),
+    ``intrinsics_source`` (``"camera_file"``, ``"exif"`` or ``"board"``),
     ``focal_std_px`` (None for camera files), ``corners_px``
     (cols * rows, 2; order of :func:`detect_corners`),
     ``reprojection_rms_px``, ``detector`` and ``warnings``.
@@ -46,14 +53,31 @@ def calibrate_single_view(
     *,
     camera_file: str | os.PathLike | CameraIntrinsics | None = None,
     name: str | None = None,
+    exif_focal_35mm: float | None = None,
+    exif_focal_mm: float | None = None,
+    sensor_width_mm: float | None = None,
 ) -> SingleViewCalibration:
     """Detect the board, get intrinsics, solve the floor pose.
 
-    Intrinsics come from ``camera_file`` when given (a path, or intrinsics
-    already read; rotated/scaled to the photo, and of two rotation
-    candidates the one the board reprojects better is kept), otherwise from
-    the board itself (:func:`focal_from_board`: principal point at the centre,
-    no distortion).
+    Intrinsics, in this order of precedence:
+
+    1. ``camera_file`` when given (a path, or intrinsics already read;
+       rotated/scaled to the photo, and of two rotation candidates the one
+       the board reprojects better is kept).
+    2. EXIF focal lengths (:func:`focal_from_exif`: the 35 mm equivalent
+       against the 43.27 mm full-frame diagonal, or the true focal length
+       with ``sensor_width_mm``), principal point at the image centre, no
+       distortion, one-sigma uncertainty 3 % (2 % with a sensor width). The
+       board's own estimate is computed too, as a check: when the two differ
+       by more than :data:`EXIF_BOARD_MAX_DISAGREEMENT` (8 %) a warning
+       says so, and when they are also more than
+       :data:`BOARD_OVERRIDES_EXIF_SIGMAS` (3) combined standard deviations
+       apart the board is used instead (a cropped or digitally zoomed photo
+       may keep the uncropped EXIF focal length). EXIF that does not fit the board at all (pose refused) also
+       falls back to the board. Implausible EXIF values are ignored with a
+       warning.
+    3. The board itself (:func:`focal_from_board`: principal point at the
+       centre, no distortion).
 
     Parameters
     ----------
@@ -63,6 +87,12 @@ def calibrate_single_view(
     camera_file : path or CameraIntrinsics, optional
     name : str, optional
         Image name for messages.
+    exif_focal_35mm : float, optional
+        EXIF ``FocalLengthIn35mmFilm``, millimetres.
+    exif_focal_mm : float, optional
+        EXIF ``FocalLength``, millimetres; used only with ``sensor_width_mm``.
+    sensor_width_mm : float, optional
+        Width of the camera's sensor (its long side), millimetres.
 
     Returns
     -------
@@ -70,8 +100,10 @@ def calibrate_single_view(
 
     Raises
     ------
-    CheckerboardNotFound, WrongBoardSize, BoardCutOff, CameraFileError,
-    IntrinsicsUnreliable, PoseImplausible
+    CheckerboardNotFound, WrongBoardSize, BoardCutOff, NoWhiteBorder,
+    MultipleBoards, CameraFileError, IntrinsicsUnreliable (board-only
+    intrinsics, or EXIF that is refused and a board that cannot stand in),
+    PoseImplausible
     """
     gray = to_gray(image)
     h, w = gray.shape
@@ -95,15 +127,74 @@ def calibrate_single_view(
         warnings.extend(c.notes)
         K, dist, source, fstd = c.K, c.dist_coeffs, "camera_file", None
     else:
-        f, fstd = focal_from_board(det.corners_px, spec, (w, h))
-        K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
-        dist = np.zeros(5)
-        pose = solve_floor_pose(det.corners_px, spec, K, dist)
-        source = "board"
-        warnings.append(
-            f"intrinsics estimated from the board alone: f = {f:.0f} +- {fstd:.0f} px, principal point at the "
-            "image centre, no lens distortion; pass --camera for a calibrated camera"
-        )
+        exif = None
+        if exif_focal_35mm is not None or exif_focal_mm is not None:
+            try:
+                exif = focal_from_exif((w, h), focal_35mm=exif_focal_35mm, focal_mm=exif_focal_mm, sensor_width_mm=sensor_width_mm)
+            except ValueError as e:
+                warnings.append(f"EXIF focal length ignored: {e}")
+            if exif is None and exif_focal_35mm is None and exif_focal_mm is not None and sensor_width_mm is None:
+                warnings.append(
+                    f"EXIF gives the lens's focal length ({exif_focal_mm:g} mm) but no 35 mm equivalent, and the sensor "
+                    "size is unknown: it cannot be turned into pixels; the focal length comes from the board"
+                )
+        board_f = board_err = None
+        try:
+            board_f = focal_from_board(det.corners_px, spec, (w, h))
+        except IntrinsicsUnreliable as e:
+            if exif is None:
+                raise
+            board_err = e
+        K = dist = pose = None
+        if exif is not None:
+            f, fstd, how = exif
+            source = "exif"
+            note = f"intrinsics from the {how}: f = {f:.0f} +- {fstd:.0f} px, principal point at the image centre, no lens distortion"
+            if board_f is None:
+                note += "; the board could not check it (its own estimate is unreliable in this view)"
+            else:
+                fb, sb = board_f
+                gap = (f - fb) / fb
+                sigmas = abs(f - fb) / math.hypot(fstd, sb)
+                if abs(gap) > EXIF_BOARD_MAX_DISAGREEMENT:
+                    if sigmas > BOARD_OVERRIDES_EXIF_SIGMAS:
+                        note = (
+                            f"the {how} gives f = {f:.0f} px but the board gives {fb:.0f} +- {sb:.0f} px "
+                            f"({100 * gap:+.0f} %, {sigmas:.0f} sigma): used the board's (is the photo cropped or digitally zoomed, or its EXIF wrong?)"
+                        )
+                        source = "board"
+                    else:
+                        note += (
+                            f"; the board's estimate {fb:.0f} +- {sb:.0f} px disagrees by {100 * gap:+.0f} % "
+                            f"(only {sigmas:.1f} sigma, within the uncertainties): "
+                            "used EXIF; if the photo was cropped or zoomed, pass --camera"
+                        )
+                else:
+                    note += f"; the board's estimate {fb:.0f} +- {sb:.0f} px agrees ({100 * gap:+.1f} %)"
+            if source == "exif":
+                K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
+                dist = np.zeros(5)
+                try:
+                    pose = solve_floor_pose(det.corners_px, spec, K, dist)
+                except PoseImplausible as e:
+                    if board_f is None:
+                        raise
+                    note = f"the {how} gives f = {f:.0f} px, which does not fit the board ({e}); used the board's focal length"
+                    source = "board"
+            warnings.append(note)
+        if pose is None:
+            if board_f is None:
+                raise board_err
+            f, fstd = board_f
+            K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
+            dist = np.zeros(5)
+            pose = solve_floor_pose(det.corners_px, spec, K, dist)
+            source = "board"
+            if exif is None:
+                warnings.append(
+                    f"intrinsics estimated from the board alone: f = {f:.0f} +- {fstd:.0f} px, principal point at the "
+                    "image centre, no lens distortion; pass --camera for a calibrated camera"
+                )
     return SingleViewCalibration(
         K=np.array(K, dtype=np.float64),
         dist_coeffs=np.array(dist, dtype=np.float64),

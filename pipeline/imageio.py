@@ -188,7 +188,9 @@ def read_photo(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS)
     try:
         data = p.read_bytes()
     except OSError as e:
-        raise ImageReadError(f"{p}: cannot be read ({e.strerror}); check its permissions") from e
+        hint = ("check its permissions" if isinstance(e, PermissionError)
+                else "is the disk or network share all right? copy the photo to a local folder and retry")
+        raise ImageReadError(f"{p}: cannot be read ({e.strerror}); {hint}") from e
     if not data:
         raise ImageReadError(f"{p}: the file is empty; copy the photo again")
     n = _header_pixels(data)

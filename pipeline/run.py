@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import shapely.geometry
 
-from pipeline.errors import ArlayoutError, NoFloorFound
+from pipeline.errors import ArlayoutError, FurnitureDidNotFit, NoFloorFound
 from pipeline.scene import Board, Camera, Floor, Placement, Scene
 
 log = logging.getLogger("arlayout")
@@ -63,6 +63,8 @@ class RunOptions:
     """Image format of the composites: png, or jpg (composite.jpg beside composite.png)."""
     scenario: str | None = None
     """Scenario of the semantic database for small objects (``"after supper"``); None: the classes' own weights."""
+    strict: bool = False
+    """Fail (:class:`pipeline.errors.FurnitureDidNotFit`, no outputs) when any item does not fit, instead of placing what fits."""
 
     @classmethod
     def from_cli(cls, **kw) -> "RunOptions":
@@ -364,6 +366,14 @@ def run_photo(
         floor = floor_stage(mask, camera, board, segmenter, options)
     with _timed(timings, "layout"):
         placements, solver_report = layout_stage(furniture, floor, camera, options)
+    unplaced = list(solver_report.get("unplaced", []))
+    if options.strict and unplaced:
+        reasons = solver_report.get("unplaced_reasons", {})
+        named = ", ".join(f"{u} ({reasons[u]})" if reasons.get(u) else u for u in unplaced)
+        raise FurnitureDidNotFit(
+            f"{Path(photo_path).name}: {len(unplaced)} of {len(unplaced) + len(placements)} items did not fit on the "
+            f"{floor.polygon.area:.1f} m2 of floor: {named}; shorten the list or drop --strict to place what fits"
+        )
     with _timed(timings, "render"):
         comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
@@ -421,6 +431,8 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise ArlayoutError(f"{out}: cannot create the output folder ({e.strerror}); choose another with --out") from e
+    for stale in out.glob(".*.tmp"):  # left by a run killed while writing (write_bytes_atomic's temporaries)
+        stale.unlink(missing_ok=True)
     ext = "." + image_format
     blobs = {
         "composite.png": encode_image(comp),
@@ -440,5 +452,11 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
         write_scene(scene, out / "scene.json")
         write_bytes_atomic(out / "timings.json", (json.dumps(timings, indent=2) + "\n").encode())
     except OSError as e:
+        # a partial set would mix this run's files with none or another run's: leave no outputs at all
+        for name in (*blobs, *OUTPUT_FILES):
+            try:
+                (out / name).unlink(missing_ok=True)
+            except OSError:
+                pass
         raise ArlayoutError(f"{out}: writing the outputs failed ({e.strerror}); free some space or choose another --out") from e
     return out

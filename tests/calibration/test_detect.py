@@ -7,6 +7,8 @@ from calibration import (
     BoardCutOff,
     BoardSpec,
     CheckerboardNotFound,
+    MultipleBoards,
+    NoWhiteBorder,
     WrongBoardSize,
     detect_corners,
     homography_residual_px,
@@ -206,3 +208,32 @@ def test_dark_photo_still_detected():
 def test_bad_image_dtype():
     with pytest.raises(ValueError, match="`image` must have dtype"):
         detect_corners(np.zeros((64, 64), np.int32), BoardSpec(9, 6, 0.025))
+
+
+def test_board_without_white_border_on_a_dark_floor():
+    spec = BoardSpec(9, 6, 0.03)
+    tgt = np.array([0.12, 0.075, 0])
+    T = look_at(tgt + np.array([0.2, -1.5, 0.8]), tgt)
+    # outer squares and floor as dark as the black squares: no margin to find the edge by
+    img = render_board(9, 6, 0.03, K_SYN, T, SIZE, margin=30, floor=30)
+    with pytest.raises(NoWhiteBorder, match=r"the 9x6 board in dark\.png has no white border: its outer squares touch a dark floor"):
+        detect_corners(img, spec, name="dark.png")
+    # the same board with its white margin is found
+    ok = detect_corners(render_board(9, 6, 0.03, K_SYN, T, SIZE, floor=30), spec)
+    assert ok.corners_px.shape == (54, 2)
+
+
+def test_two_boards_in_view():
+    spec = BoardSpec(9, 6, 0.03)
+    T = look_at([0.6, -1.2, 0.9], [0.3, 0.1, 0])
+    one = render_board(9, 6, 0.03, K_SYN, T, SIZE)
+    two = render_board(9, 6, 0.03, K_SYN, T, SIZE, origin_m=(0.45, 0.0), background=one)
+    with pytest.raises(MultipleBoards, match=r"found two 9x6 boards in two\.png, centred near \(\d+, \d+\) and \(\d+, \d+\) px") as e:
+        detect_corners(two, spec, name="two.png")
+    c = np.array(e.value.centres_px)
+    truth = [project(K_SYN, T, spec.object_points() + [ox, 0, 0]).mean(axis=0) for ox in (0.0, 0.45)]
+    # the two centres are the two boards', in either order
+    d = np.linalg.norm(c[:, None] - np.array(truth)[None], axis=2)
+    assert min(d[0, 0] + d[1, 1], d[0, 1] + d[1, 0]) < 2.0
+    # either board alone is found
+    assert detect_corners(one, spec).corners_px.shape == (54, 2)

@@ -189,3 +189,37 @@ def test_thin_prism_terms_cannot_be_rotated():
     intr = CameraIntrinsics(np.array([[1000.0, 0, 800], [0, 1000, 600], [0, 0, 1]]), d, (1600, 1200), "camera_file:c.yml")
     with pytest.raises(CameraFileError, match="cannot rotate thin-prism/tilt distortion terms"):
         adapt_intrinsics(intr, (1200, 1600))
+
+
+def test_focal_from_exif_35mm_uses_the_full_frame_diagonal():
+    from calibration import focal_from_exif
+
+    f, std, how = focal_from_exif((4032, 3024), focal_35mm=26)
+    assert f == pytest.approx(26 * 5040 / math.hypot(36, 24))
+    assert std == pytest.approx(0.03 * f)
+    assert "35 mm equivalent" in how
+    # the diagonal does not rotate: portrait gives the same
+    assert focal_from_exif((3024, 4032), focal_35mm=26)[0] == pytest.approx(f)
+    # the 35 mm equivalent wins over the lens focal length
+    assert focal_from_exif((4032, 3024), focal_35mm=26, focal_mm=4.25, sensor_width_mm=5.6)[0] == pytest.approx(f)
+
+
+def test_focal_from_exif_lens_focal_and_sensor_width():
+    from calibration import focal_from_exif
+
+    f, std, how = focal_from_exif((3024, 4032), focal_mm=4.25, sensor_width_mm=5.6)
+    assert f == pytest.approx(4.25 * 4032 / 5.6)
+    assert std == pytest.approx(0.02 * f)
+    assert focal_from_exif((4032, 3024), focal_mm=4.25) is None
+    assert focal_from_exif((4032, 3024)) is None
+
+
+def test_focal_from_exif_bad_values():
+    from calibration import focal_from_exif
+
+    with pytest.raises(ValueError, match=r"`focal_mm` must be a positive number of millimetres"):
+        focal_from_exif((640, 480), focal_mm=-4.0, sensor_width_mm=5.0)
+    with pytest.raises(ValueError, match=r"`sensor_width_mm` must be a positive number"):
+        focal_from_exif((640, 480), focal_mm=4.0, sensor_width_mm=float("nan"))
+    with pytest.raises(ValueError, match=r"`focal_35mm` = 3 mm is not a 35 mm equivalent focal length of a camera"):
+        focal_from_exif((640, 480), focal_35mm=3)

@@ -58,3 +58,59 @@ def test_synthetic_end_to_end(f_px, center, size):
     cal2 = calibrate_single_view(img, spec, camera_file=CameraIntrinsics(K, np.zeros(5), size, "truth"))
     assert cal2.intrinsics_source == "camera_file"
     assert (-cal2.cam_from_floor[:3, :3].T @ cal2.cam_from_floor[:3, 3])[2] == pytest.approx(center[2], rel=0.005)
+
+
+def _oblique(f_px=1100.0, size=(1280, 960)):
+    w, h = size
+    K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1]])
+    tgt = np.array([0.12, 0.075, 0])
+    T = look_at(tgt + np.array([0.45, -0.8, 0.75]), tgt)
+    return render_board(9, 6, 0.03, K, T, size), BoardSpec(9, 6, 0.03), f_px
+
+
+def test_exif_35mm_focal_is_used_and_checked_against_the_board():
+    img, spec, f_px = _oblique()
+    f35 = round(f_px * math.hypot(36, 24) / math.hypot(1280, 960))
+    cal = calibrate_single_view(img, spec, exif_focal_35mm=f35)
+    assert cal.intrinsics_source == "exif"
+    assert cal.K[0, 0] == pytest.approx(f35 * math.hypot(1280, 960) / math.hypot(36, 24))
+    assert cal.focal_std_px == pytest.approx(0.03 * cal.K[0, 0])
+    assert any("agrees" in w for w in cal.warnings)
+
+
+def test_exif_lens_focal_with_sensor_width():
+    img, spec, f_px = _oblique()
+    cal = calibrate_single_view(img, spec, exif_focal_mm=4.0, sensor_width_mm=4.0 * 1280 / f_px)
+    assert cal.intrinsics_source == "exif"
+    assert cal.K[0, 0] == pytest.approx(f_px)
+    assert cal.focal_std_px == pytest.approx(0.02 * f_px)
+
+
+def test_implausible_exif_is_ignored_with_a_warning():
+    img, spec, f_px = _oblique()
+    cal = calibrate_single_view(img, spec, exif_focal_35mm=3000)
+    assert cal.intrinsics_source == "board"
+    assert any(w.startswith("EXIF focal length ignored") and "not a 35 mm equivalent" in w for w in cal.warnings)
+
+
+def test_exif_disagreeing_within_the_uncertainties_is_kept_with_a_warning():
+    # a far, small board: its own estimate is too uncertain to overrule EXIF 10 % off
+    w, h = 1280, 960
+    f_px = 900.0
+    K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1]])
+    tgt = np.array([0.12, 0.075, 0])
+    T = look_at(tgt + np.array([0.3, -1.7, 1.1]), tgt)
+    img = render_board(9, 6, 0.03, K, T, (w, h))
+    spec = BoardSpec(9, 6, 0.03)
+    f35 = 1.1 * f_px * math.hypot(36, 24) / math.hypot(w, h)
+    cal = calibrate_single_view(img, spec, exif_focal_35mm=f35)
+    b = calibrate_single_view(img, spec)
+    f_exif = f35 * math.hypot(w, h) / math.hypot(36, 24)
+    assert abs(f_exif - b.K[0, 0]) / math.hypot(b.focal_std_px, 0.03 * f_exif) < 3  # the premise
+    assert cal.intrinsics_source == "exif"
+    assert any("disagrees by +10 %" in x and "within the uncertainties" in x and "used EXIF" in x for x in cal.warnings)
+    # twice the focal length is far outside them: the board's own estimate is used
+    cal2 = calibrate_single_view(img, spec, exif_focal_35mm=2 * f35 / 1.1)
+    assert cal2.intrinsics_source == "board"
+    assert cal2.K[0, 0] == pytest.approx(b.K[0, 0])
+    assert any("sigma): used the board's" in x for x in cal2.warnings)
