@@ -1,7 +1,7 @@
 """The ``arlayout`` command line: argument parsing, logging, exit codes; nothing else.
 
 Exit codes: 0 success, 1 a photo or input failed (a named error is printed),
-2 bad usage.
+2 bad usage, 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -75,6 +75,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K (default 1)")
     p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
     p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
+    p.add_argument("--strict", action="store_true", help="fail (exit 1, no outputs) when any item of the list does not fit, instead of placing what fits and naming the rest")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
 
@@ -84,7 +85,7 @@ def _options(args):
 
     return RunOptions.from_cli(
         board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels,
-        scenario=args.scenario, variants=args.variants, format=args.format,
+        scenario=args.scenario, variants=args.variants, format=args.format, strict=args.strict or None,
     )
 
 
@@ -416,7 +417,21 @@ def _main_segment(argv: list[str]) -> int:
 SUBCOMMANDS = {"batch": _main_batch, "render": _main_render, "calibrate": _main_calibrate, "board": _main_board, "segment": _main_segment}
 
 
+INTERRUPTED_EXIT = 130
+"""Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run ``arlayout``; Ctrl-C ends it with one line on stderr and exit status 130, no traceback."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("error: interrupted (Ctrl-C); outputs are written only when complete, so nothing half-written "
+              "was left: run the same command again to finish", file=sys.stderr)
+        return INTERRUPTED_EXIT
+
+
+def _main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("--version", "-V"):
         print(f"arlayout {__version__}")

@@ -103,10 +103,17 @@ def composite(
             raise CompositeError(f"`{name}` must be in [0, 1], got {v}")
     _check(photo_rgb, render, floor_mask)
     photo = np.asarray(photo_rgb)
-    p = photo.astype(np.float32) * np.float32(1 / 255)
     f = floor_shading(render, floor_mask, shadow_strength=shadow_strength, contact_strength=contact_strength)
-    a = np.clip(render.alpha, 0.0, 1.0)[..., None]
-    out = render.color * a + (p * f[..., None]) * (1.0 - a)
-    out8 = np.clip(np.rint(out * 255.0), 0, 255).astype(np.uint8)
-    changed = (f < 1.0) | (a[..., 0] > 0)
-    return np.where(changed[..., None], out8, photo)
+    changed = (f < 1.0) | (render.alpha > 0)
+    result = photo.copy()
+    rows = np.flatnonzero(changed.any(axis=1))
+    if len(rows) == 0:
+        return result
+    cols = np.flatnonzero(changed.any(axis=0))
+    sl = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))  # only the box where something changes
+    p = photo[sl].astype(np.float32) * np.float32(1 / 255)
+    a = np.clip(render.alpha[sl], 0.0, 1.0)[..., None]
+    out = render.color[sl] * a + (p * f[sl][..., None]) * (np.float32(1) - a)
+    out8 = np.clip(np.rint(out * np.float32(255)), 0, 255).astype(np.uint8)
+    result[sl] = np.where(changed[sl][..., None], out8, photo[sl])
+    return result

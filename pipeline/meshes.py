@@ -15,10 +15,15 @@ from __future__ import annotations
 
 import zlib
 
+from pathlib import Path
+
 import numpy as np
 import trimesh
 
-__all__ = ["furniture_mesh", "fit_to_size", "MeshError", "KNOWN_CLASSES", "DEFAULT_COLORS"]
+from pipeline.errors import RenderError
+
+__all__ = ["furniture_mesh", "fit_to_size", "load_user_mesh", "MeshError", "MeshLoadError", "KNOWN_CLASSES",
+           "SMALL_OBJECT_CLASSES", "DEFAULT_COLORS", "bookshelf_shelf_tops_m", "bookshelf_shelf_spec"]
 
 DEFAULT_COLORS = {
     "sofa": (0.45, 0.5, 0.58),
@@ -34,12 +39,50 @@ DEFAULT_COLORS = {
     "plant": (0.25, 0.5, 0.25),
     "floor_lamp": (0.2, 0.2, 0.2),
     "rug": (0.6, 0.3, 0.28),
+    "single_bed": (0.85, 0.84, 0.8),
+    "side_table": (0.5, 0.37, 0.25),
+    "wardrobe": (0.85, 0.82, 0.76),
+    "nightstand": (0.55, 0.4, 0.28),
+    "dresser": (0.62, 0.48, 0.34),
+    "bench": (0.5, 0.36, 0.24),
+    "office_chair": (0.2, 0.22, 0.25),
+    "sideboard": (0.45, 0.33, 0.24),
+    "ottoman": (0.55, 0.45, 0.4),
+    "console_table": (0.42, 0.3, 0.2),
 }
+SMALL_OBJECT_COLORS = {
+    "book": (0.55, 0.15, 0.12),
+    "plate": (0.95, 0.95, 0.93),
+    "cup": (0.92, 0.92, 0.9),
+    "mug": (0.2, 0.35, 0.55),
+    "lamp": (0.96, 0.93, 0.84),
+    "table_lamp": (0.96, 0.93, 0.84),
+    "small_plant": (0.31, 0.49, 0.23),
+    "vase": (0.35, 0.5, 0.6),
+    "laptop": (0.62, 0.63, 0.66),
+    "monitor": (0.08, 0.08, 0.09),
+    "cushion": (0.75, 0.55, 0.3),
+    "carafe": (0.8, 0.88, 0.9),
+    "fork": (0.78, 0.78, 0.8),
+    "knife": (0.78, 0.78, 0.8),
+}
+DEFAULT_COLORS.update(SMALL_OBJECT_COLORS)
 KNOWN_CLASSES = tuple(DEFAULT_COLORS)
+SMALL_OBJECT_CLASSES = tuple(SMALL_OBJECT_COLORS)
 
 
 class MeshError(ValueError):
     """A furniture size or colour that cannot make a mesh."""
+
+
+class MeshLoadError(RenderError):
+    """A user mesh file that cannot be read, is empty, or has bad axes; the message names the file."""
+
+
+AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
+"""Axis names for :func:`load_user_mesh`'s ``front_axis`` and ``up_axis``."""
+
+MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply", ".stl", ".off")
 
 
 def _shade(rgb, k):
@@ -146,27 +189,67 @@ def _bed(w, d, h, c):
     return parts
 
 
-def _bookshelf(w, d, h, c, rng):
+_SHELF_DEFAULT = {"count": 5, "bottom_m": 0.08, "board_m": 0.02}
+_SHELF_CACHE: dict = {}
+
+
+def bookshelf_shelf_spec() -> dict:
+    """The bookshelf's shelves as the CAPS semantics define them (``pipeline/semantics.yaml``).
+
+    Returns ``{"count", "bottom_m", "board_m"}``; shelf ``i`` (0 lowest) has
+    its top at ``bottom_m + i * (h - bottom_m) / count`` and the object's top
+    board is at ``h``: the heights where CAPS puts books.
+    """
+    if not _SHELF_CACHE:
+        spec = dict(_SHELF_DEFAULT)
+        try:
+            from pipeline.semantics_io import load_semantics_db
+
+            for sp in load_semantics_db().info("bookshelf").surfaces:
+                if sp.kind == "shelves":
+                    spec = {"count": int(sp.count), "bottom_m": float(sp.bottom_m), "board_m": float(sp.board_m)}
+        except Exception:  # the mesh still works with the shipped defaults
+            pass
+        _SHELF_CACHE.update(spec)
+    return dict(_SHELF_CACHE)
+
+
+def bookshelf_shelf_tops_m(h: float) -> np.ndarray:
+    """Heights of the shelf tops of a bookshelf of height ``h`` (lowest first, the top board last).
+
+    >>> bookshelf_shelf_tops_m(1.8).round(3).tolist()
+    [0.08, 0.424, 0.768, 1.112, 1.456, 1.8]
+    """
+    sp = bookshelf_shelf_spec()
+    pitch = (h - sp["bottom_m"]) / sp["count"]
+    return np.array([sp["bottom_m"] + i * pitch for i in range(sp["count"])] + [h])
+
+
+def _bookshelf(w, d, h, c, rng, books=False):
     t = min(0.025, 0.1 * w)
+    sp = bookshelf_shelf_spec()
+    board = min(sp["board_m"], 0.3 * sp["bottom_m"]) if sp["bottom_m"] > 0 else sp["board_m"]
     parts = [
         _box(-w / 2, -w / 2 + t, -d / 2, d / 2, 0, h, c),
         _box(w / 2 - t, w / 2, -d / 2, d / 2, 0, h, c),
-        _box(-w / 2 + t, w / 2 - t, -d / 2, -d / 2 + 0.01, 0, h, _shade(c, 0.7)),  # back at -y
+        _box(-w / 2 + t, w / 2 - t, -d / 2, -d / 2 + 0.01, 0, h, _shade(c, 0.6)),  # back panel at -y
     ]
-    n = max(2, int(round(h / 0.35)))
-    pitch = (h - t) / n
+    tops = bookshelf_shelf_tops_m(h)
+    if tops[0] - board > 0.01:  # plinth under the lowest shelf
+        parts.append(_box(-w / 2 + t, w / 2 - t, d / 2 - 0.02, d / 2 - 0.005, 0, tops[0] - board, _shade(c, 0.8)))
     book_cols = [(0.6, 0.15, 0.12), (0.15, 0.25, 0.5), (0.2, 0.45, 0.25), (0.85, 0.75, 0.4), (0.3, 0.3, 0.3)]
-    for k in range(n + 1):
-        z = k * pitch
-        parts.append(_box(-w / 2 + t, w / 2 - t, -d / 2 + 0.01, d / 2, z, z + t, c))
-        if k < n:
+    # the boards go first: parts are separated by index (see _separate), so they keep their heights best
+    parts[:0] = [_box(-w / 2 + t, w / 2 - t, -d / 2 + 0.01, d / 2, z - board, z, _shade(c, 1.08)) for z in tops]
+    for k, z in enumerate(tops):
+        if books and k < len(tops) - 1:
             x = -w / 2 + t + 0.01
+            room = tops[k + 1] - board - z
             while x < w / 2 - t - 0.06:
                 bw = rng.uniform(0.02, 0.05)
-                bh = pitch * rng.uniform(0.55, 0.85)
+                bh = room * rng.uniform(0.55, 0.85)
                 if rng.random() < 0.85:
                     parts.append(_box(x, min(x + bw, w / 2 - t), -d / 2 + 0.02, -d / 2 + 0.02 + 0.8 * (d - 0.03),
-                                      z + t, z + t + bh, book_cols[int(rng.integers(len(book_cols)))]))
+                                      z, z + bh, book_cols[int(rng.integers(len(book_cols)))]))
                 x += bw + 0.002
     return parts
 
@@ -210,6 +293,249 @@ def _floor_lamp(w, d, h, c):
     return parts
 
 
+def _cabinet(w, d, h, c, *, rows=1, cols=2, leg_h_frac=0.06, handle=True, drawers=False):
+    """A carcass on short legs with door or drawer fronts (and handles) on its +y face."""
+    leg_h = leg_h_frac * h
+    gap = 0.006
+    parts = [_box(-w / 2, w / 2, -d / 2, d / 2 - 0.015, leg_h, h, _shade(c, 0.9))]
+    parts.append(_box(-w / 2, w / 2, -d / 2, d / 2 - 0.015, h - 0.025, h, c))  # top
+    fw = (w - (cols + 1) * gap) / cols
+    fh = (h - leg_h - 0.03 - (rows + 1) * gap) / rows
+    for i in range(cols):
+        for j in range(rows):
+            x0 = -w / 2 + gap + i * (fw + gap)
+            z0 = leg_h + gap + j * (fh + gap)
+            parts.append(_box(x0, x0 + fw, d / 2 - 0.015, d / 2 - 0.003, z0, z0 + fh, _shade(c, 1.05)))
+            if handle:
+                hw = min(0.12, 0.3 * fw)
+                if drawers:
+                    hx, hz = x0 + fw / 2, z0 + 0.6 * fh
+                    parts.append(_box(hx - hw / 2, hx + hw / 2, d / 2 - 0.003, d / 2, hz - 0.008, hz + 0.008, (0.75, 0.75, 0.72)))
+                else:  # vertical handle beside the door's inner edge
+                    hx = x0 + fw - 0.04 if i % 2 == 0 else x0 + 0.04
+                    hz = z0 + 0.5 * fh
+                    hl = min(0.2, 0.3 * fh)
+                    parts.append(_box(hx - 0.008, hx + 0.008, d / 2 - 0.003, d / 2, hz - hl / 2, hz + hl / 2, (0.75, 0.75, 0.72)))
+    parts += _legs(w, d, 0, leg_h, min(0.04, 0.08 * min(w, d)), 0.02, (0.15, 0.13, 0.12))
+    return parts
+
+
+def _console(w, d, h, c):
+    """A narrow table: top, four slim legs and a low shelf."""
+    top_t = min(0.03, 0.06 * h)
+    t = min(0.035, 0.12 * d)
+    parts = [_box(-w / 2, w / 2, -d / 2, d / 2, h - top_t, h, c)]
+    parts += _legs(w, d, 0, h - top_t, t, 0.0, _shade(c, 0.7))
+    parts.append(_box(-w / 2 + t, w / 2 - t, -d / 2 + t, d / 2 - t, 0.15 * h, 0.15 * h + 0.02, _shade(c, 0.9)))
+    parts.append(_box(-w / 2 + t, w / 2 - t, d / 2 - t, d / 2 - 0.005, h - top_t - 0.08, h - top_t, _shade(c, 0.85)))  # apron
+    return parts
+
+
+def _bench(w, d, h, c):
+    seat_t = min(0.05, 0.1 * h)
+    t = min(0.05, 0.15 * d)
+    parts = [_box(-w / 2, w / 2, -d / 2, d / 2, h - seat_t, h, c)]
+    for x in (-w / 2 + 0.03, w / 2 - 0.03 - t):  # two slab ends
+        parts.append(_box(x, x + t, -d / 2 + 0.02, d / 2 - 0.02, 0, h - seat_t, _shade(c, 0.75)))
+    parts.append(_box(-w / 2 + 0.03, w / 2 - 0.03, -0.02, 0.02, 0.2 * h, 0.2 * h + 0.03, _shade(c, 0.75)))  # stretcher
+    return parts
+
+
+def _office_chair(w, d, h, c):
+    """Five-star base on castors, gas column, seat and a tilted back at -y."""
+    dark = (0.12, 0.12, 0.13)
+    r = 0.5 * min(w, d)
+    parts = []
+    for k in range(5):
+        a = 2 * np.pi * k / 5 + np.pi / 2
+        arm = trimesh.creation.box(extents=(r, 0.04, 0.035))
+        arm.apply_translation((r / 2, 0, 0.06))
+        arm.apply_transform(trimesh.transformations.rotation_matrix(a, (0, 0, 1)))
+        arm.visual.face_colors = np.array([*(np.asarray(dark) * 255), 255]).astype(np.uint8)
+        parts.append(arm)
+        cx, cy = 0.95 * r * np.cos(a), 0.95 * r * np.sin(a)
+        parts.append(_cyl(cx, cy, 0.025, 0, 0.045, dark, sections=10))  # castor
+    seat_z = 0.5 * h
+    parts.append(_cyl(0, 0, 0.025, 0.06, seat_z - 0.06, (0.55, 0.55, 0.58), sections=12))  # gas column
+    parts.append(_box(-0.45 * w, 0.45 * w, -0.42 * d, 0.45 * d, seat_z - 0.08, seat_z, c))  # seat
+    parts.append(_box(-0.05, 0.05, -0.5 * d, -0.4 * d, seat_z - 0.06, seat_z + 0.1, dark))  # back support
+    back = _box(-0.42 * w, 0.42 * w, -0.06, 0.0, 0.0, h - seat_z - 0.08, c)
+    back.apply_transform(trimesh.transformations.rotation_matrix(np.radians(-10), (1, 0, 0)))
+    back.apply_translation((0, -0.42 * d, seat_z + 0.08))
+    parts.append(back)
+    for sx in (-1, 1):  # arm rests
+        x = sx * 0.47 * w
+        parts.append(_box(x - 0.02, x + 0.02, -0.1 * d, 0.0, seat_z, seat_z + 0.2, dark))
+        parts.append(_box(x - 0.03, x + 0.03, -0.3 * d, 0.2 * d, seat_z + 0.2, seat_z + 0.23, dark))
+    return parts
+
+
+def _ottoman(w, d, h, c):
+    foot = min(0.05, 0.15 * h)
+    parts = [_box(-w / 2, w / 2, -d / 2, d / 2, foot, h - 0.06 * h, c),
+             _box(-0.48 * w, 0.48 * w, -0.48 * d, 0.48 * d, h - 0.06 * h, h, _shade(c, 1.1))]
+    parts += _legs(w, d, 0, foot, 0.035, 0.04, (0.2, 0.15, 0.1))
+    return parts
+
+
+def _rug(w, d, h, c):
+    b = min(0.08, 0.06 * min(w, d))
+    inner = _shade(c, 1.15)
+    return [
+        _box(-w / 2 + b, w / 2 - b, -d / 2 + b, d / 2 - b, 0, h, inner),
+        _box(-w / 2, w / 2, -d / 2, -d / 2 + b, 0, h, c), _box(-w / 2, w / 2, d / 2 - b, d / 2, 0, h, c),
+        _box(-w / 2, -w / 2 + b, -d / 2 + b, d / 2 - b, 0, h, c), _box(w / 2 - b, w / 2, -d / 2 + b, d / 2 - b, 0, h, c),
+    ]
+
+
+def _lathe(profile_rz, rgb, sections=24):
+    """A solid of revolution about z from a (radius, z) profile (bottom to top)."""
+    pr = np.asarray(profile_rz, float)
+    pr = np.vstack([[0.0, pr[0, 1]], pr, [0.0, pr[-1, 1]]])  # close the bottom and the top
+    m = trimesh.creation.revolve(pr, sections=sections)
+    m.visual.face_colors = np.array([*(np.asarray(rgb) * 255), 255]).astype(np.uint8)
+    return m
+
+
+def _book(w, d, h, c):
+    cover = 0.004
+    return [_box(-w / 2, w / 2, -d / 2, d / 2, 0, cover, c), _box(-w / 2, w / 2, -d / 2, d / 2, h - cover, h, c),
+            _box(-w / 2, -w / 2 + 0.006, -d / 2, d / 2, 0, h, _shade(c, 0.8)),  # spine at -x
+            _box(-w / 2 + 0.006, w / 2 - 0.003, -d / 2 + 0.003, d / 2 - 0.003, cover, h - cover, (0.95, 0.93, 0.86))]
+
+
+def _plate(w, d, h, c):
+    return [_lathe([(0.35, 0), (0.38, 0.3 * h), (0.42, 0.35 * h), (0.5, h), (0.47, h), (0.4, 0.55 * h), (0.0, 0.55 * h)], c)]
+
+
+def _cup(w, d, h, c, handle=False):
+    body_w = 0.78 if handle else 1.0
+    parts = [_lathe([(0.36, 0), (0.42, 0.05), (0.5, h / h), (0.45, 1.0), (0.42, 0.12)], c)]
+    v = parts[0].vertices
+    parts[0].vertices = v * [body_w * w, body_w * d if not handle else d, h]
+    if handle:
+        parts[0].vertices[:, 0] -= 0.5 * (1 - body_w) * w
+        x0 = 0.5 * w - 0.5 * (1 - body_w) * w - 0.01
+        parts += [_box(x0, 0.5 * w, -0.01, 0.01, 0.25 * h, 0.33 * h, c), _box(x0, 0.5 * w, -0.01, 0.01, 0.72 * h, 0.8 * h, c),
+                  _box(0.5 * w - 0.018, 0.5 * w, -0.01, 0.01, 0.25 * h, 0.8 * h, c)]
+    return parts
+
+
+def _vase(w, d, h, c):
+    return [_lathe([(0.3, 0), (0.45, 0.25), (0.5, 0.45), (0.3, 0.75), (0.2, 0.88), (0.26, 1.0), (0.2, 1.0)], c)]
+
+
+def _carafe(w, d, h, c):
+    glass = tuple(min(1.0, 0.6 + 0.4 * v) for v in c)
+    return [_lathe([(0.45, 0), (0.5, 0.1), (0.5, 0.5), (0.22, 0.72), (0.18, 0.92), (0.24, 1.0), (0.17, 1.0)], glass)]
+
+
+def _table_lamp(w, d, h, c):
+    return [_cyl(0, 0, 0.3 * min(w, d), 0, 0.05 * h, (0.2, 0.2, 0.2)),
+            _cyl(0, 0, 0.04 * min(w, d), 0.05 * h, 0.62 * h, (0.7, 0.6, 0.35), sections=10),
+            _cyl(0, 0, 0.5 * min(w, d), 0.55 * h, h, (0.96, 0.93, 0.84), r_top=0.32 * min(w, d))]
+
+
+def _laptop(w, d, h, c):
+    return [_box(-w / 2, w / 2, -d / 2, d / 2, 0, 0.55 * h, _shade(c, 0.9)),
+            _box(-w / 2, w / 2, -d / 2, d / 2, 0.55 * h, h, c),
+            _box(-0.06, 0.06, -0.02, d / 2 - 0.01, 0.55 * h, 0.55 * h + 0.0005, (0.5, 0.5, 0.52))]
+
+
+def _monitor(w, d, h, c):
+    dark = (0.08, 0.08, 0.09)
+    return [_box(-0.25 * w, 0.25 * w, -d / 2, d / 2, 0, 0.03 * h, dark),
+            _box(-0.04 * w, 0.04 * w, -0.3 * d, -0.1 * d, 0.03 * h, 0.45 * h, dark),
+            _box(-w / 2, w / 2, -0.1 * d, 0.1 * d, 0.3 * h, h, dark),
+            _box(-0.485 * w, 0.485 * w, 0.1 * d, 0.12 * d, 0.32 * h, 0.98 * h, (0.02, 0.03, 0.05))]  # screen glass
+
+
+def _cushion(w, d, h, c):
+    m = trimesh.creation.icosphere(subdivisions=3)
+    v = m.vertices
+    v = np.sign(v) * np.abs(v) ** 0.5  # a superellipsoid: boxy cushion with round edges
+    m.vertices = (v + [0, 0, 1]) / 2 * [1, 1, 1] - [0.5, 0.5, 0]
+    m.visual.face_colors = np.array([*(np.asarray(c) * 255), 255]).astype(np.uint8)
+    return [m]
+
+
+def _cutlery(w, d, h, c, knife=False):
+    steel = (0.78, 0.78, 0.8)
+    head = 0.4 * d
+    if knife:
+        return [_box(-w / 2, w / 2, -d / 2, -d / 2 + 0.45 * d, 0, h, (0.15, 0.12, 0.1)),
+                _box(-0.35 * w, w / 2, -d / 2 + 0.45 * d, d / 2, 0, 0.4 * h, steel)]
+    parts = [_box(-0.25 * w, 0.25 * w, -d / 2, d / 2 - head, 0, 0.5 * h, steel),
+             _box(-w / 2, w / 2, d / 2 - head, d / 2 - 0.6 * head, 0, 0.5 * h, steel)]
+    for k in range(4):  # tines
+        x0 = -w / 2 + k * w / 3.5
+        parts.append(_box(x0, x0 + w / 7, d / 2 - 0.6 * head, d / 2, 0.3 * h, h, steel))
+    return parts
+
+
+def load_user_mesh(path, size_m, *, front_axis: str | None = None, up_axis: str | None = None,
+                   color_rgb=None) -> trimesh.Trimesh:
+    """Read a user mesh (glTF/GLB, OBJ, PLY, STL, OFF through trimesh), turn it to the object frame and fit it to ``size_m``.
+
+    Parameters
+    ----------
+    path : path
+        The mesh file.
+    size_m : (float, float, float)
+        ``(width, depth, height)`` the mesh's bounding box is scaled to (per axis).
+    front_axis, up_axis : str or None
+        Which of the file's axes (``"+x"``, ``"-x"``, ``"+y"``, ``"-y"``,
+        ``"+z"``, ``"-z"``) is the object's front and its up. Defaults:
+        glTF's own convention for ``.glb``/``.gltf`` (up ``+y``, front
+        ``+z``), else up ``+z``, front ``+y`` (the object frame).
+    color_rgb : (float, float, float) or None
+        Paint the whole mesh this colour; None keeps the file's colours.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Object frame (origin at base centre, z up, front +y), bounds exactly
+        ``[-w/2, -d/2, 0]`` to ``[w/2, d/2, h]``.
+
+    Raises
+    ------
+    MeshLoadError
+        When the file is missing, cannot be parsed, holds no triangles, or
+        the axes are unknown or not perpendicular.
+    MeshError
+        When ``size_m`` is not 3 positive numbers.
+    """
+    p = Path(path)
+    s = np.asarray(size_m, dtype=np.float64)
+    if s.shape != (3,) or not np.all(np.isfinite(s)) or np.any(s <= 0):
+        raise MeshError(f"`size_m` must be 3 positive numbers (width, depth, height) in metres, got {size_m}")
+    gltf = p.suffix.lower() in (".glb", ".gltf")
+    front = front_axis or ("+z" if gltf else "+y")
+    up = up_axis or ("+y" if gltf else "+z")
+    for name, a in (("front_axis", front), ("up_axis", up)):
+        if a not in AXES:
+            raise MeshLoadError(f"{p}: `{name}` must be one of {list(AXES)}, got {a!r}")
+    f, u = np.array(AXES[front], float), np.array(AXES[up], float)
+    if abs(f @ u) > 0:
+        raise MeshLoadError(f"{p}: front axis {front} and up axis {up} must be perpendicular; fix the mesh's axes")
+    if not p.is_file():
+        raise MeshLoadError(f"{p}: mesh file not found; check the `mesh` path in the furniture list")
+    try:
+        m = trimesh.load(str(p), force="mesh")
+    except Exception as e:
+        raise MeshLoadError(f"{p}: cannot read the mesh ({type(e).__name__}: {e}); export it again as GLB, OBJ or PLY") from e
+    if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
+        raise MeshLoadError(f"{p}: the file holds no triangles; export the mesh (not only points or lines)")
+    R = np.eye(4)
+    R[:3, :3] = np.stack([np.cross(f, u), f, u])  # rows: object x, y (front), z (up) in file axes
+    m = m.copy()
+    m.apply_transform(R)
+    if color_rgb is not None:
+        c = np.clip(np.asarray(color_rgb, float) / (255.0 if max(color_rgb) > 1 else 1.0), 0, 1)
+        m.visual = trimesh.visual.ColorVisuals(m, face_colors=np.array([*(c * 255), 255]).astype(np.uint8))
+    return _fit([m], s)
+
+
 def fit_to_size(mesh: trimesh.Trimesh, size_m) -> trimesh.Trimesh:
     """A copy of ``mesh`` scaled per axis and moved so its bounds are exactly ``[-w/2, -d/2, 0]`` to ``[w/2, d/2, h]``.
 
@@ -219,8 +545,36 @@ def fit_to_size(mesh: trimesh.Trimesh, size_m) -> trimesh.Trimesh:
     return _fit([mesh.copy()], size_m)
 
 
+PART_SEPARATION = 1e-4
+"""Part ``k`` of a procedural mesh shrinks by ``(1 + k % 16)`` times this times the object's largest extent on every
+side, so touching parts never share a coplanar face (coplanar faces of two colours z-fight: blotchy
+semi-transparent rectangles in a render)."""
+
+
+def _separate(parts):
+    parts = [p for p in parts if len(p.faces)]
+    if not parts:
+        return parts
+    lo_all = np.min([p.bounds[0] for p in parts], axis=0)
+    hi_all = np.max([p.bounds[1] for p in parts], axis=0)
+    unit = PART_SEPARATION * float(np.max(hi_all - lo_all))
+    out = []
+    for k, p in enumerate(parts):
+        lo, hi = p.bounds
+        ext = hi - lo
+        e = np.minimum(unit * (1 + k % 16), 0.1 * ext)
+        scale = np.where(ext > 0, (ext - 2 * e) / np.where(ext > 0, ext, 1.0), 1.0)
+        c = (lo + hi) / 2
+        p = p.copy()
+        p.vertices = (p.vertices - c) * scale + c
+        out.append(p)
+    return out
+
+
 def _fit(parts, size_m) -> trimesh.Trimesh:
-    m = trimesh.util.concatenate([p for p in parts if len(p.faces)]) if len(parts) > 1 else parts[0]
+    if len(parts) > 1:
+        parts = _separate(parts)
+    m = trimesh.util.concatenate(parts) if len(parts) > 1 else parts[0]
     lo, hi = m.bounds
     w, d, h = size_m
     target_lo = np.array([-w / 2, -d / 2, 0.0])
@@ -273,26 +627,45 @@ def furniture_mesh(cls: str, size_m, color_rgb=None) -> trimesh.Trimesh:
             cc = cc / 255.0
         c = tuple(float(v) for v in np.clip(cc, 0, 1))
     rng = np.random.default_rng(zlib.crc32(f"{cls}:{w:.3f}:{d:.3f}:{h:.3f}".encode()))
-    if cls == "sofa":
-        parts = _sofa(w, d, h, c)
-    elif cls == "armchair":
-        parts = _sofa(w, d, h, c, arm_frac=0.2)
-    elif cls == "chair":
-        parts = _chair(w, d, h, c)
-    elif cls in ("table", "dining_table", "coffee_table"):
-        parts = _table(w, d, h, c)
-    elif cls == "desk":
-        parts = _table(w, d, h, c, desk=True)
-    elif cls == "bed":
-        parts = _bed(w, d, h, c)
-    elif cls == "bookshelf":
-        parts = _bookshelf(w, d, h, c, rng)
-    elif cls == "tv_stand":
-        parts = _tv_stand(w, d, h, c)
-    elif cls == "plant":
-        parts = _plant(w, d, h, c)
-    elif cls == "floor_lamp":
-        parts = _floor_lamp(w, d, h, c)
-    else:  # rug and unknown classes: a box (a rug is a thin one)
-        parts = [_box(-w / 2, w / 2, -d / 2, d / 2, 0, h, c)]
+    builders = {
+        "sofa": lambda: _sofa(w, d, h, c),
+        "armchair": lambda: _sofa(w, d, h, c, arm_frac=0.2),
+        "chair": lambda: _chair(w, d, h, c),
+        "table": lambda: _table(w, d, h, c),
+        "dining_table": lambda: _table(w, d, h, c),
+        "coffee_table": lambda: _table(w, d, h, c),
+        "side_table": lambda: _table(w, d, h, c),
+        "console_table": lambda: _console(w, d, h, c),
+        "desk": lambda: _table(w, d, h, c, desk=True),
+        "bed": lambda: _bed(w, d, h, c),
+        "single_bed": lambda: _bed(w, d, h, c),
+        "bookshelf": lambda: _bookshelf(w, d, h, c, rng),
+        "tv_stand": lambda: _tv_stand(w, d, h, c),
+        "plant": lambda: _plant(w, d, h, c),
+        "small_plant": lambda: _plant(w, d, h, c),
+        "floor_lamp": lambda: _floor_lamp(w, d, h, c),
+        "rug": lambda: _rug(w, d, h, c),
+        "wardrobe": lambda: _cabinet(w, d, h, c, rows=1, cols=2, leg_h_frac=0.03),
+        "nightstand": lambda: _cabinet(w, d, h, c, rows=2, cols=1, drawers=True, leg_h_frac=0.12),
+        "dresser": lambda: _cabinet(w, d, h, c, rows=4, cols=2, drawers=True, leg_h_frac=0.08),
+        "sideboard": lambda: _cabinet(w, d, h, c, rows=1, cols=3, leg_h_frac=0.15),
+        "bench": lambda: _bench(w, d, h, c),
+        "office_chair": lambda: _office_chair(w, d, h, c),
+        "ottoman": lambda: _ottoman(w, d, h, c),
+        "book": lambda: _book(w, d, h, c),
+        "plate": lambda: _plate(w, d, h, c),
+        "cup": lambda: _cup(w, d, h, c),
+        "mug": lambda: _cup(w, d, h, c, handle=True),
+        "lamp": lambda: _table_lamp(w, d, h, c),
+        "table_lamp": lambda: _table_lamp(w, d, h, c),
+        "vase": lambda: _vase(w, d, h, c),
+        "carafe": lambda: _carafe(w, d, h, c),
+        "laptop": lambda: _laptop(w, d, h, c),
+        "monitor": lambda: _monitor(w, d, h, c),
+        "cushion": lambda: _cushion(w, d, h, c),
+        "fork": lambda: _cutlery(w, d, h, c),
+        "knife": lambda: _cutlery(w, d, h, c, knife=True),
+    }
+    build = builders.get(cls)
+    parts = build() if build is not None else [_box(-w / 2, w / 2, -d / 2, d / 2, 0, h, c)]  # unknown class: a box
     return _fit(parts, (w, d, h))

@@ -59,6 +59,9 @@ __all__ = [
     "Surface",
     "SceneLights",
     "render_surfaces",
+    "board_mesh",
+    "board_alignment_px",
+    "BoardAlignmentError",
 ]
 
 EGL_INSTALL_HINT = "apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libopengl0"
@@ -98,11 +101,20 @@ class Lighting:
         Key light intensity (pyrender lux).
     ambient : float
         Ambient light, grey level multiplied by the albedo.
+    ambient_rgb, key_rgb : (float, float, float)
+        Colour (tint) of the ambient and key light, each channel in [0, 2];
+        white by default.
+    source : str
+        Where the values came from (``"default"``, ``"estimated"``,
+        ``"override"``), recorded in ``scene.json``.
     """
 
     key_dir_floor: tuple[float, float, float] = (0.3, 0.5, -1.0)
     key_intensity: float = 2.5
     ambient: float = 0.5
+    ambient_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    key_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    source: str = "default"
 
     def __post_init__(self):
         d = np.asarray(self.key_dir_floor, dtype=float)
@@ -114,6 +126,21 @@ class Lighting:
             raise ValueError(
                 f"light intensities must be >= 0, got key_intensity={self.key_intensity}, ambient={self.ambient}"
             )
+        for name in ("ambient_rgb", "key_rgb"):
+            c = np.asarray(getattr(self, name), dtype=float)
+            if c.shape != (3,) or not np.all(np.isfinite(c)) or np.any(c < 0) or np.any(c > 2):
+                raise ValueError(f"`{name}` must be 3 numbers in [0, 2], got {getattr(self, name)}")
+
+    def to_dict(self) -> dict:
+        """JSON-ready values (for ``scene.json``'s report)."""
+        return {
+            "key_dir_floor": [round(float(v), 4) for v in self.key_dir_floor],
+            "key_intensity": round(float(self.key_intensity), 4),
+            "ambient": round(float(self.ambient), 4),
+            "ambient_rgb": [round(float(v), 4) for v in self.ambient_rgb],
+            "key_rgb": [round(float(v), 4) for v in self.key_rgb],
+            "source": self.source,
+        }
 
 
 DEFAULT_LIGHTING = Lighting()
@@ -183,10 +210,10 @@ def objects_from_placements(placements) -> list[RenderObject]:
     Parameters
     ----------
     placements : sequence of pipeline.scene.Placement
-        A placement whose ``mesh`` names a mesh file gets that mesh (loaded
-        with trimesh, its bounding box fitted to ``size_m``; it must already
-        be z up with its front towards +y); otherwise the procedural shape
-        of its class.
+        A placement whose ``mesh`` names a mesh file gets that mesh
+        (:func:`pipeline.meshes.load_user_mesh`: glTF files in glTF's axes,
+        other formats z up and front +y; bounding box fitted to
+        ``size_m``); otherwise the procedural shape of its class.
 
     Returns
     -------
@@ -195,21 +222,15 @@ def objects_from_placements(placements) -> list[RenderObject]:
 
     Raises
     ------
-    RenderError
-        When a placement's mesh file cannot be read.
+    pipeline.meshes.MeshLoadError
+        (a RenderError) when a placement's mesh file cannot be read; the message names the file.
     """
-    from pipeline.meshes import fit_to_size, furniture_mesh
+    from pipeline.meshes import furniture_mesh, load_user_mesh
 
     out = []
     for p in placements:
         if p.mesh:
-            try:
-                m = trimesh.load(p.mesh, force="mesh")
-            except Exception as e:
-                raise RenderError(f"placement {p.id!r}: cannot read mesh {p.mesh!r} ({e}); check the path in the furniture list") from e
-            m = fit_to_size(m, p.size_m)
-            if p.color_rgb is not None:
-                m.visual.face_colors = np.array([*(_as_unit_rgb(p.color_rgb) * 255), 255]).astype(np.uint8)
+            m = load_user_mesh(p.mesh, p.size_m, color_rgb=p.color_rgb)
         else:
             m = furniture_mesh(p.cls, p.size_m, p.color_rgb)
         out.append(RenderObject(m, p.floor_from_object()))
@@ -264,6 +285,31 @@ class Renderer:
             self.resize(*size_wh)
         return self._r.render(scene, flags=flags, seg_node_map=seg_node_map)
 
+    def render_raw(self, scene, size_wh: tuple[int, int], flags: int = 0):
+        """Like :meth:`render`, but returns the raw buffers without pyrender's per-pixel post-processing.
+
+        Returns
+        -------
+        color : ndarray of shape (H, W, 4) and dtype uint8
+            RGBA, rows top to bottom (a flipped view of the GL buffer).
+        window_depth : ndarray of shape (H, W) and dtype float32
+            Depth-buffer values in [0, 1] (1 = nothing); see :func:`linear_depth`.
+
+        pyrender's own read converts the whole depth buffer with boolean
+        indexing in float64 and flips both buffers (seconds at 12 Mpx on a
+        CPU); this reads them and leaves the conversion to the caller.
+        """
+        if self._r is None:
+            raise RenderError("this Renderer was closed; create a new one")
+        if tuple(size_wh) != self.size_wh:
+            self.resize(*size_wh)
+        inner = self._r._renderer
+        inner._read_main_framebuffer = lambda scene_, flags_: _read_framebuffer_raw(inner)
+        try:
+            return self._r.render(scene, flags=flags | self._pyrender.RenderFlags.RGBA)
+        finally:
+            del inner._read_main_framebuffer
+
     def close(self) -> None:
         """Release this renderer's GL context and resources.
 
@@ -292,6 +338,34 @@ class Renderer:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _read_framebuffer_raw(inner):
+    """Resolve pyrender's MSAA framebuffer and read colour and window depth as they are."""
+    from OpenGL import GL
+
+    width, height = inner._main_fb_dims[0], inner._main_fb_dims[1]
+    GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb_ms)
+    GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, inner._main_fb)
+    GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
+    GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
+    GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb)
+    depth = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT), np.float32)
+    color = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE), np.uint8)
+    return color.reshape(height, width, 4)[::-1], depth.reshape(height, width)[::-1]
+
+
+def linear_depth(window_depth: np.ndarray, znear: float = ZNEAR_M, zfar: float = ZFAR_M) -> np.ndarray:
+    """Camera z in metres from OpenGL window depth in [0, 1] (0 where the depth is 1: nothing drawn).
+
+    >>> [round(float(z), 4) for z in linear_depth(np.array([0.0, 1.0], np.float32))]
+    [0.05, 0.0]
+    """
+    d = np.asarray(window_depth, np.float32)
+    n, f = np.float32(znear), np.float32(zfar)
+    ndc = d * np.float32(2) - np.float32(1)
+    z = (np.float32(2) * n * f) / (f + n - ndc * (f - n))
+    return np.where(d < 1.0, z, np.float32(0)).astype(np.float32, copy=False)
 
 
 _SHARED: Renderer | None = None
@@ -411,6 +485,19 @@ def _distortion_maps(camera: Camera):
     """
     if not np.any(camera.dist_coeffs != 0):
         return None
+    key = (np.asarray(camera.K, np.float64).tobytes(), np.asarray(camera.dist_coeffs, np.float64).tobytes(),
+           tuple(camera.size_wh))
+    if _DIST_CACHE.get("key") == key:
+        return _DIST_CACHE["maps"]
+    maps = _compute_distortion_maps(camera)
+    _DIST_CACHE.update(key=key, maps=maps)
+    return maps
+
+
+_DIST_CACHE: dict = {}
+
+
+def _compute_distortion_maps(camera: Camera):
     w, h = camera.size_wh
     u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
     pts = np.stack([u.ravel(), v.ravel()], 1).reshape(-1, 1, 2)
@@ -479,6 +566,33 @@ def _key_light_pose(direction_floor) -> np.ndarray:
     return T
 
 
+_FLOOR_XY_CACHE: dict = {}
+
+
+def _pixel_floor_xy(camera: Camera, dist):
+    """Floor point of every output pixel (through the lens when ``dist`` is given), cached for the last camera."""
+    key = (np.asarray(camera.K, np.float64).tobytes(), np.asarray(camera.dist_coeffs, np.float64).tobytes(),
+           np.asarray(camera.cam_from_floor, np.float64).tobytes(), tuple(camera.size_wh))
+    if _FLOOR_XY_CACHE.get("key") == key:
+        return _FLOOR_XY_CACHE["value"]
+    if dist is None:
+        xy, hits = floor_xy_from_pixels(camera)
+    else:  # the undistorted (pinhole) position of each pixel is the remap table minus the canvas offset
+        map_x, map_y, (left, top, _, _) = dist
+        u = map_x.astype(np.float64) - left
+        v = map_y.astype(np.float64) - top
+        M = camera.R.T @ np.linalg.inv(camera.K)
+        c = camera.center_floor_m
+        rays = [M[i, 0] * u + M[i, 1] * v + M[i, 2] for i in range(3)]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -c[2] / rays[2]
+        hits = np.isfinite(t) & (t > 0)
+        t = np.where(hits, t, np.nan)
+        xy = np.stack([(rays[0] * t + c[0]), (rays[1] * t + c[1])], axis=-1).astype(np.float32)
+    _FLOOR_XY_CACHE.update(key=key, value=(xy, hits))
+    return xy, hits
+
+
 class _FloorRaster:
     """A metric raster on the floor plane and its lookup from image pixels."""
 
@@ -491,17 +605,7 @@ class _FloorRaster:
         self.x0, self.y0, self.res_m = float(x0), float(y0), float(res_m)
         self.nx = int(np.ceil((x1 - x0) / res_m)) + 1
         self.ny = int(np.ceil((y1 - y0) / res_m)) + 1
-        if dist is None:
-            xy, hits = floor_xy_from_pixels(camera)
-        else:  # distorted camera: floor points of the pinhole canvas, warped like the colour
-            map_x, map_y, (left, top, cw, ch) = dist
-            K = camera.K.copy()
-            K[0, 2] += left
-            K[1, 2] += top
-            canvas = Camera(K, np.zeros(5), (cw, ch), camera.cam_from_floor, camera.intrinsics_source)
-            xy_c, _ = floor_xy_from_pixels(canvas)
-            xy = cv2.remap(xy_c, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
-            hits = np.isfinite(xy).all(-1)
+        xy, hits = _pixel_floor_xy(camera, dist)
         self.map_x = np.where(hits, (xy[..., 0] - x0) / res_m, -10).astype(np.float32)
         self.map_y = np.where(hits, (xy[..., 1] - y0) / res_m, -10).astype(np.float32)
 
@@ -512,10 +616,10 @@ class _FloorRaster:
         """Floor points (n, 2) to raster coordinates, 4 fractional bits (for cv2's ``shift=4``)."""
         return np.round((np.asarray(xy) - [self.x0, self.y0]) / self.res_m * 16).astype(np.int32)
 
-    def sample(self, raster: np.ndarray) -> np.ndarray:
-        """The raster seen through the camera, (H, W) float32 (0 off the raster)."""
+    def sample(self, raster: np.ndarray, border: float = 0.0) -> np.ndarray:
+        """The raster seen through the camera, (H, W) float32 (``border`` off the raster)."""
         return cv2.remap(raster, self.map_x, self.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                         borderValue=0)
+                         borderValue=float(border))
 
 
 def _contact_raster(fr: _FloorRaster, world_verts, *, blur_m: float) -> np.ndarray:
@@ -552,6 +656,30 @@ def _shadow_raster(fr: _FloorRaster, world_tris, direction, *, penumbra_m: float
     return occ
 
 
+def _unpremultiply(premult: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """Straight colour from premultiplied colour (0 where alpha is 0), float32."""
+    inv = np.zeros_like(alpha, dtype=np.float32)
+    np.divide(np.float32(1), alpha, out=inv, where=alpha > 0)
+    return (premult * inv[..., None]).astype(np.float32, copy=False)
+
+
+def _canvas_crop(camera: Camera, world_verts, left: int, top: int, cw: int, ch: int):
+    """Pixel box ``(x0, y0, x1, y1)`` of the pinhole canvas the objects can cover (the whole canvas when
+    some vertex is behind the camera; an empty box when they are all off the canvas)."""
+    v = np.concatenate(world_verts, 0)
+    pc = v @ camera.R.T + camera.t
+    if np.any(pc[:, 2] <= ZNEAR_M):
+        return 0, 0, cw, ch
+    K = camera.K
+    u = K[0, 0] * pc[:, 0] / pc[:, 2] + K[0, 1] * pc[:, 1] / pc[:, 2] + K[0, 2] + left
+    vv = K[1, 1] * pc[:, 1] / pc[:, 2] + K[1, 2] + top
+    x0 = int(np.clip(np.floor(u.min()) - 3, 0, cw))
+    x1 = int(np.clip(np.ceil(u.max()) + 4, 0, cw))
+    y0 = int(np.clip(np.floor(vv.min()) - 3, 0, ch))
+    y1 = int(np.clip(np.ceil(vv.max()) + 4, 0, ch))
+    return x0, y0, x1, y1
+
+
 def _lambert_ratio(light: "Lighting", occ: np.ndarray) -> np.ndarray:
     """sRGB ratio of a matte floor's shade with the key light blocked by ``occ`` over unblocked."""
     d = np.asarray(light.key_dir_floor, np.float64)
@@ -569,6 +697,7 @@ def render_objects(
     light: Lighting = DEFAULT_LIGHTING,
     shadows: bool = True,
     shadow_method: str = "raster",
+    self_shadows: bool = False,
     ssaa: int = 1,
     contact_strength: float = 0.45,
     contact_blur_m: float = 0.05,
@@ -586,8 +715,8 @@ def render_objects(
     light : Lighting
         Key (directional) light plus ambient.
     shadows : bool
-        Compute the key light's shadow on the floor (``shadow``) and let the
-        furniture shadow itself. When False, ``shadow`` is all ones.
+        Compute the key light's shadow on the floor (``shadow``). When
+        False, ``shadow`` is all ones.
     shadow_method : {"raster", "pyrender"}
         ``"raster"``: every furniture triangle is projected along the light
         onto the floor plane and rasterised in a 1 cm floor raster, which is
@@ -597,6 +726,11 @@ def render_objects(
         rendered with pyrender's directional shadow map with and without the
         furniture (made invisible, so both passes share one shadow frustum)
         and the ratio of the two taken (slow on a CPU renderer).
+    self_shadows : bool
+        Let the furniture shadow itself through pyrender's directional
+        shadow map. Off by default: pyrender's fixed depth bias gives shadow
+        acne (large blotchy semi-transparent rectangles on faces that are
+        nearly parallel to the light), which looks worse than no self-shadow.
     ssaa : int
         Supersampling factor (1 to 4), on top of pyrender's 4x MSAA (which
         alone already antialiases edges; 2 for stills, about 2.5x slower).
@@ -638,30 +772,61 @@ def render_objects(
     dist = _distortion_maps(camera)
     left, top, cw, ch = (0, 0, w, h) if dist is None else dist[2]
 
-    scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 0.0], ambient_light=[light.ambient] * 3)
-    cam_node = scene.add(intrinsics_camera(camera.K, scale=ssaa, offset_px=(left, top)),
+    world_verts, world_tris = [], []
+    for o in objects:
+        v = np.asarray(o.mesh.vertices, dtype=np.float64) @ o.floor_from_object[:3, :3].T + o.floor_from_object[:3, 3]
+        world_verts.append(v)
+        world_tris.append(v[np.asarray(o.mesh.faces)])
+    # only the part of the pinhole canvas that the objects cover is rendered
+    x0c, y0c, x1c, y1c = _canvas_crop(camera, world_verts, left, top, cw, ch)
+    crop_w, crop_h = x1c - x0c, y1c - y0c
+
+    color = np.zeros((h, w, 3), np.float32)
+    alpha = np.zeros((h, w), np.float32)
+    depth = np.zeros((h, w), np.float32)
+    scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 0.0],
+                           ambient_light=list(light.ambient * np.asarray(light.ambient_rgb, float)))
+    cam_node = scene.add(intrinsics_camera(camera.K, scale=ssaa, offset_px=(left - x0c, top - y0c)),
                          pose=gl_camera_pose(camera.cam_from_floor))
-    scene.add(pyrender.DirectionalLight(color=np.ones(3), intensity=light.key_intensity),
+    scene.add(pyrender.DirectionalLight(color=np.asarray(light.key_rgb, float), intensity=light.key_intensity),
               pose=_key_light_pose(light.key_dir_floor))
-    meshes, world_verts, world_tris = [], [], []
+    meshes = []
     for o in objects:
         m = _pyrender_mesh(pyrender, o)
         scene.add(m, pose=o.floor_from_object)
         meshes.append(m)
-        v = np.asarray(o.mesh.vertices, dtype=np.float64) @ o.floor_from_object[:3, :3].T + o.floor_from_object[:3, 3]
-        world_verts.append(v)
-        world_tris.append(v[np.asarray(o.mesh.faces)])
 
-    # colour, coverage and depth: furniture alone over a transparent background
-    flags = pyrender.RenderFlags.RGBA | (pyrender.RenderFlags.SHADOWS_DIRECTIONAL if shadows else 0)
-    col, dep = r.render(scene, (cw * ssaa, ch * ssaa), flags)
-    # pyrender resolves 4x MSAA over a (0, 0, 0, 0) background: rgb comes premultiplied
-    alpha = downsample_box(col[..., 3], ssaa) * np.float32(1 / 255)
-    premult = downsample_box(col[..., :3], ssaa) * np.float32(1 / 255)
-    safe_a = np.maximum(alpha, 1e-6)
-    color = np.where(alpha[..., None] > 0, premult / safe_a[..., None], 0.0)
-    hit = (dep > 0).astype(np.float32)
-    depth = downsample_box(dep, ssaa) / np.maximum(downsample_box(hit, ssaa), 1e-6)
+    if crop_w > 0 and crop_h > 0:
+        # colour, coverage and depth: furniture alone over a transparent background
+        flags = pyrender.RenderFlags.RGBA | (pyrender.RenderFlags.SHADOWS_DIRECTIONAL if shadows and self_shadows else 0)
+        col, wdep = r.render_raw(scene, (crop_w * ssaa, crop_h * ssaa), flags)
+        # pyrender resolves 4x MSAA over a (0, 0, 0, 0) background: rgb comes premultiplied
+        col = np.ascontiguousarray(col)
+        a_c = downsample_box(col[..., 3], ssaa) * np.float32(1 / 255)
+        pm_c = downsample_box(col[..., :3], ssaa) * np.float32(1 / 255)
+        dep = linear_depth(np.ascontiguousarray(wdep))
+        if ssaa > 1:
+            hit = (dep > 0).astype(np.float32)
+            d_c = downsample_box(dep, ssaa) / np.maximum(downsample_box(hit, ssaa), 1e-6)
+            del hit
+        else:
+            d_c = dep
+        del col, wdep, dep
+        if dist is None:  # the canvas is the image: paste the crop
+            sl = (slice(y0c, y1c), slice(x0c, x1c))
+            alpha[sl], depth[sl] = a_c, d_c
+            color[sl] = _unpremultiply(pm_c, a_c)
+        else:  # warp the crop with the lens: premultiplied colour, so edges stay alpha-correct
+            mx, my = dist[0] - np.float32(x0c), dist[1] - np.float32(y0c)
+
+            def warp(a, interp=cv2.INTER_LINEAR):
+                return cv2.remap(np.ascontiguousarray(a, dtype=np.float32), mx, my, interp,
+                                 borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+
+            pm_d = warp(pm_c)
+            alpha = warp(a_c)
+            color = _unpremultiply(pm_d, alpha)
+            depth = warp(d_c, cv2.INTER_NEAREST)
 
     shadow = None
     if shadows and shadow_method == "pyrender":
@@ -683,37 +848,27 @@ def render_objects(
         ia = col_a.sum(-1, dtype=np.float32)
         ib = col_b.sum(-1, dtype=np.float32)
         shadow = np.where((dep_a > 0) & ~furn, np.minimum(ib / np.maximum(ia, 1.0), 1.0), 1.0).astype(np.float32)
-
-    if dist is not None:
-        mx, my = dist[0], dist[1]
-
-        def warp(a, interp=cv2.INTER_LINEAR, border=0.0):
-            return cv2.remap(np.ascontiguousarray(a, dtype=np.float32), mx, my, interp,
-                             borderMode=cv2.BORDER_CONSTANT, borderValue=border)
-
-        premult_d = warp(color * alpha[..., None])
-        alpha = warp(alpha)
-        color = np.where(alpha[..., None] > 0, premult_d / np.maximum(alpha[..., None], 1e-6), 0.0)
-        depth = warp(depth, cv2.INTER_NEAREST)
-        if shadow is not None:
-            shadow = warp(shadow, border=1.0)
+        if dist is not None:
+            shadow = cv2.remap(shadow, dist[0], dist[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=1.0)
 
     allxy = np.concatenate([v[:, :2] for v in world_verts], 0)
     d = np.asarray(light.key_dir_floor, float)
     reach = float(max(v[:, 2].max() for v in world_verts)) * np.linalg.norm(d[:2]) / -d[2]
     fr = _FloorRaster(camera, allxy, pad_m=max(4 * contact_blur_m, 3 * penumbra_m) + reach + 0.05, dist=dist)
+    # both ratios are worked out on the (small) floor raster, then looked up per pixel
     if shadows and shadow is None:
-        shadow = _lambert_ratio(light, fr.sample(_shadow_raster(fr, world_tris, d, penumbra_m=penumbra_m)))
+        shadow = fr.sample(_lambert_ratio(light, _shadow_raster(fr, world_tris, d, penumbra_m=penumbra_m)), border=1.0)
     if shadow is None:
         shadow = ones
     contact = ones
     if contact_strength > 0:
-        contact = 1.0 - contact_strength * np.clip(fr.sample(_contact_raster(fr, world_verts, blur_m=contact_blur_m)), 0, 1)
+        occ = _contact_raster(fr, world_verts, blur_m=contact_blur_m)
+        contact = fr.sample((1.0 - contact_strength * np.clip(occ, 0, 1)).astype(np.float32), border=1.0)
     return RenderResult(
-        color=np.clip(color, 0, 1).astype(np.float32),
-        alpha=np.clip(alpha, 0, 1).astype(np.float32),
-        depth_m=depth.astype(np.float32),
-        shadow=np.clip(shadow, 0, 1).astype(np.float32),
+        color=np.clip(color, 0, 1, out=color) if color.dtype == np.float32 else np.clip(color, 0, 1).astype(np.float32),
+        alpha=np.clip(alpha, 0, 1, out=alpha),
+        depth_m=depth.astype(np.float32, copy=False),
+        shadow=np.clip(shadow, 0, 1, out=shadow) if shadow is not ones else shadow,
         contact=np.asarray(contact, np.float32),
     )
 
@@ -856,3 +1011,104 @@ def render_surfaces(camera: Camera, surfaces, *, lights: SceneLights = SceneLigh
         seg, _ = r.render(scene, size_ss, pyrender.RenderFlags.SEG, seg_map)
         cov = downsample_box(seg[..., 0], ssaa) * np.float32(1 / 255)
     return rgb, cov
+
+
+# --- board alignment ----------------------------------------------------------------
+
+
+class BoardAlignmentError(RenderError):
+    """The virtual board cannot be measured in the render (corners off the image)."""
+
+
+def board_mesh(cols: int, rows: int, square_m: float, margin_squares: float = 1.0) -> trimesh.Trimesh:
+    """The printed checkerboard as flat coloured quads in the floor frame (z = 0, normal +z).
+
+    The first inner corner is at the origin, x along the first row; the
+    square just below and left of the origin is black; a white margin of
+    ``margin_squares`` squares surrounds the squares.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        ``(cols + 3) * (rows + 3)`` quads, face colours black or white.
+
+    >>> m = board_mesh(3, 2, 0.5)
+    >>> np.round(m.bounds, 6).tolist()
+    [[-1.0, -1.0, 0.0], [2.0, 1.5, 0.0]]
+    """
+    s, mg = float(square_m), float(margin_squares) * float(square_m)
+    xs = np.concatenate([[-s - mg], -s + s * np.arange(cols + 2), [cols * s + mg]])
+    ys = np.concatenate([[-s - mg], -s + s * np.arange(rows + 2), [rows * s + mg]])
+    verts, faces, cols_rgba = [], [], []
+    for j in range(len(ys) - 1):
+        for i in range(len(xs) - 1):
+            inside = 1 <= i <= cols + 1 and 1 <= j <= rows + 1
+            black = inside and (i - 1 + j - 1) % 2 == 0
+            k = len(verts)
+            verts += [(xs[i], ys[j], 0), (xs[i + 1], ys[j], 0), (xs[i + 1], ys[j + 1], 0), (xs[i], ys[j + 1], 0)]
+            faces += [(k, k + 1, k + 2), (k, k + 2, k + 3)]
+            c = (0, 0, 0, 255) if black else (255, 255, 255, 255)
+            cols_rgba += [c, c]
+    return trimesh.Trimesh(np.array(verts, float), np.array(faces), face_colors=np.array(cols_rgba, np.uint8),
+                           process=False)
+
+
+def board_alignment_px(camera: Camera, board, *, ssaa: int | None = None, renderer: Renderer | None = None,
+                       return_errors: bool = False):
+    """How well a virtual copy of the board, rendered with ``camera``, lines up with the detected corners.
+
+    The board is rendered (through the same path as the furniture: pinhole
+    render, supersampling, warp with the camera's distortion) as flat black
+    and white squares at the recovered pose; its inner corners are measured
+    in the render with ``cv2.cornerSubPix`` (started from the camera's own
+    projection of the corners, not from the detection) and compared with
+    ``board.corners_px``.
+
+    Parameters
+    ----------
+    camera : Camera
+        The recovered camera (distortion included).
+    board : pipeline.scene.Board
+        The detected board (``corners_px`` row-major, see ``Board``).
+    ssaa : int or None
+        Supersampling of the render; None picks 2 up to 4 Mpx, else 1.
+    return_errors : bool
+        Also return the per-corner error vectors.
+
+    Returns
+    -------
+    float
+        RMS distance in pixels between the corners measured in the render
+        and the detected corners. With ``return_errors``:
+        ``(rms_px, errors_px)`` with ``errors_px`` of shape (n, 2).
+
+    Raises
+    ------
+    BoardAlignmentError
+        When some board corner projects outside the image or behind the camera.
+    """
+    w, h = camera.size_wh
+    obj = board.object_points_m()
+    start = camera.project(obj)
+    if not np.all(np.isfinite(start)) or np.any(start < 2) or np.any(start[:, 0] > w - 3) or np.any(start[:, 1] > h - 3):
+        raise BoardAlignmentError(
+            "the board's corners project outside the image with this camera; the camera does not fit the board "
+            "(check the camera file and --board)"
+        )
+    if ssaa is None:
+        ssaa = 2 if w * h <= 4_000_000 else 1
+    rr = render_objects(camera, [RenderObject(board_mesh(board.cols, board.rows, board.square_m), np.eye(4))],
+                        light=Lighting(key_intensity=0.0, ambient=1.0), shadows=False, contact_strength=0.0,
+                        ssaa=ssaa, renderer=renderer)
+    gray = (rr.color.mean(-1) * rr.alpha).astype(np.float32)
+    # the smallest projected square edge bounds the search window
+    g = start.reshape(board.rows, board.cols, 2)
+    edge = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min() if board.rows > 1 else np.inf,
+               np.linalg.norm(np.diff(g, axis=1), axis=-1).min() if board.cols > 1 else np.inf)
+    win = int(np.clip(0.35 * edge, 2, 12))
+    pts = np.ascontiguousarray(start, np.float32).reshape(-1, 1, 2)
+    measured = cv2.cornerSubPix(gray, pts.copy(), (win, win), (-1, -1),
+                                (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-4)).reshape(-1, 2)
+    err = measured.astype(np.float64) - np.asarray(board.corners_px, np.float64)
+    rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
+    return (rms, err) if return_errors else rms

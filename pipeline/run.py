@@ -30,7 +30,7 @@ log = logging.getLogger("arlayout")
 
 __all__ = ["RunOptions", "RunResult", "run_photo", "calibrate_stage", "segment_stage", "floor_stage", "layout_stage", "render_stage", "measure_layout"]
 
-OUTPUT_FILES = ("composite.png", "scene.json", "plan.png", "overlay.png", "mask.png", "timings.json")
+OUTPUT_FILES = ("composite.png", "scene.json", "scene.glb", "plan.png", "overlay.png", "mask.png", "timings.json")
 
 
 @dataclass(frozen=True)

@@ -291,6 +291,12 @@ SIZES = {
     "desk": (1.4, 0.7, 0.75), "bed": (1.6, 2.0, 1.0), "bookshelf": (0.9, 0.32, 1.8),
     "tv_stand": (1.5, 0.4, 1.1), "plant": (0.5, 0.5, 1.2), "floor_lamp": (0.4, 0.4, 1.6),
     "rug": (2.0, 1.4, 0.01), "wardrobe": (1.0, 0.6, 2.0),
+    "single_bed": (0.97, 2.07, 0.9), "side_table": (0.5, 0.5, 0.55), "nightstand": (0.45, 0.4, 0.55),
+    "dresser": (1.2, 0.5, 0.9), "bench": (1.2, 0.4, 0.45), "office_chair": (0.65, 0.65, 1.1),
+    "sideboard": (1.6, 0.45, 0.85), "ottoman": (0.6, 0.6, 0.42), "console_table": (1.1, 0.35, 0.78),
+    "book": (0.15, 0.22, 0.035), "plate": (0.26, 0.26, 0.025), "cup": (0.08, 0.08, 0.1), "mug": (0.09, 0.09, 0.1),
+    "lamp": (0.3, 0.3, 0.5), "table_lamp": (0.3, 0.3, 0.5), "small_plant": (0.25, 0.25, 0.4), "vase": (0.14, 0.14, 0.3), "laptop": (0.34, 0.24, 0.02), "monitor": (0.6, 0.2, 0.45),
+    "cushion": (0.4, 0.4, 0.15), "carafe": (0.14, 0.14, 0.3), "fork": (0.025, 0.19, 0.01), "knife": (0.02, 0.22, 0.01),
 }
 
 
@@ -302,9 +308,19 @@ def test_furniture_mesh_fits_its_size_exactly(cls):
     assert len(m.visual.face_colors) == len(m.faces)
 
 
+BOX_LIKE = {"rug", "wardrobe", "book", "laptop"}  # boxes by nature: told apart by their parts' colours
+
+
+def test_box_like_classes_show_their_parts():
+    for cls in sorted(BOX_LIKE):
+        m = furniture_mesh(cls, SIZES[cls])
+        assert len(np.unique(m.visual.face_colors, axis=0)) >= 2, cls  # border, doors and handles, pages, lid
+        assert len(m.split(only_watertight=False)) >= 3, cls
+
+
 def test_shaped_classes_are_not_boxes():
     for cls in KNOWN_CLASSES:
-        if cls == "rug":
+        if cls in BOX_LIKE:
             continue
         m = furniture_mesh(cls, SIZES[cls])
         box_volume = np.prod(SIZES[cls])
@@ -395,7 +411,7 @@ def test_objects_from_placements_render_at_their_pose(tmp_path):
     for pl in (p, q):
         u, v = cam.project(np.array([[pl.pos_m[0], pl.pos_m[1], pl.size_m[2]]]))[0]
         assert res.alpha[int(round(v)), int(round(u))] > 0.5
-    with pytest.raises(RenderError, match="cannot read mesh"):
+    with pytest.raises(RenderError, match="nope.obj: mesh file not found"):
         objects_from_placements([Placement("x", "crate", (1, 1, 1), (0, 0, 0), 0.0, mesh=str(tmp_path / "nope.obj"))])
 
 
