@@ -17,6 +17,10 @@ MAIN_EXAMPLE = """\
 commands:
   arlayout PHOTO --furniture LIST.yaml   furnish one photo (this page)
   arlayout batch DIR ...                 furnish every photo in a folder
+  arlayout render OUT/scene.json         re-render a scene after editing it by hand
+  arlayout calibrate IMAGES... ...       calibrate a camera from views of a board
+  arlayout board ...                     write a printable board (PDF and PNG)
+  arlayout segment PHOTO --out mask.png  the floor mask of any photo
 
 example:
   arlayout examples/room.jpg --furniture examples/living-room.yaml
@@ -121,12 +125,22 @@ class _Progress:
             print(line, file=sys.stderr, flush=True)
 
 
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, got {text!r}")
+    return n
+
+
 def _main_batch(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="arlayout batch", description="Furnish every photo in a folder.", epilog=BATCH_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folder", help="folder of photos")
     p.add_argument("--furniture", "-f", required=True, metavar="LIST.yaml", help="what to place in every photo")
     p.add_argument("--out", "-o", required=True, metavar="OUT", help="output folder")
-    p.add_argument("--workers", type=int, default=None, help="parallel workers (default: the number of cores)")
+    p.add_argument("--workers", type=_positive_int, default=None, help="parallel workers (default: the number of cores)")
     p.add_argument("--executor", choices=("local", "ray"), default="local", help="local process pool, or a Ray cluster")
     p.add_argument("--address", default=None, metavar="RAY_ADDRESS", help="Ray cluster address (default: start a local Ray)")
     p.add_argument("--recursive", "-r", action="store_true", help="also photos in subfolders")

@@ -147,8 +147,8 @@ def _process_one(photo: str, furniture: str, out: str, options: RunOptions, key:
         seconds=round(time.perf_counter() - t0, 3),
         timings=res.timings_s,
     )
-    _write_thumbs(Path(photo), outp)
-    write_bytes_atomic(outp / DONE_NAME, json.dumps({"key": key, "outcome": outcome.row()}, sort_keys=True).encode())
+    write_thumbnails(Path(photo), outp)
+    write_bytes_atomic(outp / DONE_NAME, json.dumps({"key": key, "outcome": outcome.row(), "photo_path": os.path.abspath(photo)}, sort_keys=True).encode())
     return outcome
 
 
@@ -184,7 +184,8 @@ def _thumb(src: Path, dst: Path) -> None:
     write_bytes_atomic(dst, encode_image(small, ".jpg", jpeg_quality=85))
 
 
-def _write_thumbs(photo: Path, out: Path) -> None:
+def write_thumbnails(photo: Path, out: Path) -> None:
+    """The contact sheet's thumbnails of one photo's run: ``out/.thumbs/{photo,composite,plan}.jpg``."""
     thumbs = out / ".thumbs"
     thumbs.mkdir(exist_ok=True)
     _thumb(photo, thumbs / "photo.jpg")
@@ -308,9 +309,15 @@ def run_batch(
 
             ctx = mp.get_context("spawn")
             with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=_worker_init) as pool:
-                futs = {pool.submit(_process_one, *args): i for i, *args in jobs}
+                futs = {pool.submit(_process_one, *args): (i, args[0]) for i, *args in jobs}
                 for f in as_completed(futs):
-                    finished(futs[f], f.result())
+                    i, photo = futs[f]
+                    try:
+                        o = f.result()
+                    except Exception as e:  # the worker process died (killed, out of memory): that photo failed, a rerun redoes it
+                        o = PhotoOutcome(photo=Path(photo).name, status="failed", error=type(e).__name__,
+                                         message=f"worker process died: {e or 'no message'}; a rerun redoes this photo")
+                    finished(i, o)
     else:  # checked above
         raise AssertionError(executor)
     ordered = [outcomes[i] for i in range(total)]
@@ -326,6 +333,25 @@ def _import_ray():
     except ImportError as e:
         raise BatchError("the ray executor needs Ray, which is not installed: pip install 'arlayout[ray]' (or 'ray>=2.30')") from e
     return ray
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast on a Ray address nothing listens on (``ray.init`` retries for minutes before giving up)."""
+    import socket
+
+    if address in ("auto", "local"):
+        return
+    hostport = address.split("://", 1)[-1].rstrip("/")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit():
+        raise BatchError(f"cannot read the Ray address `{address}`; give HOST:PORT (the head's GCS, e.g. 10.0.0.5:6379) or ray://HOST:10001")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as e:
+        raise BatchError(
+            f"nothing answers at the Ray address `{address}` ({e.strerror or e}); start the cluster with `ray start --head` "
+            "and pass the address it prints to --address, or leave --address out for a local Ray instance"
+        ) from None
 
 
 def _ray_task(photo: str, furniture: str, out: str, options: RunOptions, key: str) -> PhotoOutcome:
@@ -354,12 +380,15 @@ def _run_ray(jobs: list, address: str | None, workers: int | None, finished: Cal
     import logging
 
     ray = _import_ray()
+    if not jobs:  # everything was done already: no cluster to start
+        return
     started = False
     if not ray.is_initialized():
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no phoning home from CI
         kw = dict(log_to_driver=False, logging_level=logging.WARNING)
         try:
             if address:
+                _check_reachable(address)
                 ray.init(address=address, **kw)
             else:
                 ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False, **kw)

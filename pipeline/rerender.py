@@ -1,0 +1,409 @@
+"""Re-render a scene after a hand edit of its ``scene.json``, without redoing calibration or segmentation.
+
+A run's folder holds ``scene.json`` (camera, floor, placements) and
+``mask.png`` (the floor mask). After objects were moved, turned, added or
+removed by hand in ``scene.json``, :func:`rerender_scene` reads the original
+photo again, re-checks the hard constraints with
+:func:`pipeline.run.measure_layout` (overlapping footprints, off the floor,
+in a forbidden zone) and what stands on other objects
+(:func:`check_supports`), names what fails, renders and composites the
+edited scene, and writes the run's outputs again with
+:func:`pipeline.run.write_outputs` (``composite.png``, ``plan.png``,
+``overlay.png``, ``scene.json`` with the report recomputed, ...).
+
+The photo is found, in this order: the path given (``--photo``); the
+absolute path a batch recorded in the folder's ``.arlayout-done.json``; a
+file of the recorded name in the scene's folder, the two folders above it,
+or the current folder. Its bytes must match the ``sha256`` in ``scene.json``.
+
+Re-settling piles (moving what stands on a table with the table, CAPS
+placement on the new surfaces) is a hook: ``settle=`` a function
+``(placements, floor) -> placements`` runs before the checks. Without it the
+objects stay exactly where the edit put them.
+
+>>> from pipeline.scene import Placement
+>>> table = Placement("t", "table", (1.0, 1.0, 0.7), (0.0, 0.0, 0.0), 0.0, support="floor")
+>>> vase = Placement("v", "vase", (0.2, 0.2, 0.3), (0.6, 0.0, 0.7), 0.0, support="t")
+>>> check_supports([table, vase])
+(['v'], ['`v` overhangs `t`, which it stands on'])
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from pipeline.errors import ArlayoutError
+from pipeline.scene import Floor, Placement, Scene
+
+__all__ = [
+    "RerenderError",
+    "PhotoNotFound",
+    "PhotoMismatch",
+    "FloorMaskError",
+    "RerenderResult",
+    "find_photo",
+    "check_supports",
+    "check_placements",
+    "rerender_scene",
+]
+
+FLOOR_SUPPORTS = (None, "", "floor")
+
+
+class RerenderError(ArlayoutError):
+    """A scene that cannot be re-rendered: no scene.json, no floor in it, a support loop."""
+
+
+class PhotoNotFound(RerenderError):
+    """The scene's original photo is nowhere it was looked for."""
+
+
+class PhotoMismatch(RerenderError):
+    """The photo given is not the one the scene was made from (other bytes or size)."""
+
+
+class FloorMaskError(RerenderError):
+    """``mask.png`` is missing beside ``scene.json``, unreadable, or of another size than the photo."""
+
+
+@dataclass
+class RerenderResult:
+    """What :func:`rerender_scene` returns.
+
+    Attributes
+    ----------
+    scene : Scene
+        The scene as written, report recomputed.
+    out_dir : Path
+        Where the outputs went.
+    photo_path : Path
+        The photo that was used.
+    problems : list of str
+        One line per failed hard constraint (empty when all hold).
+    timings_s : dict
+        Seconds per step.
+    composite : ndarray of shape (H, W, 3) and dtype uint8
+        The new composite.
+    """
+
+    scene: Scene
+    out_dir: Path
+    photo_path: Path
+    problems: list[str]
+    timings_s: dict
+    composite: np.ndarray = field(repr=False)
+
+    def summary(self) -> dict:
+        """Machine-readable summary (what ``arlayout render --json`` prints)."""
+        r = self.scene.report
+        return {
+            "scene": str(self.out_dir / "scene.json"),
+            "photo": str(self.photo_path),
+            "out_dir": str(self.out_dir),
+            "placed": r.get("placed"),
+            "collisions": r.get("collisions"),
+            "collision_pairs": r.get("collision_pairs", []),
+            "out_of_floor": r.get("out_of_floor"),
+            "out_of_floor_ids": r.get("out_of_floor_ids", []),
+            "in_forbidden": r.get("in_forbidden"),
+            "off_support": r.get("off_support"),
+            "problems": list(self.problems),
+            "timings_s": self.timings_s,
+        }
+
+    def summary_line(self) -> str:
+        r = self.scene.report
+        s = f"{self.scene.photo.get('name')}: re-rendered {r.get('placed')} objects, {r.get('collisions')} collisions"
+        if r.get("collision_pairs"):
+            s += " (" + ", ".join(f"{a} / {b}" for a, b in r["collision_pairs"]) + ")"
+        s += f", {r.get('out_of_floor')} off the floor"
+        if r.get("out_of_floor_ids"):
+            s += " (" + ", ".join(r["out_of_floor_ids"]) + ")"
+        if r.get("off_support"):
+            s += f", {r['off_support']} off their support"
+        return s + f" -> {self.out_dir}/ in {sum(self.timings_s.values()):.1f} s"
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | os.PathLike | None = None) -> Path:
+    """The original photo of the scene at ``scene_path``, checked against its recorded ``sha256``.
+
+    Parameters
+    ----------
+    scene_path : path
+        The ``scene.json``.
+    photo_info : dict
+        Its ``photo`` entry (``name``, ``sha256``, ``size_wh``).
+    photo : path, optional
+        The photo, when the caller knows it; then only it is tried.
+
+    Raises
+    ------
+    PhotoMismatch
+        ``photo`` was given and its bytes differ from the recorded ones.
+    PhotoNotFound
+        No candidate exists with the recorded bytes.
+    """
+    want = photo_info.get("sha256")
+    name = photo_info.get("name")
+    if photo is not None:
+        p = Path(photo)
+        if not p.is_file():
+            raise PhotoNotFound(f"{p}: no such file; give the photo that {scene_path} was made from to --photo")
+        if want and _sha256(p) != want:
+            raise PhotoMismatch(
+                f"{p}: is not the photo {scene_path} was made from (its sha256 differs from the recorded {want[:12]}...); "
+                f"give the original {name or 'photo'} to --photo"
+            )
+        return p
+    folder = Path(scene_path).resolve().parent
+    candidates: list[Path] = []
+    from pipeline.batch import DONE_NAME
+
+    try:
+        recorded = json.loads((folder / DONE_NAME).read_text()).get("photo_path")
+        if recorded:
+            candidates.append(Path(recorded))
+    except (OSError, json.JSONDecodeError, AttributeError):
+        pass
+    if name:
+        for d in (folder, folder.parent, folder.parent.parent, Path.cwd()):
+            candidates.append(d / name)
+    tried, mismatched = [], []
+    for c in candidates:
+        if c in tried:
+            continue
+        tried.append(c)
+        if c.is_file():
+            if not want or _sha256(c) == want:
+                return c
+            mismatched.append(c)
+    msg = f"{scene_path}: cannot find its photo {name or '(no name recorded)'}; looked for " + ", ".join(str(t) for t in tried)
+    if mismatched:
+        msg += f" ({', '.join(str(m) for m in mismatched)} has other bytes than the recorded sha256)"
+    raise PhotoNotFound(msg + "; give the original photo with --photo PATH")
+
+
+def check_supports(placements: Sequence[Placement]) -> tuple[list[str], list[str]]:
+    """Objects standing on another object that no longer holds them.
+
+    An object whose ``support`` names another object must have that object
+    in the scene, its footprint on the support's footprint, and its base no
+    higher than the support's top. Heights are not changed: the base ``z``
+    of an object on a shelf is that shelf's height, which only the CAPS
+    surfaces know (re-settling is the ``settle`` hook of :func:`rerender_scene`).
+
+    Returns
+    -------
+    off_support_ids : list of str
+        Ids that overhang their support, float above it, or name a missing one.
+    problems : list of str
+        One line each, for people.
+    """
+    by_id = {p.id: p for p in placements}
+    off, problems = [], []
+    for p in placements:
+        if p.support in FLOOR_SUPPORTS:
+            continue
+        parent = by_id.get(p.support)
+        if parent is None:
+            off.append(p.id)
+            problems.append(f"`{p.id}` stands on `{p.support}`, which is not in the scene")
+            continue
+        if not parent.footprint_m().buffer(1e-6).contains(p.footprint_m()):
+            off.append(p.id)
+            problems.append(f"`{p.id}` overhangs `{parent.id}`, which it stands on")
+        elif float(p.pos_m[2]) > float(parent.pos_m[2] + parent.size_m[2]) + 1e-3:
+            off.append(p.id)
+            problems.append(f"`{p.id}` floats above the top of `{parent.id}`, which it stands on")
+    return off, problems
+
+
+def _floor_coverings(placements: Sequence[Placement]) -> set[str]:
+    from pipeline.furniture import load_catalogue
+
+    cat = load_catalogue()
+    return {p.id for p in placements if p.cls in cat and cat[p.cls].floor_covering}
+
+
+def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_coverings=None) -> tuple[dict, list[str]]:
+    """Hard-constraint check of edited placements, naming what fails.
+
+    Objects are grouped by what they stand on and at which height (the
+    floor; each shelf or top of a piece of furniture); within a group,
+    :func:`pipeline.run.measure_layout` counts overlapping footprints, and
+    names the pairs when called pair by pair. Objects on the floor are also
+    checked against the floor polygon and its forbidden zones. An object does
+    not collide with what it stands on (see :func:`check_supports`).
+
+    Parameters
+    ----------
+    placements : sequence of Placement
+    floor : Floor
+    floor_coverings : set of str, optional
+        Ids of rugs and the like that furniture may stand on; default the
+        ids whose class is a floor covering in the catalogue.
+
+    Returns
+    -------
+    report : dict
+        ``collisions``, ``collision_pairs`` (list of ``[id, id]``),
+        ``out_of_floor``, ``out_of_floor_ids``, ``in_forbidden``,
+        ``off_support``, ``off_support_ids``.
+    problems : list of str
+        One line per failure, for people.
+
+    >>> import shapely.geometry
+    >>> from pipeline.scene import Floor, Placement
+    >>> floor = Floor(shapely.geometry.box(0, 0, 4, 4), ("wall",) * 4)
+    >>> a = Placement("a", "sofa", (2.0, 1.0, 0.8), (1.5, 1.0, 0.0), 0.0, support="floor")
+    >>> b = Placement("b", "armchair", (1.0, 1.0, 0.8), (2.0, 1.2, 0.0), 0.0, support="floor")
+    >>> check_placements([a, b], floor)[0]["collision_pairs"]
+    [['a', 'b']]
+    """
+    from pipeline.run import measure_layout
+
+    if floor_coverings is None:
+        floor_coverings = _floor_coverings(placements)
+    groups: dict[tuple, list[Placement]] = {}
+    for p in placements:
+        key = ("floor", 0.0) if p.support in FLOOR_SUPPORTS else (p.support, round(float(p.pos_m[2]), 2))
+        groups.setdefault(key, []).append(p)
+    on_floor = groups.get(("floor", 0.0), [])
+    report = dict(measure_layout(on_floor, floor, floor_coverings=floor_coverings))
+    pairs = []
+    for g in groups.values():
+        for i in range(len(g)):
+            for j in range(i + 1, len(g)):
+                if measure_layout([g[i], g[j]], floor, floor_coverings=floor_coverings)["collisions"]:
+                    pairs.append([g[i].id, g[j].id])
+    report["collisions"] = len(pairs)
+    out_ids = [p.id for p in on_floor if measure_layout([p], floor)["out_of_floor"]]
+    off_support, support_problems = check_supports(placements)
+    report.update(collision_pairs=pairs, out_of_floor_ids=out_ids, off_support=len(off_support), off_support_ids=off_support)
+    problems = [f"`{a}` and `{b}` overlap" for a, b in pairs]
+    problems += [f"`{i}` is not wholly on the floor" for i in out_ids]
+    if report.get("in_forbidden"):
+        problems.append(f"{report['in_forbidden']} object(s) stand in a forbidden zone")
+    return report, problems + support_problems
+
+
+def _read_mask(path: Path, size_wh: tuple[int, int]) -> np.ndarray:
+    import cv2
+
+    if not path.is_file():
+        raise FloorMaskError(f"{path}: no floor mask beside scene.json; re-render in the run's own folder, or copy its mask.png there")
+    m = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if m is None:
+        raise FloorMaskError(f"{path}: not a readable PNG; re-run arlayout on the photo to write it again")
+    if (m.shape[1], m.shape[0]) != tuple(size_wh):
+        raise FloorMaskError(
+            f"{path}: is {m.shape[1]}x{m.shape[0]} but the photo is {size_wh[0]}x{size_wh[1]}; it belongs to another run"
+        )
+    return m > 127
+
+
+def rerender_scene(
+    scene_path: str | os.PathLike,
+    *,
+    out_dir: str | os.PathLike | None = None,
+    photo: str | os.PathLike | None = None,
+    settle: Callable[[list[Placement], Floor], list[Placement]] | None = None,
+    floor_coverings=None,
+) -> RerenderResult:
+    """Re-render the (hand-edited) scene at ``scene_path``; the Python API behind ``arlayout render``.
+
+    Parameters
+    ----------
+    scene_path : path
+        A ``scene.json`` with ``mask.png`` beside it.
+    out_dir : path, optional
+        Where to write (default: the scene's own folder, overwriting).
+    photo : path, optional
+        The original photo (default: found as the module docstring says).
+    settle : callable, optional
+        ``settle(placements, floor) -> placements``, run first: the hook for
+        re-settling piles on surfaces (CAPS).
+    floor_coverings : set of str, optional
+        Ids that furniture may stand on; default from the catalogue classes.
+
+    Returns
+    -------
+    RerenderResult
+
+    Raises
+    ------
+    RerenderError
+        No such scene.json, or it has no floor.
+    SceneFileError
+        scene.json does not parse.
+    PhotoNotFound, PhotoMismatch, FloorMaskError
+        The photo or the mask cannot be had.
+    """
+    from pipeline.imageio import read_photo
+    from pipeline.run import render_stage, write_outputs
+    from pipeline.scene import read_scene
+
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    scene_path = Path(scene_path)
+    if not scene_path.is_file():
+        raise RerenderError(f"{scene_path}: no such file; give the scene.json of an arlayout run (OUT/<photo>/scene.json)")
+    scene = read_scene(scene_path)
+    if scene.floor is None:
+        raise RerenderError(f"{scene_path}: holds no floor, so nothing can be checked or rendered; re-run arlayout on the photo")
+    photo_path = find_photo(scene_path, scene.photo, photo=photo)
+    ph = read_photo(photo_path)
+    if ph.size_wh != scene.camera.size_wh:
+        raise PhotoMismatch(
+            f"{photo_path}: is {ph.size_wh[0]}x{ph.size_wh[1]} but {scene_path}'s camera is for "
+            f"{scene.camera.size_wh[0]}x{scene.camera.size_wh[1]}; give the original photo with --photo"
+        )
+    mask = _read_mask(scene_path.parent / "mask.png", ph.size_wh)
+    timings["read"] = round(time.perf_counter() - t0, 4)
+
+    t0 = time.perf_counter()
+    placements = list(scene.placements)
+    if settle is not None:
+        placements = list(settle(placements, scene.floor))
+    checked, problems = check_placements(placements, scene.floor, floor_coverings=floor_coverings)
+    timings["check"] = round(time.perf_counter() - t0, 4)
+
+    t0 = time.perf_counter()
+    comp, render_report = render_stage(ph.rgb, scene.camera, placements, mask, board=scene.board)
+    timings["render"] = round(time.perf_counter() - t0, 4)
+
+    report = dict(scene.report)
+    report.update(render_report)
+    report.update(checked)
+    report["placed"] = len(placements)
+    ids = {p.id for p in placements}
+    report["unplaced"] = [u for u in report.get("unplaced", []) if u not in ids]
+    report["edited"] = True
+    report["rerender_problems"] = list(problems)
+    new = Scene(photo=scene.photo, camera=scene.camera, board=scene.board, floor=scene.floor, placements=tuple(placements),
+                report=report, config=scene.config)
+
+    t0 = time.perf_counter()
+    out = scene_path.parent if out_dir is None else Path(out_dir)
+    write_outputs(out, new, ph.rgb, comp, mask, timings, image_format=str(scene.config.get("format", "png")))
+    if (out / ".thumbs").is_dir():  # a batch's folder: keep its contact sheet telling the truth
+        from pipeline.batch import write_thumbnails
+
+        write_thumbnails(photo_path, out)
+    return RerenderResult(scene=new, out_dir=out, photo_path=photo_path, problems=problems, timings_s=timings, composite=comp)
