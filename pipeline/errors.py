@@ -26,6 +26,10 @@ class NoFloorFound(ArlayoutError):
     """The photo shows no usable floor around the board."""
 
 
+class FurnitureDidNotFit(ArlayoutError):
+    """With ``--strict``: some items of the furniture list found no place on the floor."""
+
+
 class RenderError(ArlayoutError):
     """Rendering could not start (for example Mesa's EGL libraries are missing)."""
 

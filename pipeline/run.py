@@ -120,6 +120,7 @@ class RunResult:
 
 @contextmanager
 def _timed(timings: dict, name: str):
+    log.info("stage %s", name)
     t0 = time.perf_counter()
     try:
         yield
@@ -369,10 +370,11 @@ def run_photo(
     unplaced = list(solver_report.get("unplaced", []))
     if options.strict and unplaced:
         reasons = solver_report.get("unplaced_reasons", {})
-        named = ", ".join(f"{u} ({reasons[u]})" if reasons.get(u) else u for u in unplaced)
+        why = "; ".join(dict.fromkeys(str(reasons[u]) for u in unplaced if reasons.get(u)))
         raise FurnitureDidNotFit(
             f"{Path(photo_path).name}: {len(unplaced)} of {len(unplaced) + len(placements)} items did not fit on the "
-            f"{floor.polygon.area:.1f} m2 of floor: {named}; shorten the list or drop --strict to place what fits"
+            f"{floor.polygon.area:.1f} m2 of floor: {', '.join(unplaced)}" + (f" ({why})" if why else "")
+            + "; shorten the list, or drop --strict to place what fits and name the rest"
         )
     with _timed(timings, "render"):
         comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
@@ -451,12 +453,14 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
             write_bytes_atomic(out / name, data)
         write_scene(scene, out / "scene.json")
         write_bytes_atomic(out / "timings.json", (json.dumps(timings, indent=2) + "\n").encode())
-    except OSError as e:
+    except BaseException as e:  # disk full, or Ctrl-C while writing
         # a partial set would mix this run's files with none or another run's: leave no outputs at all
         for name in (*blobs, *OUTPUT_FILES):
             try:
                 (out / name).unlink(missing_ok=True)
             except OSError:
                 pass
+        if not isinstance(e, OSError):
+            raise
         raise ArlayoutError(f"{out}: writing the outputs failed ({e.strerror}); free some space or choose another --out") from e
     return out
