@@ -276,6 +276,21 @@ def _probe(c, s, hx, hy, k):
 
 
 @numba.njit(cache=True)
+def _deep_inside(pos, half, i, segs, margin):
+    """True when footprint ``i`` grown by ``margin`` certainly lies inside the region.
+
+    Its centre is inside and farther from every boundary edge than the
+    radius of the grown footprint's bounding circle: then every probe is
+    farther than ``margin`` inside and no reflex vertex (a boundary point)
+    can reach the footprint, so containment has nothing to do (one
+    signed-distance query instead of eight).
+    """
+    r = math.sqrt(half[i, 0] ** 2 + half[i, 1] ** 2) + 1.5 * margin + 1e-9
+    d, gx, gy = region_signed_distance_s(pos[i, 0], pos[i, 1], segs)
+    return d > r
+
+
+@numba.njit(cache=True)
 def containment_value(pos, yaw, half, i, segs, reflex, margin):
     """Containment violation of footprint ``i`` (footprint grown by ``margin``).
 
@@ -284,6 +299,8 @@ def containment_value(pos, yaw, half, i, segs, reflex, margin):
     the region (``max(0, margin - signed distance)``), and how deep each
     reflex vertex of the region pokes into the footprint.
     """
+    if _deep_inside(pos, half, i, segs, margin):
+        return 0.0, 0.0
     c = math.cos(yaw[i])
     s = math.sin(yaw[i])
     c_sq = 0.0
@@ -318,7 +335,7 @@ def project_containment(pos, yaw, half, inv_mass, i, segs, reflex, k, margin, ro
     shallowest axis. Gauss-Seidel over the probes. Returns the largest
     violation before the move.
     """
-    if inv_mass[i] <= 0.0:
+    if inv_mass[i] <= 0.0 or _deep_inside(pos, half, i, segs, margin):
         return 0.0
     c_max = 0.0
     # rotational inertia over mass of a w x d rectangle: (w^2 + d^2) / 12

@@ -774,6 +774,57 @@ class _Groups:
         return out
 
 
+def _warm_start(p, y, index, free, pinned, heats, focals, region, rng):
+    """Initial poses that already meet the placement constraints roughly (in place).
+
+    Free top-level particles (not pinned, grouped or stacked) named by a
+    :class:`HeatPoint` with a floor target start near it (within 0.5 m);
+    the members of each :class:`FocalPoint` whose focus is pinned or was
+    just placed so start evenly spaced, in their order, on the longest arc
+    of the circle around the focus that lies on the floor, facing the focus (the ring its distance constraint asks
+    for), with a random phase. A particle is placed by the first
+    constraint naming it; random starts stay for the rest.
+    """
+    done: set = set()
+    for c in heats:
+        ms = [m for m in c.members if m in free and m not in done]
+        for m in ms:
+            q = np.asarray(c.target_m) + rng.uniform(-0.5, 0.5, 2) * (len(ms) > 1)
+            if shapely.contains_xy(region, q[0], q[1]):
+                p[index[m]] = q
+                done.add(m)
+    for c in focals:
+        ms = [m for m in c.members if m in free and m not in done and m != c.focus]
+        if not ms or c.focus not in done | pinned:
+            continue
+        f = p[index[c.focus]]
+        ang = np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False)
+        ring = f + c.distance_m * np.column_stack([np.cos(ang), np.sin(ang)])
+        ok = shapely.contains_xy(region, ring[:, 0], ring[:, 1])
+        if not ok.any():
+            continue
+        # the longest run of angles on the floor (circularly), members spread over it
+        k = np.flatnonzero(~ok)
+        if len(k) == 0:
+            a0, run = 0, 720
+        else:
+            okr = np.roll(ok, -int(k[0]) - 1)
+            best, a0, cur = 0, 0, 0
+            for t, v in enumerate(okr):
+                cur = cur + 1 if v else 0
+                if cur > best:
+                    best, a0 = cur, t - cur + 1
+            a0, run = (a0 + int(k[0]) + 1) % 720, best
+        step = run / len(ms)
+        phase = rng.uniform(0.0, 1.0)
+        for t, m in enumerate(ms):
+            a = ang[(a0 + int((t + 0.5 * phase + 0.25) * step)) % 720]
+            q = f + c.distance_m * np.array([math.cos(a), math.sin(a)])
+            p[index[m]] = q
+            y[index[m]] = math.atan2(-(f[0] - q[0]), f[1] - q[1])
+            done.add(m)
+
+
 def _curve_of(g):
     if isinstance(g, SegmentGroup):
         return 0, (-0.5 * g.length_m, 0.0, 0.5 * g.length_m, 0.0, 0.0)
@@ -791,12 +842,12 @@ def solve_layout(
     patience: int = 50,
     margin_m: float = 0.005,
     restarts: int = 4,
-    starts: int = 3,
+    starts: int | None = None,
     weights: dict | None = None,
     stiffness: dict | None = None,
     constraints: Sequence = (),
     groups: Sequence = (),
-    rel_tol: float = 1e-4,
+    rel_tol: float = 1e-3,
     wall_merge_m: float = 0.05,
     collision: str = "obb",
     batch: bool = False,
@@ -808,6 +859,8 @@ def solve_layout(
     sa_iters: int = 20000,
     sa_window: int = 1500,
     sa_tol: float = 1e-3,
+    stop_residual: float = 1e-4,
+    warm_start: bool = True,
 ) -> LayoutResult:
     """Lay ``items`` out on ``container`` with position-based dynamics.
 
@@ -830,7 +883,9 @@ def solve_layout(
         Iteration cap per solve; stop when the best energy has not improved
         for ``patience`` iterations (the paper's 50).
     rel_tol : float
-        Relative energy decrease that counts as an improvement.
+        Relative energy decrease that counts as an improvement: the solve
+        ends when the best energy has not dropped by this fraction (0.1 %)
+        within ``patience`` iterations.
     wall_merge_m : float
         Consecutive wall segments that lie within this distance of one
         straight line are joined into one wall (see
@@ -840,9 +895,11 @@ def solve_layout(
         boundary; an ``against_wall`` back ends this far from its wall.
     restarts : int
         Fresh random starts tried after a failed exact check before dropping an object.
-    starts : int
+    starts : int or None
         Independent random starts whose valid results compete on energy
         (before any object is dropped); the lowest-energy valid one wins.
+        None: 3 below 50 objects, 2 below 200, 1 from 200 on (each start is
+        a whole solve, and large scenes gain least from more).
     weights : dict, optional
         Energy weights per constraint type (defaults: :data:`ENERGY_WEIGHTS`).
     stiffness : dict, optional
@@ -880,6 +937,16 @@ def solve_layout(
     sa_iters, sa_window, sa_tol
         The baseline's step cap, and its early stop (less than ``sa_tol``
         relative improvement of the best energy over ``sa_window`` steps).
+    warm_start : bool
+        Random starts begin with heat-point objects near their targets and
+        focal-point members spread on their rings (see :func:`_warm_start`);
+        False samples every pose uniformly (the paper's initialisation).
+    stop_residual : float
+        PBD also stops as soon as the hard constraints hold (no overlap, all
+        on the floor, clearances free) and no constraint's residual exceeds this many metres
+        (or radians; for heat point, symmetry and balance the distance of the centre of mass
+        from its target); 0 keeps only the paper's rule (no improvement for
+        ``patience`` iterations).
 
     Returns
     -------
@@ -900,13 +967,18 @@ def solve_layout(
         if not isinstance(it, LayoutItem):
             raise LayoutInputError(f"`items[{k}]` must be a LayoutItem, got {type(it).__name__}")
     ids = [it.id for it in items]
-    dup = sorted({i for i in ids if ids.count(i) > 1})
+    seen_ids: set = set()
+    dup = sorted({i for i in ids if i in seen_ids or seen_ids.add(i)})
     if dup:
         raise LayoutInputError(f"item ids must be unique; repeated: {dup}")
+    if starts is None:
+        starts = 3 if len(items) < 50 else (2 if len(items) < 200 else 1)
     if int(starts) < 1 or int(restarts) < 0:
         raise LayoutInputError(f"`starts` must be >= 1 and `restarts` >= 0, got {starts} and {restarts}")
     if int(max_iters) < 1 or int(patience) < 1:
         raise LayoutInputError(f"`max_iters` and `patience` must be >= 1, got {max_iters} and {patience}")
+    if not (math.isfinite(stop_residual) and stop_residual >= 0):
+        raise LayoutInputError(f"`stop_residual` must be a finite number >= 0 (metres), got {stop_residual}")
     if not (math.isfinite(rel_tol) and 0 <= rel_tol < 1):
         raise LayoutInputError(f"`rel_tol` must be in [0, 1), got {rel_tol}")
     if not (math.isfinite(wall_merge_m) and wall_merge_m >= 0):
@@ -1110,12 +1182,20 @@ def solve_layout(
 
     rng = np.random.default_rng(seed)
 
+    pinned_ids = {it.id for it in items if it.pinned is not None}
+    free_top = {it.id for it in items if it.pinned is None and it.id not in gb.parent and it.id not in below}
+    free_top |= {g.id for g in gb.groups if g.id not in gb.parent}
+    heat_init = [c for c in constraints if isinstance(c, HeatPoint) and c.relative_to is None]
+    focal_init = [c for c in constraints if isinstance(c, FocalPoint)]
+
     def fresh_poses():
         p = _sample_in(solver_region, rng, N)
         y = rng.uniform(0.0, 2.0 * np.pi, N)
         if init is not None:
             p[:n] = np.asarray(init[0], dtype=np.float64).reshape(n, 2)
             y[:n] = np.asarray(init[1], dtype=np.float64).reshape(n)
+        elif warm_start:
+            _warm_start(p, y, gb.index, free_top, pinned_ids, heat_init, focal_init, solver_region, rng)
         for g in sorted(gb.groups, key=lambda g: gb.depth[g.id]):  # outer first: members from their group
             gi = gb.index[g.id]
             c, s = math.cos(y[gi]), math.sin(y[gi])
@@ -1183,7 +1263,7 @@ def solve_layout(
         if solver == "pbd":
             bp, by, bz, e_run, it_count = run_pbd(
                 np.ascontiguousarray(pos0[part]), np.ascontiguousarray(yaw0[part]), np.ascontiguousarray(z0[part]),
-                P, int(max_iters), int(patience), float(rel_tol),
+                P, int(max_iters), int(patience), float(rel_tol), float(stop_residual),
             )
         else:
             units, sub_ptr, sub_mem = sa_units(P)

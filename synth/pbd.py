@@ -22,7 +22,11 @@ the state before each iteration; the best state seen is returned (one that
 meets the hard constraints beats any that does not, then lower energy
 wins), and the loop ends when the best has not improved (by a relative
 ``rel_tol``) for ``patience`` iterations, or the energy is below 1e-9, or
-after ``max_iters`` iterations.
+the hard constraints hold and every residual is below ``stop_residual``,
+or after ``max_iters`` iterations.
+
+One broad phase (uniform grid, sorted by cell) runs per iteration, on the
+state before it; the energy and the pair projections share its pairs.
 """
 
 from __future__ import annotations
@@ -84,10 +88,21 @@ from .constraints import (
     project_curve,
 )
 
-__all__ = ["candidate_pairs", "evaluate", "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
+__all__ = ["candidate_pairs", "grid_pairs", "typical_radius", "evaluate", "evaluate_pairs", "project_all_pairs",
+           "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
            "COLLIDE_OBB", "COLLIDE_SPHERE", "COLLIDE_OFF"]
 
 N_TYPES = len(CONSTRAINT_TYPES)
+
+
+@numba.njit(cache=True)
+def typical_radius(radius):
+    """The 90th percentile of the positive radii (the grid's cell size is twice it); 0 when none."""
+    r = radius[radius > 0.0]
+    if r.shape[0] == 0:
+        return 0.0
+    r = np.sort(r)
+    return r[min(r.shape[0] - 1, int(0.9 * r.shape[0]))]
 
 
 @numba.njit(cache=True)
@@ -111,85 +126,139 @@ def candidate_pairs(pos, radius):
     ndarray of shape (p, 2), int64
         Deterministic for given inputs.
     """
+    return grid_pairs(pos, radius, typical_radius(radius))
+
+
+@numba.njit(cache=True)
+def grid_pairs(pos, radius, r90):
+    """:func:`candidate_pairs` with the typical radius given (computed once per solve).
+
+    One pass over the grid cells with a half stencil (each pair tested
+    once), reading the small objects' data sorted by cell; the output
+    grows by doubling. Pairs come in grid order, then the large objects'.
+    """
     n = pos.shape[0]
     if n < 2:
         return np.zeros((0, 2), dtype=np.int64)
-    rs = np.sort(radius)
-    r90 = rs[min(n - 1, int(0.9 * n))]
-    xmin = pos[:, 0].min()
-    ymin = pos[:, 1].min()
-    wx = pos[:, 0].max() - xmin
-    wy = pos[:, 1].max() - ymin
-    cell = max(2.0 * r90, math.sqrt(max(wx * wy, 1e-12) / n), 1e-9)
-    nx = int(wx / cell) + 1
-    ny = int(wy / cell) + 1
-    big = radius > 0.5 * cell
-    cid = np.empty(n, dtype=np.int64)
-    cx = np.empty(n, dtype=np.int64)
-    cy = np.empty(n, dtype=np.int64)
+    xmin = np.inf
+    ymin = np.inf
+    xmax = -np.inf
+    ymax = -np.inf
+    m_act = 0
     for i in range(n):
-        cx[i] = min(nx - 1, int((pos[i, 0] - xmin) / cell))
-        cy[i] = min(ny - 1, int((pos[i, 1] - ymin) / cell))
+        if radius[i] <= 0.0:
+            continue
+        m_act += 1
+        xmin = min(xmin, pos[i, 0])
+        xmax = max(xmax, pos[i, 0])
+        ymin = min(ymin, pos[i, 1])
+        ymax = max(ymax, pos[i, 1])
+    if m_act < 2 or not (math.isfinite(xmin + xmax + ymin + ymax)):
+        return np.zeros((0, 2), dtype=np.int64)
+    wx = xmax - xmin
+    wy = ymax - ymin
+    cell = max(2.0 * r90, math.sqrt(max(wx * wy, 1e-12) / m_act), 1e-9)
+    nx = min(int(wx / cell) + 1, 4 * m_act + 1)
+    ny = min(int(wy / cell) + 1, max(1, (16 * m_act) // nx + 1))
+    cell = max(cell, wx / nx * (1.0 + 1e-12), wy / ny * (1.0 + 1e-12))
+    big = np.zeros(n, dtype=np.bool_)
+    cid = np.full(n, -1, dtype=np.int64)
+    cx = np.zeros(n, dtype=np.int64)
+    cy = np.zeros(n, dtype=np.int64)
+    nbig = 0
+    for i in range(n):
+        if radius[i] <= 0.0:
+            continue
+        if radius[i] > 0.5 * cell:
+            big[i] = True
+            nbig += 1
+            continue
+        cx[i] = min(nx - 1, max(0, int((pos[i, 0] - xmin) / cell)))
+        cy[i] = min(ny - 1, max(0, int((pos[i, 1] - ymin) / cell)))
         cid[i] = cx[i] * ny + cy[i]
     start = np.zeros(nx * ny + 1, dtype=np.int64)
     for i in range(n):
-        start[cid[i] + 1] += 1
+        if cid[i] >= 0:
+            start[cid[i] + 1] += 1
     for c in range(nx * ny):
         start[c + 1] += start[c]
     fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.int64)
+    order = np.empty(max(1, start[nx * ny]), dtype=np.int64)
     for i in range(n):
-        order[fill[cid[i]]] = i
-        fill[cid[i]] += 1
-    bigs = np.flatnonzero(big)
-    out = np.empty((0, 2), dtype=np.int64)
-    for sweep in range(2):  # count, then fill
-        m = 0
-        for i in range(n):
-            if radius[i] <= 0.0:
-                continue
-            if big[i]:
-                for j in range(i + 1, n):
-                    if radius[j] <= 0.0:
+        if cid[i] >= 0:
+            order[fill[cid[i]]] = i
+            fill[cid[i]] += 1
+    bigs = np.empty(nbig, dtype=np.int64)
+    k = 0
+    for i in range(n):
+        if big[i]:
+            bigs[k] = i
+            k += 1
+    # the small objects' data in cell order, so the neighbour loops read memory in sequence
+    msm = order.shape[0] if start[nx * ny] > 0 else 0
+    sx = np.empty(msm)
+    sy = np.empty(msm)
+    sr = np.empty(msm)
+    for t in range(msm):
+        sx[t] = pos[order[t], 0]
+        sy[t] = pos[order[t], 1]
+        sr[t] = radius[order[t]]
+    out = np.empty((4 * m_act + 16, 2), dtype=np.int64)
+    m = 0
+    for gx in range(nx):
+        for gy in range(ny):
+            c0 = gx * ny + gy
+            for t in range(start[c0], start[c0 + 1]):
+                # the same cell (later entries), then the half stencil of neighbours
+                for nb in range(5):
+                    if nb == 0:
+                        hx, hy = gx, gy
+                    elif nb == 1:
+                        hx, hy = gx + 1, gy - 1
+                    elif nb == 2:
+                        hx, hy = gx + 1, gy
+                    elif nb == 3:
+                        hx, hy = gx + 1, gy + 1
+                    else:
+                        hx, hy = gx, gy + 1
+                    if hx >= nx or hy < 0 or hy >= ny:
                         continue
-                    dx = pos[j, 0] - pos[i, 0]
-                    dy = pos[j, 1] - pos[i, 1]
-                    rr = radius[i] + radius[j]
-                    if dx * dx + dy * dy < rr * rr:
-                        if sweep == 1:
-                            out[m, 0] = i
-                            out[m, 1] = j
-                        m += 1
-                continue
-            for gx in range(max(0, cx[i] - 1), min(nx, cx[i] + 2)):
-                for gy in range(max(0, cy[i] - 1), min(ny, cy[i] + 2)):
-                    c = gx * ny + gy
-                    for t in range(start[c], start[c + 1]):
-                        j = order[t]
-                        if j <= i or big[j] or radius[j] <= 0.0:
-                            continue
-                        dx = pos[j, 0] - pos[i, 0]
-                        dy = pos[j, 1] - pos[i, 1]
-                        rr = radius[i] + radius[j]
+                    c = hx * ny + hy
+                    t2 = t + 1 if nb == 0 else start[c]
+                    for u in range(t2, start[c + 1]):
+                        dx = sx[u] - sx[t]
+                        dy = sy[u] - sy[t]
+                        rr = sr[t] + sr[u]
                         if dx * dx + dy * dy < rr * rr:
-                            if sweep == 1:
-                                out[m, 0] = i
-                                out[m, 1] = j
+                            if m == out.shape[0]:
+                                out = _grow(out)
+                            i = order[t]
+                            j = order[u]
+                            out[m, 0] = min(i, j)
+                            out[m, 1] = max(i, j)
                             m += 1
-            for b in bigs:  # a small i with a big j > i (big i found its pairs above)
-                if b <= i:
-                    continue
-                dx = pos[b, 0] - pos[i, 0]
-                dy = pos[b, 1] - pos[i, 1]
-                rr = radius[i] + radius[b]
-                if dx * dx + dy * dy < rr * rr:
-                    if sweep == 1:
-                        out[m, 0] = i
-                        out[m, 1] = b
-                    m += 1
-        if sweep == 0:
-            out = np.empty((m, 2), dtype=np.int64)
-    return out
+    for a in range(nbig):  # a big object against every other (each pair once)
+        i = bigs[a]
+        for j in range(n):
+            if radius[j] <= 0.0 or j == i or (big[j] and j < i):
+                continue
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            rr = radius[i] + radius[j]
+            if dx * dx + dy * dy < rr * rr:
+                if m == out.shape[0]:
+                    out = _grow(out)
+                out[m, 0] = min(i, j)
+                out[m, 1] = max(i, j)
+                m += 1
+    return out[:m]
+
+
+@numba.njit(cache=True)
+def _grow(out):
+    bigger = np.empty((2 * out.shape[0], 2), dtype=np.int64)
+    bigger[: out.shape[0]] = out
+    return bigger
 
 
 @numba.njit(cache=True)
@@ -280,7 +349,16 @@ def _vertical_overlap(z, height, i, j):
 
 @numba.njit(cache=True)
 def evaluate(pos, yaw, z, P):
-    """Energy (eq. 1) of a state and its per-type residuals.
+    """Energy (eq. 1) of a state and its per-type residuals; see :func:`evaluate_pairs`."""
+    return evaluate_pairs(pos, yaw, z, P, candidate_pairs(pos, P.radius))
+
+
+@numba.njit(cache=True)
+def evaluate_pairs(pos, yaw, z, P, pairs):
+    """Energy (eq. 1) of a state and its per-type residuals, given the broad phase's ``pairs``.
+
+    ``pairs`` (p, 2) int64 must hold every pair whose bounding circles
+    (``P.radius``) overlap in this state (a superset is fine).
 
     Collision and containment are measured on the footprints themselves
     (no margin), so a valid layout has zero residual there; the wall
@@ -303,7 +381,6 @@ def evaluate(pos, yaw, z, P):
     mx = np.zeros(N_TYPES)
     cnt = np.zeros(N_TYPES, dtype=np.int64)
     half = P.half
-    pairs = candidate_pairs(pos, P.radius)
     for p in range(pairs.shape[0]):
         i = pairs[p, 0]
         j = pairs[p, 1]
@@ -384,14 +461,15 @@ def evaluate(pos, yaw, z, P):
 
 
 @numba.njit(cache=True)
-def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt):
+def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_clear):
     half = P.half
-    pairs = candidate_pairs(pos, P.radius)
     npairs = pairs.shape[0]
     for t in range(npairs):
         p = t if forward else npairs - 1 - t
         i = pairs[p, 0]
         j = pairs[p, 1]
+        if not (has_clear[i] or has_clear[j]):
+            continue
         if not (P.solid[i] and P.solid[j]) or not _vertical_overlap(z, P.height, i, j):
             continue
         for f in range(4):
@@ -443,7 +521,17 @@ def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt):
 
 @numba.njit(cache=True)
 def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
+    """One iteration of constraint projections (Algorithm 1, lines 6-9), in place; see :func:`project_all_pairs`."""
+    project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, candidate_pairs(pos, P.radius))
+
+
+@numba.njit(cache=True)
+def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs):
     """One iteration of constraint projections (Algorithm 1, lines 6-9), in place.
+
+    ``pairs`` (p, 2) int64 are the broad phase's candidates for the pair
+    constraints (built once per iteration, before the standing projections,
+    with a skin so that what those move is still covered).
 
     Order: wall distance and orientation, pairwise distance, orientation,
     traffic lanes, heat point / symmetry / balance, stacking, curve groups,
@@ -504,7 +592,10 @@ def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
         a1 = P.cg_ptr[q + 1]
         project_curve(pos, yaw, P.inv_mass, P.cg_group[q], P.cg_kind[q], P.cg_par[q], P.cg_mem[a0:a1],
                       P.cg_tol[q], P.cg_gap[q], kk[T_GROUP])
-    _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt)
+    has_clear = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        has_clear[i] = P.clear[i, 0] > 0.0 or P.clear[i, 1] > 0.0 or P.clear[i, 2] > 0.0 or P.clear[i, 3] > 0.0
+    _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_clear)
     for t in range(n):
         i = t if forward else n - 1 - t
         if P.solid[i]:
@@ -517,7 +608,7 @@ def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
 
 
 @numba.njit(cache=True)
-def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol):
+def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0):
     """Iterate Algorithm 1 from ``(pos, yaw, z)``; return the best state seen.
 
     Parameters
@@ -532,6 +623,11 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol):
     max_iters, patience : int
     rel_tol : float
         Relative decrease of the best energy that counts as an improvement.
+    stop_residual : float
+        Also stop once the hard constraints hold (no collision, all on the
+        floor, clearances free) and no constraint's absolute value exceeds
+        this (metres or radians; for the quadratic heat point, symmetry and
+        balance, the distance behind it); 0 turns this test off.
 
     Returns
     -------
@@ -558,19 +654,35 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol):
     best_feasible = False
     any_e = np.inf
     kk = np.empty(N_TYPES)
+    # one broad phase per iteration, shared by the energy and the projections; the skin
+    # covers what the standing projections move before the pair projections run
+    r90 = typical_radius(P.radius)
+    broad = P.radius.copy()
+    for i in range(n):
+        if broad[i] > 0.0:
+            broad[i] += 0.25 * r90
+    # without collisions and clearances no pair constraint exists: no broad phase at all
+    need_pairs = P.collide != COLLIDE_OFF
+    for i in range(n):
+        if P.clear[i, 0] > 0.0 or P.clear[i, 1] > 0.0 or P.clear[i, 2] > 0.0 or P.clear[i, 3] > 0.0:
+            need_pairs = True
+    no_pairs = np.zeros((0, 2), dtype=np.int64)
     for l in range(1, max_iters + 2):
-        e, sq, mx, cnt = evaluate(pos, yaw, z, P)
+        pairs = grid_pairs(pos, broad, r90 + 0.25 * r90) if need_pairs else no_pairs
+        e, sq, mx, cnt = evaluate_pairs(pos, yaw, z, P, pairs)
         # a state that meets the hard constraints (no overlap, on the floor)
         # beats any that does not; among equals the lower energy wins. The
         # search goes on while either the best feasible or the best overall
         # energy improves.
         feasible = sq[T_COLLISION] + sq[T_CONTAINMENT] <= 1e-18
+        stored = False
         if e < any_e * (1.0 - rel_tol) - 1e-12:
             any_e = e
             best_l = l
         if best_e == np.inf or (feasible and not best_feasible) or (
             feasible == best_feasible and e < best_e * (1.0 - rel_tol) - 1e-12
         ):
+            stored = True
             best_e = e
             best_l = l
             best_feasible = feasible
@@ -579,8 +691,18 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol):
             best_z[:] = z
         if e <= 1e-9 or l - best_l >= patience or l > max_iters:
             break
+        if stored and feasible and stop_residual > 0.0 and mx[T_ACCESSIBILITY] <= 1e-9:
+            worst = 0.0
+            for t in range(N_TYPES):
+                if P.weights[t] > 0.0:
+                    v = mx[t]
+                    if t == T_HEAT or t == T_SYMMETRY or t == T_BALANCE:
+                        v = math.sqrt(2.0 * v)  # C = |e|^2 / 2 (eq. 9): compare the distance |e|
+                    worst = max(worst, v)
+            if worst <= stop_residual:
+                break
         iters = l
         for t in range(N_TYPES):
             kk[t] = stiffness(P.k0[t], P.m_rate[t], l, P.mode[t])
-        project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt)
+        project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs)
     return best_pos, best_yaw, best_z, best_e, iters

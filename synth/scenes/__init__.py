@@ -152,23 +152,24 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
             items.append(LayoutItem(ids[-1], "chair", (0.5, 0.5, 0.9)))
         gid = f"tier-{t + 1}"
         tier_ids.append(gid)
+        aisle = 1.5 * lanes  # each pathway opens a gap this wide in every tier
         if shape == "arc":
-            span = min(math.pi * 0.9, per * 0.62 / r)
+            span = min(math.pi * 0.9, (per * 0.62 + aisle) / r)
             groups.append(ArcGroup(gid, tuple(ids), r, span, spacing_m=0.55, tolerance_m=0.02))
         else:
-            groups.append(SegmentGroup(gid, tuple(ids), per * 0.6, spacing_m=0.55, tolerance_m=0.02))
-        # chairs centred on the tier: their centre of mass where that of an evenly filled,
-        # centred stretch of the curve lies (inside the arc's chord, on the segment)
+            groups.append(SegmentGroup(gid, tuple(ids), per * 0.6 + aisle, spacing_m=0.55, tolerance_m=0.02))
+        # chairs centred on the tier: their centre of mass where that of chairs 0.6 m apart
+        # (chord), centred on the curve, lies (inside the arc's chord, on the segment)
         cy = 0.0
         if shape == "arc":
-            h = 0.5 * (per - 1) * 0.6 / r
-            cy = r - r * math.sin(h) / h
+            da = 2.0 * math.asin(0.3 / r)
+            cy = r - r * math.sin(0.5 * per * da) / (per * math.sin(0.5 * da))
         cons.append(HeatPoint(tuple(ids), (0.0, cy), relative_to=gid))
         cons.append(Distance(gid, "stage", r + 1.25, r + 1.45, anchor_b=True))
         cons.append(Facing(gid, "stage"))
         cons.extend(Facing(c, "stage") for c in ids)
-        for a, b in zip(ids, ids[1:]):
-            cons.append(Distance(a, b, 0.6, 0.6))
+        for a, b in zip(ids, ids[1:]):  # equally spaced; with pathways a pair may open an aisle
+            cons.append(Distance(a, b, 0.6, 0.6 if lanes == 0 else 0.6 + aisle))
     groups.append(RigidGroup("tiers", tuple(tier_ids), tuple((0.0, -(r0 + t * pitch), 0.0) for t in range(tiers))))
     cons += [Facing("tiers", "stage"), Distance("tiers", "stage", 1.15, 1.35, anchor_b=True)]
     for ang in [(), (0.0,), (-0.35, 0.35)][lanes]:
@@ -176,7 +177,10 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
         cons.append(TrafficLane(tuple(it.id for it in items[1:]), "stage", (float(v[0]), float(v[1])), 0.5))
     paper = {("arc", 0): 1.27, ("arc", 1): 1.31, ("arc", 2): 1.36, ("seg", 0): 0.48, ("seg", 1): 0.52,
              ("seg", 2): 0.73}[(shape, lanes)]
-    return PaperScene(f"Theater-2 ({shape}-{lanes})", items, room, walls, cons, groups, {"collision": "off"},
+    # uniform random starts, as the paper: the warm start (stage at its heat point first) traps the
+    # rigid group of tiers facing away more often than it helps here
+    return PaperScene(f"Theater-2 ({shape}-{lanes})", items, room, walls, cons, groups,
+                      {"collision": "off", "warm_start": False},
                       paper, math.inf)
 
 
