@@ -3,8 +3,10 @@
 A 12 Mpx photo (a flat grey floor below the horizon, a wall above), 20
 catalogue objects laid out in a grid in front of the camera (the furniture
 covers a good part of the frame), rendered with the photo's camera
-(``render_objects`` at the render stage's settings: 4x MSAA, ssaa 1 above
-4 Mpx, raster shadows, contact shadows) and composited. Prints the best of
+(``render_objects`` at the render stage's settings: ssaa 1 above 2.5 Mpx,
+so a 12 Mpx frame takes the split path (full-resolution depth-only coverage,
+half-resolution 4x MSAA colour), raster shadows, contact shadows) and
+composited. Prints the best of
 ``--repeat`` warm runs (the GL context and the lens tables are made once,
 before timing), the cold first run, the split between render and composite,
 the process CPU time (meaningful when other work shares the cores), and the peak memory (resident set of the process, and numpy's peak

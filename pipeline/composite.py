@@ -17,6 +17,7 @@ bit-for-bit unchanged.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from pipeline.errors import ArlayoutError
@@ -102,18 +103,34 @@ def composite(
         if not 0.0 <= float(v) <= 1.0:
             raise CompositeError(f"`{name}` must be in [0, 1], got {v}")
     _check(photo_rgb, render, floor_mask)
-    photo = np.asarray(photo_rgb)
-    f = floor_shading(render, floor_mask, shadow_strength=shadow_strength, contact_strength=contact_strength)
-    changed = (f < 1.0) | (render.alpha > 0)
-    result = photo.copy()
-    rows = np.flatnonzero(changed.any(axis=1))
-    if len(rows) == 0:
-        return result
-    cols = np.flatnonzero(changed.any(axis=0))
-    sl = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))  # only the box where something changes
-    p = photo[sl].astype(np.float32) * np.float32(1 / 255)
-    a = np.clip(render.alpha[sl], 0.0, 1.0)[..., None]
-    out = render.color[sl] * a + (p * f[sl][..., None]) * (np.float32(1) - a)
-    out8 = np.clip(np.rint(out * np.float32(255)), 0, 255).astype(np.uint8)
-    result[sl] = np.where(changed[sl][..., None], out8, photo[sl])
+    result = np.array(photo_rgb, dtype=np.uint8, order="C", copy=True)
+    _composite_into(result, np.ascontiguousarray(render.color, np.float32), _f32(render.alpha), _f32(render.shadow),
+                    _f32(render.contact), np.ascontiguousarray(floor_mask), np.float32(shadow_strength),
+                    np.float32(contact_strength))
     return result
+
+
+def _f32(a):
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+@numba.njit(cache=True)
+def _composite_into(img, color, alpha, shadow, contact, floor_mask, shadow_strength, contact_strength):
+    """In place on ``img`` (H, W, 3) uint8, one pass: the same arithmetic as :func:`floor_shading` followed by
+    ``color * a + photo * f * (1 - a)`` in float32, rounded to nearest; untouched where ``f == 1`` and ``a == 0``."""
+    H, W = alpha.shape
+    one = np.float32(1.0)
+    for y in range(H):
+        for x in range(W):
+            a = min(max(alpha[y, x], np.float32(0.0)), one)
+            f = one
+            if floor_mask[y, x]:
+                f = (one - shadow_strength * (one - shadow[y, x])) * (one - contact_strength * (one - contact[y, x]))
+                f = min(max(f, np.float32(0.0)), one)
+            if f >= one and a <= 0:
+                continue
+            for c in range(3):
+                p = np.float32(img[y, x, c]) * np.float32(1.0 / 255.0)
+                v = color[y, x, c] * a + (p * f) * (one - a)
+                v = np.float32(np.rint(v * np.float32(255.0)))
+                img[y, x, c] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))

@@ -16,7 +16,17 @@ filtered down; every output pixel is the mean of an ``ssaa x ssaa`` block
 whose centre is the output pixel's centre.
 
 Antialiasing: pyrender renders into a 4x MSAA framebuffer; ``ssaa`` adds
-supersampling on top.
+supersampling on top. Frames whose furniture crop exceeds 4 Mpx (at
+``ssaa=1``) are rendered split: coverage and depth from a full-resolution
+depth-only pass without MSAA (coverage softened by a 3x3 tent), colour from a
+half-resolution 4x MSAA pass upsampled inside the silhouettes (about 3x
+less CPU than one full-resolution MSAA pass; see ``render_objects(split=)``).
+
+Determinism: pyrender walks a scene's lights in set order, which followed
+memory addresses, so the order the shader summed the lights in (and a few
+pixels' rounding) changed from run to run; nodes are added through
+:func:`_scene_add`, whose hashes are insertion indices. With that, renders
+are byte-identical across processes at llvmpipe's default thread count.
 
 Distortion: the scene is rendered with the pinhole ``K`` on a canvas large
 enough for the distorted view, then warped with ``cv2.remap``
@@ -36,6 +46,7 @@ import os
 from dataclasses import dataclass
 
 import cv2
+import numba
 import numpy as np
 import trimesh
 
@@ -68,6 +79,7 @@ EGL_INSTALL_HINT = "apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri libg
 
 ZNEAR_M = 0.05
 ZFAR_M = 200.0
+SPLIT_MIN_PX = 4_000_000
 
 # OpenCV camera (x right, y down, z forward) -> OpenGL camera (x right, y up, z backward).
 _CV_FROM_GL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -266,6 +278,43 @@ class Renderer:
                 f"`{EGL_INSTALL_HINT}`, and check PYOPENGL_PLATFORM=egl and EGL_DEVICE_ID "
                 f"(now {os.environ.get('EGL_DEVICE_ID', 'unset')})"
             ) from e
+        self.msaa = 4
+        # framebuffers kept per sample count, each as large as the largest request so far; a smaller
+        # request renders into its lower-left corner, so alternating sizes never reallocates
+        self._fbs: dict[int, list] = {}
+        inner = self._r._renderer
+        inner._configure_main_framebuffer = lambda: self._configure_main_framebuffer(inner)
+
+    _FB_ATTRS = ("_main_fb", "_main_cb", "_main_db", "_main_fb_ms", "_main_cb_ms", "_main_db_ms")
+
+    def _configure_main_framebuffer(self, inner):
+        """Stands in for pyrender's framebuffer set-up: ``self.msaa`` samples (0: none) instead of its fixed 4,
+        and buffers reused across sizes."""
+        from OpenGL import GL
+
+        w, h = inner.viewport_width, inner.viewport_height
+        fb = self._fbs.get(self.msaa)
+        if fb is None or fb[-2] < w or fb[-1] < h:
+            if fb is not None:
+                _delete_framebuffer_set(fb)
+            W, H = (w, h) if fb is None else (max(w, fb[-2]), max(h, fb[-1]))
+            cb, db, cb_ms, db_ms = (int(x) for x in GL.glGenRenderbuffers(4))
+            for rb, fmt in ((cb, GL.GL_RGBA), (db, GL.GL_DEPTH_COMPONENT24)):
+                GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
+                GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, fmt, W, H)
+            for rb, fmt in ((cb_ms, GL.GL_RGBA), (db_ms, GL.GL_DEPTH_COMPONENT24)):
+                GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
+                GL.glRenderbufferStorageMultisample(GL.GL_RENDERBUFFER, self.msaa, fmt, W, H)
+            fbo, fbo_ms = (int(x) for x in GL.glGenFramebuffers(2))
+            for f, c, d in ((fbo, cb, db), (fbo_ms, cb_ms, db_ms)):
+                GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, f)
+                GL.glFramebufferRenderbuffer(GL.GL_DRAW_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, c)
+                GL.glFramebufferRenderbuffer(GL.GL_DRAW_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_RENDERBUFFER, d)
+            fb = [fbo, cb, db, fbo_ms, cb_ms, db_ms, W, H]
+            self._fbs[self.msaa] = fb
+        for name, v in zip(self._FB_ATTRS, fb):
+            setattr(inner, name, v)
+        inner._main_fb_dims = (w, h)  # what pyrender reads back: the lower-left w x h
 
     @property
     def size_wh(self) -> tuple[int, int]:
@@ -278,20 +327,24 @@ class Renderer:
         self._r.viewport_height = h
 
     def render(self, scene, size_wh: tuple[int, int], flags: int = 0, seg_node_map=None):
-        """Render a pyrender scene at ``size_wh``; returns ``(color uint8 (H, W, 3|4), depth float32 (H, W))``."""
+        """Render a pyrender scene at ``size_wh`` with 4x MSAA; returns ``(color uint8 (H, W, 3|4), depth float32 (H, W))``."""
         if self._r is None:
             raise RenderError("this Renderer was closed; create a new one")
         if tuple(size_wh) != self.size_wh:
             self.resize(*size_wh)
+        self.msaa = 4
         return self._r.render(scene, flags=flags, seg_node_map=seg_node_map)
 
-    def render_raw(self, scene, size_wh: tuple[int, int], flags: int = 0):
+    def render_raw(self, scene, size_wh: tuple[int, int], flags: int = 0, *, msaa: int = 4):
         """Like :meth:`render`, but returns the raw buffers without pyrender's per-pixel post-processing.
+
+        ``msaa`` is the multisample count (0 renders without MSAA: no resolve pass).
 
         Returns
         -------
-        color : ndarray of shape (H, W, 4) and dtype uint8
-            RGBA, rows top to bottom (a flipped view of the GL buffer).
+        color : ndarray of shape (H, W, 4) and dtype uint8, or None
+            RGBA, rows top to bottom (a flipped view of the GL buffer); None
+            with ``RenderFlags.DEPTH_ONLY``.
         window_depth : ndarray of shape (H, W) and dtype float32
             Depth-buffer values in [0, 1] (1 = nothing); see :func:`linear_depth`.
 
@@ -303,8 +356,13 @@ class Renderer:
             raise RenderError("this Renderer was closed; create a new one")
         if tuple(size_wh) != self.size_wh:
             self.resize(*size_wh)
+        if msaa not in (0, 2, 4, 8):
+            raise ValueError(f"`msaa` must be 0, 2, 4 or 8 samples, got {msaa}")
+        self.msaa = int(msaa)
         inner = self._r._renderer
-        inner._read_main_framebuffer = lambda scene_, flags_: _read_framebuffer_raw(inner)
+        depth_only = bool(flags & self._pyrender.RenderFlags.DEPTH_ONLY)
+        inner._read_main_framebuffer = lambda scene_, flags_: _read_framebuffer_raw(
+            inner, resolve=self.msaa > 0, color=not depth_only)
         try:
             return self._r.render(scene, flags=flags | self._pyrender.RenderFlags.RGBA)
         finally:
@@ -322,6 +380,11 @@ class Renderer:
         r, self._r = self._r, None
         plat = r._platform
         plat.make_current()
+        for fb in self._fbs.values():
+            _delete_framebuffer_set(fb)
+        self._fbs = {}
+        for name in self._FB_ATTRS:
+            setattr(r._renderer, name, None)
         r._renderer.delete()
         from OpenGL.EGL import EGL_NO_CONTEXT, EGL_NO_SURFACE, eglDestroyContext, eglMakeCurrent
 
@@ -340,19 +403,31 @@ class Renderer:
         self.close()
 
 
-def _read_framebuffer_raw(inner):
-    """Resolve pyrender's MSAA framebuffer and read colour and window depth as they are."""
+def _delete_framebuffer_set(fb) -> None:
+    from OpenGL import GL
+
+    GL.glDeleteFramebuffers(2, [fb[0], fb[3]])
+    GL.glDeleteRenderbuffers(4, [fb[1], fb[2], fb[4], fb[5]])
+
+
+def _read_framebuffer_raw(inner, resolve: bool = True, color: bool = True):
+    """Resolve pyrender's MSAA framebuffer (when ``resolve``) and read colour (when ``color``) and window depth."""
     from OpenGL import GL
 
     width, height = inner._main_fb_dims[0], inner._main_fb_dims[1]
-    GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb_ms)
-    GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, inner._main_fb)
-    GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
-    GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
-    GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb)
+    if resolve:
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb_ms)
+        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, inner._main_fb)
+        GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
+        GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb)
+    else:  # the "multisample" buffers have one sample: read them directly
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb_ms)
     depth = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT), np.float32)
-    color = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE), np.uint8)
-    return color.reshape(height, width, 4)[::-1], depth.reshape(height, width)[::-1]
+    if not color:
+        return None, depth.reshape(height, width)[::-1]
+    rgba = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE), np.uint8)
+    return rgba.reshape(height, width, 4)[::-1], depth.reshape(height, width)[::-1]
 
 
 def linear_depth(window_depth: np.ndarray, znear: float = ZNEAR_M, zfar: float = ZFAR_M) -> np.ndarray:
@@ -377,6 +452,37 @@ def get_renderer() -> Renderer:
     if _SHARED is None or _SHARED._r is None:
         _SHARED = Renderer()
     return _SHARED
+
+
+_NODE_CLASS = None
+
+
+def _scene_add(scene, obj, pose=None):
+    """``scene.add(obj, pose=pose)`` with a node whose hash is its insertion index in ``scene``.
+
+    pyrender keeps a scene's lights and meshes in sets and walks them in
+    hash order; a default hash is the node's memory address, so the order in
+    which the shader sums the lights changed from run to run, and with it
+    the rounding of a few pixels (up to 3 levels in rooms lit by several
+    lights). Insertion-index hashes make the order a function of the scene.
+    """
+    global _NODE_CLASS
+    pyrender = _pyrender()
+    if _NODE_CLASS is None:
+
+        class _OrderedNode(pyrender.Node):
+            def __hash__(self):
+                return self._arlayout_index
+
+        _NODE_CLASS = _OrderedNode
+    index = getattr(scene, "_arlayout_nodes", 0)
+    scene._arlayout_nodes = index + 1
+    kind = ("light" if isinstance(obj, pyrender.light.Light) else "mesh" if isinstance(obj, pyrender.Mesh)
+            else "camera")
+    node = _NODE_CLASS(matrix=np.eye(4) if pose is None else np.asarray(pose, np.float64), **{kind: obj})
+    node._arlayout_index = index
+    scene.add_node(node)
+    return node
 
 
 def _check_size(width, height) -> tuple[int, int]:
@@ -606,8 +712,9 @@ class _FloorRaster:
         self.nx = int(np.ceil((x1 - x0) / res_m)) + 1
         self.ny = int(np.ceil((y1 - y0) / res_m)) + 1
         xy, hits = _pixel_floor_xy(camera, dist)
-        self.map_x = np.where(hits, (xy[..., 0] - x0) / res_m, -10).astype(np.float32)
-        self.map_y = np.where(hits, (xy[..., 1] - y0) / res_m, -10).astype(np.float32)
+        self.map_x, self.map_y, box = _raster_maps(xy, hits, float(x0), float(y0), float(res_m), self.nx, self.ny)
+        # the image rows/columns that see the raster at all (lookups elsewhere give the border value)
+        self.box = (slice(box[0], box[1]), slice(box[2], box[3])) if box[1] > box[0] else None
 
     def zeros(self) -> np.ndarray:
         return np.zeros((self.ny, self.nx), np.float32)
@@ -618,8 +725,37 @@ class _FloorRaster:
 
     def sample(self, raster: np.ndarray, border: float = 0.0) -> np.ndarray:
         """The raster seen through the camera, (H, W) float32 (``border`` off the raster)."""
-        return cv2.remap(raster, self.map_x, self.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                         borderValue=float(border))
+        out = np.full(self.map_x.shape, border, np.float32)
+        if self.box is not None:
+            out[self.box] = cv2.remap(raster, self.map_x[self.box], self.map_y[self.box], cv2.INTER_LINEAR,
+                                      borderMode=cv2.BORDER_CONSTANT, borderValue=float(border))
+        return out
+
+
+@numba.njit(cache=True)
+def _raster_maps(xy, hits, x0, y0, res_m, nx, ny):
+    """Raster lookup tables (H, W) float32 (-10 where the pixel's ray misses the floor) and the row/column
+    box ``(r0, r1, c0, c1)`` of pixels that land on or next to the raster (``r1 <= r0`` when none do)."""
+    H, W = hits.shape
+    mx = np.empty((H, W), np.float32)
+    my = np.empty((H, W), np.float32)
+    r0, r1, c0, c1 = H, 0, W, 0
+    for y in range(H):
+        for x in range(W):
+            if hits[y, x]:
+                u = np.float32((np.float64(xy[y, x, 0]) - x0) / res_m)
+                v = np.float32((np.float64(xy[y, x, 1]) - y0) / res_m)
+                mx[y, x] = u
+                my[y, x] = v
+                if -2.0 <= u <= nx + 1.0 and -2.0 <= v <= ny + 1.0:
+                    r0 = min(r0, y)
+                    r1 = max(r1, y + 1)
+                    c0 = min(c0, x)
+                    c1 = max(c1, x + 1)
+            else:
+                mx[y, x] = -10.0
+                my[y, x] = -10.0
+    return mx, my, (r0, r1, c0, c1)
 
 
 def _contact_raster(fr: _FloorRaster, world_verts, *, blur_m: float) -> np.ndarray:
@@ -663,6 +799,85 @@ def _unpremultiply(premult: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return (premult * inv[..., None]).astype(np.float32, copy=False)
 
 
+@numba.njit(cache=True)
+def _fill_straight(rgba):
+    """Straight colour in [0, 1] from premultiplied RGBA uint8 (h, w, 4); empty pixels next to covered ones
+    get their covered neighbours' alpha-weighted mean (so bilinear lookups at silhouettes stay on the object)."""
+    h, w = rgba.shape[0], rgba.shape[1]
+    out = np.zeros((h, w, 3), np.float32)
+    for y in range(h):
+        for x in range(w):
+            a = np.float32(rgba[y, x, 3])
+            if a > 0:
+                for c in range(3):
+                    out[y, x, c] = min(np.float32(rgba[y, x, c]) / a, np.float32(1.0))
+                continue
+            sa = np.float32(0.0)
+            s0 = np.float32(0.0)
+            s1 = np.float32(0.0)
+            s2 = np.float32(0.0)
+            for yy in range(max(y - 1, 0), min(y + 2, h)):
+                for xx in range(max(x - 1, 0), min(x + 2, w)):
+                    sa += np.float32(rgba[yy, xx, 3])
+                    s0 += np.float32(rgba[yy, xx, 0])
+                    s1 += np.float32(rgba[yy, xx, 1])
+                    s2 += np.float32(rgba[yy, xx, 2])
+            if sa > 0:
+                out[y, x, 0] = min(s0 / sa, np.float32(1.0))
+                out[y, x, 1] = min(s1 / sa, np.float32(1.0))
+                out[y, x, 2] = min(s2 / sa, np.float32(1.0))
+    return out
+
+
+@numba.njit(cache=True)
+def _compose_split(window_depth, straight_half, color, alpha, depth_m, znear, zfar):
+    """Full-resolution colour, coverage and depth from a full-resolution depth pass and half-resolution colour.
+
+    ``window_depth`` (H, W) float32 (1 = empty); ``straight_half`` (ceil(H/2), ceil(W/2), 3) from
+    :func:`_fill_straight`; writes ``color`` (H, W, 3), ``alpha`` (H, W) (3x3 tent of the hard coverage)
+    and ``depth_m`` (H, W) (camera z, 0 where empty). Full-resolution pixel ``x`` sits at half-resolution
+    ``(x + 0.5) / 2 - 0.5`` (both are pixel-centre grids of the same camera).
+    """
+    H, W = window_depth.shape
+    h2, w2 = straight_half.shape[0], straight_half.shape[1]
+    nf = znear * zfar
+    fn = zfar - znear
+    for y in range(H):
+        for x in range(W):
+            acc = 0
+            for dy in range(-1, 2):
+                yy = y + dy
+                if yy < 0 or yy >= H:
+                    continue
+                for dx in range(-1, 2):
+                    xx = x + dx
+                    if xx < 0 or xx >= W:
+                        continue
+                    if window_depth[yy, xx] < 1.0:
+                        acc += (2 - abs(dy)) * (2 - abs(dx))
+            a = np.float32(acc) * np.float32(1.0 / 16.0)
+            alpha[y, x] = a
+            d = window_depth[y, x]
+            depth_m[y, x] = nf / (zfar - d * fn) if d < 1.0 else np.float32(0.0)
+            if a <= 0:
+                color[y, x, 0] = 0.0
+                color[y, x, 1] = 0.0
+                color[y, x, 2] = 0.0
+                continue
+            sx = min(max((x + 0.5) * 0.5 - 0.5, 0.0), w2 - 1.0)
+            sy = min(max((y + 0.5) * 0.5 - 0.5, 0.0), h2 - 1.0)
+            x0 = int(sx)
+            y0 = int(sy)
+            x1 = min(x0 + 1, w2 - 1)
+            y1 = min(y0 + 1, h2 - 1)
+            fx = np.float32(sx - x0)
+            fy = np.float32(sy - y0)
+            for c in range(3):
+                top = straight_half[y0, x0, c] * (1 - fx) + straight_half[y0, x1, c] * fx
+                bot = straight_half[y1, x0, c] * (1 - fx) + straight_half[y1, x1, c] * fx
+                color[y, x, c] = top * (1 - fy) + bot * fy
+
+
 def _canvas_crop(camera: Camera, world_verts, left: int, top: int, cw: int, ch: int):
     """Pixel box ``(x0, y0, x1, y1)`` of the pinhole canvas the objects can cover (the whole canvas when
     some vertex is behind the camera; an empty box when they are all off the canvas)."""
@@ -702,6 +917,7 @@ def render_objects(
     contact_strength: float = 0.45,
     contact_blur_m: float = 0.05,
     penumbra_m: float = 0.015,
+    split: bool | None = None,
     renderer: Renderer | None = None,
 ) -> RenderResult:
     """Render furniture with the photo's camera.
@@ -738,6 +954,14 @@ def render_objects(
         Darkness (0..1) and blur radius (metres) of the contact shadow.
     penumbra_m : float
         Blur of the raster shadow's edge, metres.
+    split : bool or None
+        Render coverage and depth at full resolution in a depth-only pass
+        without MSAA (coverage antialiased by a 3x3 tent on the hard
+        silhouette), and colour in a half-resolution 4x MSAA pass that is
+        upsampled inside the silhouettes (about 3x faster on a CPU
+        renderer; colour edges inside an object are 2 px soft). None: on
+        when ``ssaa`` is 1 and the rendered crop exceeds ``SPLIT_MIN_PX``
+        (4 Mpx), where pixels are small.
     renderer : Renderer or None
         Renderer to use; the module's shared one by default.
 
@@ -786,20 +1010,40 @@ def render_objects(
     depth = np.zeros((h, w), np.float32)
     scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 0.0],
                            ambient_light=list(light.ambient * np.asarray(light.ambient_rgb, float)))
-    cam_node = scene.add(intrinsics_camera(camera.K, scale=ssaa, offset_px=(left - x0c, top - y0c)),
+    cam_node = _scene_add(scene, intrinsics_camera(camera.K, scale=ssaa, offset_px=(left - x0c, top - y0c)),
                          pose=gl_camera_pose(camera.cam_from_floor))
-    scene.add(pyrender.DirectionalLight(color=np.asarray(light.key_rgb, float), intensity=light.key_intensity),
+    _scene_add(scene, pyrender.DirectionalLight(color=np.asarray(light.key_rgb, float), intensity=light.key_intensity),
               pose=_key_light_pose(light.key_dir_floor))
     meshes = []
     for o in objects:
         m = _pyrender_mesh(pyrender, o)
-        scene.add(m, pose=o.floor_from_object)
+        _scene_add(scene, m, pose=o.floor_from_object)
         meshes.append(m)
 
-    if crop_w > 0 and crop_h > 0:
+    if split is None:
+        split = ssaa == 1 and crop_w * crop_h > SPLIT_MIN_PX
+    if crop_w > 0 and crop_h > 0 and split:
+        # big frames: coverage and depth at full resolution from a depth-only pass (no shading, no MSAA),
+        # colour from a half-resolution 4x MSAA pass, upsampled inside the full-resolution silhouettes
+        flags = pyrender.RenderFlags.RGBA | (pyrender.RenderFlags.SHADOWS_DIRECTIONAL if shadows and self_shadows else 0)
+        _, wdep = r.render_raw(scene, (crop_w, crop_h), pyrender.RenderFlags.DEPTH_ONLY, msaa=0)
+        cam_node.camera = intrinsics_camera(camera.K, scale=0.5, offset_px=(left - x0c, top - y0c))
+        col, _ = r.render_raw(scene, ((crop_w + 1) // 2, (crop_h + 1) // 2), flags, msaa=4)
+        cam_node.camera = intrinsics_camera(camera.K, scale=1, offset_px=(left - x0c, top - y0c))
+        if dist is None:  # straight into the image (already in [0, 1])
+            sl = (slice(y0c, y1c), slice(x0c, x1c))
+            c_c, a_c, d_c = color[sl], alpha[sl], depth[sl]
+        else:
+            c_c = np.empty((crop_h, crop_w, 3), np.float32)
+            a_c = np.empty((crop_h, crop_w), np.float32)
+            d_c = np.empty((crop_h, crop_w), np.float32)
+        _compose_split(wdep, _fill_straight(col), c_c, a_c, d_c, np.float32(ZNEAR_M), np.float32(ZFAR_M))
+        del col, wdep
+        pm_c = None
+    elif crop_w > 0 and crop_h > 0:
         # colour, coverage and depth: furniture alone over a transparent background
         flags = pyrender.RenderFlags.RGBA | (pyrender.RenderFlags.SHADOWS_DIRECTIONAL if shadows and self_shadows else 0)
-        col, wdep = r.render_raw(scene, (crop_w * ssaa, crop_h * ssaa), flags)
+        col, wdep = r.render_raw(scene, (crop_w * ssaa, crop_h * ssaa), flags, msaa=4)
         # pyrender resolves 4x MSAA over a (0, 0, 0, 0) background: rgb comes premultiplied
         col = np.ascontiguousarray(col)
         a_c = downsample_box(col[..., 3], ssaa) * np.float32(1 / 255)
@@ -812,11 +1056,15 @@ def render_objects(
         else:
             d_c = dep
         del col, wdep, dep
-        if dist is None:  # the canvas is the image: paste the crop
+        c_c = None
+    if crop_w > 0 and crop_h > 0:
+        if dist is None and not split:  # the canvas is the image: paste the crop
             sl = (slice(y0c, y1c), slice(x0c, x1c))
             alpha[sl], depth[sl] = a_c, d_c
             color[sl] = _unpremultiply(pm_c, a_c)
-        else:  # warp the crop with the lens: premultiplied colour, so edges stay alpha-correct
+        elif dist is not None:
+            if pm_c is None:
+                pm_c = c_c * a_c[..., None]  # warp the crop with the lens: premultiplied colour, so edges stay alpha-correct
             mx, my = dist[0] - np.float32(x0c), dist[1] - np.float32(y0c)
 
             def warp(a, interp=cv2.INTER_LINEAR):
@@ -834,7 +1082,7 @@ def render_objects(
         d = np.asarray(light.key_dir_floor, float)
         reach = allv[:, 2].max() * np.linalg.norm(d[:2]) / -d[2] + 0.5
         (x0, y0), (x1, y1) = allv[:, :2].min(0) - reach, allv[:, :2].max(0) + reach
-        floor_node = scene.add(_floor_quad(pyrender, x0, y0, x1, y1))
+        floor_node = _scene_add(scene, _floor_quad(pyrender, x0, y0, x1, y1))
         cam_node.camera = intrinsics_camera(camera.K, offset_px=(left, top))  # soft anyway: output resolution
         fl = pyrender.RenderFlags.SHADOWS_DIRECTIONAL
         col_b, dep_b = r.render(scene, (cw, ch), fl)  # floor + furniture
@@ -864,9 +1112,10 @@ def render_objects(
     if contact_strength > 0:
         occ = _contact_raster(fr, world_verts, blur_m=contact_blur_m)
         contact = fr.sample((1.0 - contact_strength * np.clip(occ, 0, 1)).astype(np.float32), border=1.0)
+    in_range = split and dist is None  # _compose_split's output is already in [0, 1]
     return RenderResult(
-        color=np.clip(color, 0, 1, out=color) if color.dtype == np.float32 else np.clip(color, 0, 1).astype(np.float32),
-        alpha=np.clip(alpha, 0, 1, out=alpha),
+        color=color if in_range else np.clip(color, 0, 1, out=color),
+        alpha=alpha if in_range else np.clip(alpha, 0, 1, out=alpha),
         depth_m=depth.astype(np.float32, copy=False),
         shadow=np.clip(shadow, 0, 1, out=shadow) if shadow is not ones else shadow,
         contact=np.asarray(contact, np.float32),
@@ -991,16 +1240,16 @@ def render_surfaces(camera: Camera, surfaces, *, lights: SceneLights = SceneLigh
     r = renderer if renderer is not None else get_renderer()
     w, h = camera.size_wh
     scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 1.0], ambient_light=list(lights.ambient_rgb))
-    scene.add(intrinsics_camera(camera.K, scale=ssaa), pose=gl_camera_pose(camera.cam_from_floor))
+    _scene_add(scene, intrinsics_camera(camera.K, scale=ssaa), pose=gl_camera_pose(camera.cam_from_floor))
     for d, inten, rgb in lights.directional:
-        scene.add(pyrender.DirectionalLight(color=np.asarray(rgb, float), intensity=float(inten)), pose=_key_light_pose(d))
+        _scene_add(scene, pyrender.DirectionalLight(color=np.asarray(rgb, float), intensity=float(inten)), pose=_key_light_pose(d))
     for p, inten, rgb in lights.point:
         T = np.eye(4)
         T[:3, 3] = p
-        scene.add(pyrender.PointLight(color=np.asarray(rgb, float), intensity=float(inten)), pose=T)
+        _scene_add(scene, pyrender.PointLight(color=np.asarray(rgb, float), intensity=float(inten)), pose=T)
     nodes = []
     for s in surfaces:
-        nodes.append((scene.add(_surface_mesh(pyrender, s)), s.in_mask))
+        nodes.append((_scene_add(scene, _surface_mesh(pyrender, s)), s.in_mask))
     size_ss = (w * ssaa, h * ssaa)
     col, _ = r.render(scene, size_ss, 0)
     rgb = downsample_box(col, ssaa) * np.float32(1 / 255)
@@ -1099,7 +1348,7 @@ def board_alignment_px(camera: Camera, board, *, ssaa: int | None = None, render
         ssaa = 2 if w * h <= 4_000_000 else 1
     rr = render_objects(camera, [RenderObject(board_mesh(board.cols, board.rows, board.square_m), np.eye(4))],
                         light=Lighting(key_intensity=0.0, ambient=1.0), shadows=False, contact_strength=0.0,
-                        ssaa=ssaa, renderer=renderer)
+                        ssaa=ssaa, split=False, renderer=renderer)  # a measurement: always full-resolution colour
     gray = (rr.color.mean(-1) * rr.alpha).astype(np.float32)
     # the smallest projected square edge bounds the search window
     g = start.reshape(board.rows, board.cols, 2)

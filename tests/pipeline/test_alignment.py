@@ -112,15 +112,17 @@ def test_board_alignment_on_img_0214_with_the_books_intrinsics():
 FLOOR_CLASSES = [c for c in KNOWN_CLASSES if c not in SMALL_OBJECT_CLASSES and c != "table"]
 
 
+@pytest.mark.parametrize(("ssaa", "split"), [(2, False), (1, True)], ids=["ssaa2", "split"])
 @pytest.mark.parametrize("dist", [None, DIST], ids=["pinhole", "distorted"])
-def test_silhouettes_meet_the_floor_at_their_footprint(dist):
+def test_silhouettes_meet_the_floor_at_their_footprint(dist, ssaa, split):
     cam = make_camera((640, 480), dist=dist, eye=(0.3, -3.2, 1.5), target=(0.0, 0.0, 0.3))
     for cls in FLOOR_CLASSES:
         size = SIZES[cls]
         mesh = furniture_mesh(cls, size)
         T = np.eye(4)
         T[:2, 3] = (0.1, 0.15)
-        alpha = render_objects(cam, [RenderObject(mesh, T)], shadows=False, contact_strength=0.0, ssaa=2).alpha
+        alpha = render_objects(cam, [RenderObject(mesh, T)], shadows=False, contact_strength=0.0, ssaa=ssaa,
+                               split=split).alpha
         # the contact points: vertices within 3 mm of the floor (parts are kept apart by a fraction of a millimetre)
         base = mesh.vertices[mesh.vertices[:, 2] < 0.003] + [0.1, 0.15, 0.0]
         assert len(base) >= 3, cls
@@ -129,7 +131,8 @@ def test_silhouettes_meet_the_floor_at_their_footprint(dist):
         rows, cols = np.nonzero(alpha > 0.5)
         assert len(rows), cls
         # the silhouette reaches the contact point (a pixel at least a quarter covered within 1 px of it) ...
-        r4, c4 = np.nonzero(alpha > 0.25)
-        assert np.hypot(c4 - u, r4 - v).min() <= 1.0, cls
+        # (the split render point-samples the silhouette at pixel centres: up to half a pixel more at corners)
+        r4, c4 = np.nonzero(alpha >= 0.25)
+        assert np.hypot(c4 - u, r4 - v).min() <= (1.5 if split else 1.0), cls
         # ... and goes no further down: nothing sinks into the floor or floats above it
         assert rows.max() <= v + 1.0, (cls, rows.max(), v)

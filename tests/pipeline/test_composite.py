@@ -117,3 +117,21 @@ def test_composite_errors():
         composite(photo, r, mask, shadow_strength=1.5)
     with pytest.raises(CompositeError, match="render.color must have shape"):
         composite(photo, RenderResult(np.zeros((4, 4), np.float32), ones, ones, ones, ones), mask)
+
+
+def test_composite_matches_the_formula_pixel_for_pixel():
+    rng = np.random.default_rng(5)
+    H, W = 37, 53
+    photo = rng.integers(0, 256, (H, W, 3), dtype=np.uint8)
+    a = np.where(rng.random((H, W)) < 0.4, 0.0, rng.random((H, W))).astype(np.float32)
+    shadow = np.where(rng.random((H, W)) < 0.5, 1.0, rng.random((H, W))).astype(np.float32)
+    r = RenderResult(rng.random((H, W, 3)).astype(np.float32), a, np.zeros((H, W), np.float32), shadow,
+                     (1 - 0.3 * rng.random((H, W))).astype(np.float32))
+    mask = rng.random((H, W)) < 0.6
+    out = composite(photo, r, mask, shadow_strength=0.7, contact_strength=0.9)
+    f = floor_shading(r, mask, shadow_strength=0.7, contact_strength=0.9)
+    ref = r.color * a[..., None] + photo / 255.0 * f[..., None] * (1 - a[..., None])
+    ref8 = np.clip(np.rint(ref * 255), 0, 255)
+    assert np.abs(out.astype(int) - ref8).max() <= 1
+    untouched = (f == 1) & (a == 0)
+    assert untouched.any() and np.array_equal(out[untouched], photo[untouched])

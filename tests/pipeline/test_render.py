@@ -83,22 +83,24 @@ def test_gl_camera_pose_turns_opencv_axes_into_opengl_axes():
         gl_camera_pose(np.eye(3))
 
 
-@pytest.mark.parametrize("ssaa", [1, 2])
+@pytest.mark.parametrize(("ssaa", "split"), [(1, None), (2, None), (1, True)], ids=["msaa", "ssaa2", "split"])
 @pytest.mark.parametrize("where", [(0.3, 0.2), (-0.2, 0.6), (0.8, -0.1)])
-def test_small_cube_lands_where_camera_project_says(where, ssaa):
+def test_small_cube_lands_where_camera_project_says(where, ssaa, split):
     cam = make_camera()
     cube = trimesh.creation.box((0.08, 0.08, 0.08))
     cube.apply_translation((0, 0, 0.04))
     T = translate(*where)
-    res = render_objects(cam, [RenderObject(cube, T, (0.8, 0.2, 0.2))], ssaa=ssaa, shadows=False)
+    res = render_objects(cam, [RenderObject(cube, T, (0.8, 0.2, 0.2))], ssaa=ssaa, shadows=False, split=split)
     corners = trimesh.bounds.corners(cube.bounds) + [where[0], where[1], 0]
     uv = cam.project(corners)
     hull = sg.MultiPoint(uv).convex_hull
     # every covered pixel lies within a pixel of the projected cube, and every pixel a pixel inside it is covered
+    # (the split render's 3x3 tent reaches one pixel, diagonals included, past its hard silhouette)
+    reach = 1.5 if split else 1.0
     v, u = np.nonzero(res.alpha > 0)
-    assert shapely.contains_xy(hull.buffer(1.0), u.astype(float), v.astype(float)).all()
+    assert shapely.contains_xy(hull.buffer(reach), u.astype(float), v.astype(float)).all()
     vv, uu = np.mgrid[0:240, 0:320]
-    deep = shapely.contains_xy(hull.buffer(-1.0), uu.ravel().astype(float), vv.ravel().astype(float)).reshape(240, 320)
+    deep = shapely.contains_xy(hull.buffer(-reach), uu.ravel().astype(float), vv.ravel().astype(float)).reshape(240, 320)
     assert deep.sum() > 10 and np.all(res.alpha[deep] > 0.99)
     # and its coverage-weighted centre the projected hull's centre
     assert np.linalg.norm(alpha_centroid(res.alpha) - np.array(hull.centroid.coords[0])) < 0.35
@@ -442,3 +444,117 @@ def test_distorted_camera_shadow_follows_the_distortion():
     assert (ref < 0.85).sum() > 50
     assert np.mean(np.abs(got - ref)) < 0.5 * np.mean(np.abs(wrong - ref))
     assert np.mean(np.abs(got - ref)) < 0.03
+
+
+# --- the split render for big frames, framebuffer reuse, determinism ------------------------------
+
+
+def _room_objects():
+    objs = []
+    for i, (cls, where) in enumerate([("sofa", (0.2, 0.8)), ("chair", (-0.6, 0.2)), ("plant", (0.9, 0.0))]):
+        T = translate(*where)
+        T[:3, :3] = trimesh.transformations.rotation_matrix(0.4 * i, (0, 0, 1))[:3, :3]
+        objs.append(RenderObject(furniture_mesh(cls, SIZES[cls]), T))
+    return objs
+
+
+def test_split_render_matches_the_single_pass_render():
+    cam = make_camera((480, 360), eye=(0.3, -3.0, 1.6), target=(0.1, 0.3, 0.3))
+    objs = _room_objects()
+    full = render_objects(cam, objs, shadows=False, contact_strength=0.0, split=False)
+    fast = render_objects(cam, objs, shadows=False, contact_strength=0.0, split=True)
+    assert fast.color.dtype == np.float32 and fast.color.shape == full.color.shape
+    # the same silhouettes (coverage within a pixel's worth along the edges) ...
+    assert abs(fast.alpha.sum() - full.alpha.sum()) < 0.01 * full.alpha.sum()
+    assert np.abs(fast.alpha - full.alpha).max() <= 0.75
+    solid = (full.alpha > 0.999) & (fast.alpha > 0.999)
+    assert solid.sum() > 0.9 * (full.alpha > 0.999).sum()
+    # ... the same colours inside them, softened only along edges between faces ...
+    diff = np.abs(fast.color - full.color).max(-1)[solid]
+    assert np.median(diff) < 1 / 255 and np.mean(diff > 0.1) < 0.02
+    # ... and the same depth where both are solid (MSAA's depth is a sample's, a fraction of a pixel off centre)
+    assert np.median(np.abs(fast.depth_m - full.depth_m)[solid] / full.depth_m[solid]) < 2e-3
+    assert np.all(fast.depth_m[fast.alpha == 0] == 0)
+
+
+def test_big_crops_take_the_split_path_by_default(monkeypatch):
+    import pipeline.render as R
+
+    cam = make_camera((320, 240))
+    objs = [RenderObject(trimesh.creation.box((0.3, 0.3, 0.3)), translate(0.3, 0.2, 0.15), (0.5, 0.5, 0.5))]
+    monkeypatch.setattr(R, "SPLIT_MIN_PX", 100)  # any crop counts as big
+    auto = render_objects(cam, objs, shadows=False)
+    forced = render_objects(cam, objs, shadows=False, split=True)
+    single = render_objects(cam, objs, shadows=False, split=False)
+    assert np.array_equal(auto.alpha, forced.alpha) and not np.array_equal(auto.alpha, single.alpha)
+    # ssaa > 1 asks for quality: never split by default
+    assert np.array_equal(render_objects(cam, objs, shadows=False, ssaa=2).alpha,
+                          render_objects(cam, objs, shadows=False, ssaa=2, split=False).alpha)
+
+
+def test_a_renderer_that_changed_size_renders_like_a_fresh_one():
+    cam = make_camera((320, 240))
+    objs = _room_objects()
+    big = make_camera((640, 480))
+    with Renderer() as fresh:
+        ref = render_objects(cam, objs, renderer=fresh)
+    with Renderer() as r:
+        render_objects(big, objs, renderer=r, ssaa=2)  # grows the multisample buffers
+        render_objects(big, objs, renderer=r, split=True)  # and the single-sample ones
+        again = render_objects(cam, objs, renderer=r)  # now a corner of the larger buffers
+        split = render_objects(cam, objs, renderer=r, split=True)
+    assert np.array_equal(again.color, ref.color) and np.array_equal(again.alpha, ref.alpha)
+    assert np.array_equal(again.shadow, ref.shadow)
+    with Renderer() as fresh:
+        assert np.array_equal(render_objects(cam, objs, renderer=fresh, split=True).alpha, split.alpha)
+
+
+def test_msaa_sample_count_is_checked():
+    with Renderer(32, 32) as r:
+        with pytest.raises(ValueError, match="`msaa` must be 0, 2, 4 or 8"):
+            r.render_raw(None, (32, 32), msaa=3)
+
+
+def test_lights_are_summed_in_insertion_order_whatever_the_memory_layout():
+    from pipeline.render import _pyrender, _scene_add
+
+    pyrender = _pyrender()
+    orders = []
+    for trial in range(4):
+        padding = [object() for _ in range(trial * 37)]  # shifts where the nodes are allocated
+        scene = pyrender.Scene()
+        for k in range(6):
+            _scene_add(scene, pyrender.PointLight(color=np.ones(3), intensity=float(k + 1)), np.eye(4))
+        _scene_add(scene, pyrender.DirectionalLight(color=np.ones(3), intensity=10.0), np.eye(4))
+        orders.append([n.light.intensity for n in scene.light_nodes])
+        del padding
+    assert all(o == orders[0] for o in orders)
+
+
+_DETERMINISM_SCRIPT = """
+import hashlib, sys
+import numpy as np
+from pipeline.composite import composite
+from pipeline.render import RenderObject, render_objects
+from pipeline.meshes import furniture_mesh
+from pipeline.synthroom import random_camera, random_room_spec, render_room
+rng = np.random.default_rng(3)
+spec = random_room_spec(rng)
+cam = random_camera(rng, (320, 240), room=spec)
+photo = render_room(spec, cam)
+T = np.eye(4)
+T[:2, 3] = spec.board[0] * spec.board[2] / 2, 0.9
+rr = render_objects(cam, [RenderObject(furniture_mesh("armchair", (0.8, 0.8, 0.9)), T)], ssaa=2)
+out = composite(photo.image, rr, photo.floor_mask)
+print(hashlib.sha256(photo.image.tobytes() + out.tobytes()).hexdigest())
+"""
+
+
+def test_two_processes_render_and_composite_the_same_bytes():
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    digests = [
+        subprocess.run([sys.executable, "-c", _DETERMINISM_SCRIPT], cwd=REPO, env=env, capture_output=True,
+                       text=True, timeout=120, check=True).stdout.strip()
+        for _ in range(2)
+    ]
+    assert len(digests[0]) == 64 and digests[0] == digests[1]
