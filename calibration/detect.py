@@ -58,6 +58,17 @@ _BORDER_PX = 2.0
 _BORDER_SQUARES = 0.25
 #: Vertical stretches of the search copy tried when the board is not found as is.
 _STRETCH_V = (2.0,)
+#: ``cv2.checkChessboard`` misses boards whose squares are smaller than this on
+#: the copy it looks at; the second-board check then also looks at a copy
+#: enlarged by ``_GATE_UPSCALE``.
+_GATE_MIN_SQUARE_PX = 20.0
+_GATE_UPSCALE = 2.0
+#: A partial grid of the size search whose corners a homography misses by more
+#: than this many squares (RMS) is a lattice of unrelated corners, not a board.
+_MAX_PART_RESIDUAL_SQUARES = 0.1
+#: Seeds of the SB ``CALIB_CB_LARGER`` search besides the board's own size:
+#: a 4x4 seed grows into the visible part of a cut-off board where 3x3 may not.
+_LARGER_SEEDS = ((4, 4), (3, 3))
 
 
 @dataclass(frozen=True, eq=False)
@@ -287,13 +298,16 @@ def _is_checker_grid(gray: np.ndarray, grid: np.ndarray) -> bool:
     return bool(agree >= 0.9)
 
 
-def _pattern_continues(gray: np.ndarray, grid: np.ndarray) -> tuple[int, int, int, int] | None:
+def _pattern_continues(gray: np.ndarray, grid: np.ndarray, *, with_edges: bool = False):
     """How many extra rings of squares alternate like a checker beyond each side of ``grid``.
 
     Returns ``(left, right, top, bottom)`` counts of extra inner-corner lines
     (in grid directions -x, +x, -y, +y), or None when the board's interior
     contrast cannot be read. A board of exactly the detected size gives zeros:
-    beyond its outer squares lies the white margin.
+    beyond its outer squares lies the white margin. With ``with_edges``,
+    returns ``(counts, off_image)`` instead, where ``off_image`` (4 bools)
+    says on which sides the alternation was still going when the next ring
+    ran off the image (the board goes on past the image edge there).
     """
     rows, cols = grid.shape[:2]
     gx, gy = np.meshgrid(np.arange(cols, dtype=np.float64), np.arange(rows, dtype=np.float64))
@@ -308,7 +322,7 @@ def _pattern_continues(gray: np.ndarray, grid: np.ndarray) -> tuple[int, int, in
     if not np.isfinite(contrast) or contrast < 20:
         return None
     n = min(3, rows, cols)
-    sides = []
+    sides, off_image = [], []
     for axis, sign in ((0, -1), (0, 1), (1, -1), (1, 1)):
         # local homography from the n corner lines nearest this side
         if axis == 0:
@@ -319,19 +333,21 @@ def _pattern_continues(gray: np.ndarray, grid: np.ndarray) -> tuple[int, int, in
             sel = slice(0, n) if sign < 0 else slice(rows - n, rows)
             H, _ = cv2.findHomography(G[sel].reshape(-1, 2), grid[sel].reshape(-1, 2), 0)
             edge, along = (0.0 if sign < 0 else rows - 1.0), np.arange(cols + 1) - 0.5
-        extra = 0
+        extra, ran_off = 0, False
         for k in range(1, 40):
             off = edge + sign * (k + 0.5)
             pts = np.stack([np.full_like(along, off), along], 1) if axis == 0 else np.stack([along, np.full_like(along, off)], 1)
             vals = _sample(gray, H, pts)
             if np.any(np.isnan(vals)):
+                ran_off = True
                 break
             alt = np.abs(np.diff(vals))
             if np.median(alt) < 0.5 * contrast:
                 break
             extra = k
         sides.append(extra)
-    return tuple(sides)
+        off_image.append(ran_off)
+    return (tuple(sides), tuple(off_image)) if with_edges else tuple(sides)
 
 
 def _refine(gray: np.ndarray, corners_px: np.ndarray, spec: BoardSpec) -> np.ndarray:
@@ -525,7 +541,7 @@ def detect_corners(
             f"({int(np.sum(margin < limit))} closer than {limit:.0f} px, a quarter square or 2 px): re-frame so the whole "
             "board, with its white border, is in view"
         )
-    _check_single_board(small, small.shape[1] / w, gray, spec, corners, name, deadline)
+    _check_single_board(small, small.shape[1] / w, gray, spec, corners, name, deadline, stretch_v)
     amb = board_ambiguity_warning(spec)
     if amb:
         warns = tuple(warns) + (amb,)
@@ -552,23 +568,52 @@ def _board_quad_px(grid: np.ndarray, out_squares: float) -> np.ndarray:
     return cv2.perspectiveTransform(q.reshape(-1, 1, 2), H).reshape(-1, 2)
 
 
-def _check_single_board(small, s, gray, spec, corners, name, deadline):
+def _check_single_board(small, s, gray, spec, corners, name, deadline, stretch_v=1.0):
     """Raise MultipleBoards when a second board of the same size is in view.
 
-    The found board, with its margin, is painted over on the search copy;
-    ``cv2.checkChessboard`` (a few milliseconds) then says whether another
-    board may be there, and only then do the detectors look for it.
+    The found board, with its margin, is painted over on the search copy.
+    ``cv2.checkChessboard`` (milliseconds) then says whether another board may
+    be there; it misses boards of small squares, so when the found board's
+    squares are under 20 px on the search copy it also looks at a copy
+    enlarged twice (and, for a board found on a vertically stretched copy, at
+    that stretch). Only where it says yes do the detectors look for the
+    second board, on that copy.
     """
     grid = (corners.reshape(spec.rows, spec.cols, 2) + 0.5) * s - 0.5
     masked = small.copy()
     quad = _board_quad_px(grid, 2.2)
     cv2.fillConvexPoly(masked, np.round(quad).astype(np.int32), int(np.median(small)))
-    if not cv2.checkChessboard(masked, spec.pattern_size):
-        return
-    others = [
-        c for _, c in _run_detectors(masked, s, spec, max(deadline, time.perf_counter() + 1.0), DETECTORS, mode="stretched")
-        if _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))
-    ]
+    h, w = masked.shape
+    variants = [(1.0, 1.0)]
+    if stretch_v > 1.0:
+        variants.append((1.0, float(stretch_v)))
+    if _square_px(grid) < _GATE_MIN_SQUARE_PX:
+        variants += [(_GATE_UPSCALE, _GATE_UPSCALE * sv) for _, sv in list(variants)]
+    others, searched = [], set()
+    for fx, fy in variants:
+        if (fx, fy) != (1.0, 1.0) and time.perf_counter() > deadline + 1.0:
+            break
+        img = masked if (fx, fy) == (1.0, 1.0) else cv2.resize(
+            masked, (round(w * fx), round(h * fy)), interpolation=cv2.INTER_LINEAR)
+        if not cv2.checkChessboard(img, spec.pattern_size):
+            continue
+        # the detectors find small squares the gate misses: try the copy without the enlargement first
+        tries = [(1.0, fy / fx)] + ([(fx, fy)] if fx != 1.0 else [])
+        for j, (tx, ty) in enumerate(tries):
+            if (tx, ty) in searched or (j > 0 and time.perf_counter() > deadline + 1.0):
+                continue
+            searched.add((tx, ty))
+            im = img if (tx, ty) == (fx, fy) else masked if ty == 1.0 else _stretch(masked, 1.0, ty)[0]
+            scale = (s * im.shape[1] / w, s * im.shape[0] / h)
+            others = [
+                c for _, c in _run_detectors(im, scale, spec, max(deadline, time.perf_counter() + 1.0), DETECTORS,
+                                             mode="stretched")
+                if _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))
+            ]
+            if others:
+                break
+        if others:
+            break
     if not others:
         return
     centres = [corners.mean(axis=0), others[0].mean(axis=0)]
@@ -641,18 +686,34 @@ def _grow(img, size, c):
         ok, c2 = cv2.findChessboardCorners(img, g, flags=_CLASSIC_FLAGS)
         if ok:
             c2 = np.asarray(c2, dtype=np.float64).reshape(-1, 2)
-            if _is_checker_grid(img, c2.reshape(g[1], g[0], 2)):
+            if _is_board_part(img, g, c2):
                 return g, c2
     return None
+
+
+def _is_board_part(img, size, c) -> bool:
+    """True when corners ``c`` of a ``size`` (cols, rows) grid alternate like a checker and fit a plane homography.
+
+    The homography test (RMS residual at most 0.1 square) rejects lattices of
+    unrelated corners (window frames, cars, railings) that the SB detector
+    can return as small grids and whose few cells happen to alternate.
+    """
+    cols, rows = size
+    grid = np.asarray(c, dtype=np.float64).reshape(rows, cols, 2)
+    if not _is_checker_grid(img, grid):
+        return False
+    gx, gy = np.meshgrid(np.arange(cols, dtype=np.float64), np.arange(rows, dtype=np.float64))
+    res = homography_residual_px(grid.reshape(-1, 2), np.stack([gx.ravel(), gy.ravel()], 1))
+    return bool(res <= _MAX_PART_RESIDUAL_SQUARES * max(_square_px(grid), 1.0))
 
 
 def _search_sizes(img, spec, deadline):
     """Boards of any size on ``img``: (size, corners) pairs, validated as checker grids.
 
     Order: the classic detector on the four sizes one off ``spec`` (cheap and
-    exact), then SB with ``CALIB_CB_LARGER`` seeded with ``spec`` and a 3x3
-    pattern (finds larger boards and parts of cut-off ones; a part is grown
-    by the checker rings that continue beyond it), then the classic detector
+    exact), then SB with ``CALIB_CB_LARGER`` seeded with ``spec``, a 4x4 and
+    a 3x3 pattern (finds larger boards and parts of cut-off ones; a part is
+    grown by the checker rings that continue beyond it), then the classic detector
     on sizes up to two off. Stops once a board at least as large as ``spec``
     is found or ``deadline`` has passed.
     """
@@ -671,7 +732,7 @@ def _search_sizes(img, spec, deadline):
             ok, c = cv2.findChessboardCorners(img, size, flags=_CLASSIC_FLAGS)
             if ok:
                 c = np.asarray(c, dtype=np.float64).reshape(-1, 2)
-                if _is_checker_grid(img, c.reshape(size[1], size[0], 2)):
+                if _is_board_part(img, size, c):
                     found.append((size, c))
                     return
 
@@ -679,11 +740,11 @@ def _search_sizes(img, spec, deadline):
     classic(near)
     if covers():
         return found
-    for seed in (spec.pattern_size, (3, 3)):
+    for seed in (spec.pattern_size, *_LARGER_SEEDS):
         if time.perf_counter() > deadline:
             break
         r = _sb_size(img, seed)
-        if r is not None and _is_checker_grid(img, r[1].reshape(r[0][1], r[0][0], 2)):
+        if r is not None and _is_board_part(img, *r):
             found.append(r)
             g = _grow(img, *r)
             if g is not None:
@@ -727,14 +788,20 @@ def _diagnose(small, s, spec, name, deadline):
     sq = max(_square_px(grid), 1.0)
     margin = float(np.min([c[:, 0].min(), c[:, 1].min(), w - 1 - c[:, 0].max(), h - 1 - c[:, 1].max()]))
     covers = (fc >= spec.cols and fr >= spec.rows) or (fc >= spec.rows and fr >= spec.cols)
+    if not covers and margin >= 2.0 * sq:
+        # a part whose checker pattern goes on up to the image edge is cut off, however far its corners are from it
+        cont = _pattern_continues(img, grid, with_edges=True)
+        if cont is not None and any(cont[1]):
+            margin = 0.0
     if not covers and margin >= 2.0 * sq and fc * fr < 0.5 * spec.n_corners:
         raise CheckerboardNotFound(
             f"found 0 of {spec.name} inner corners{where} (only a {fc}x{fr} patch of squares was recognised); "
             "is the whole board in view, evenly lit, with a white border, and is --board right?"
         )
     if not covers and margin < 2.0 * sq:
+        pc, pr = _as_given((fc, fr), spec)
         raise BoardCutOff(
-            f"found {fc * fr} of {spec.name} inner corners{where} (a {fc}x{fr} part of the board) running off "
+            f"found {fc * fr} of {spec.name} inner corners{where} (a {pc}x{pr} part of the board) running off "
             "the image edge: re-frame so the whole board, with its white border, is in view"
         )
     fc, fr = _as_given((fc, fr), spec)

@@ -100,7 +100,7 @@ def test_batch_goes_on_past_bad_boards_and_names_them(runs):
     assert "1 ok, 3 failed:" in res.stdout
     rows = {r["photo"]: r for r in csv.DictReader(io.StringIO((out / "summary.csv").read_text()))}
     assert rows["room.png"]["status"] == "ok"
-    for name, cls in (("tiny.png", "CheckerboardNotFound"), ("cutoff.png", "CheckerboardNotFound"), ("fronto.png", "IntrinsicsUnreliable")):
+    for name, cls in (("tiny.png", "CheckerboardNotFound"), ("cutoff.png", "BoardCutOff"), ("fronto.png", "IntrinsicsUnreliable")):
         assert rows[name]["status"] == "failed" and rows[name]["error"] == cls, rows[name]
         assert rows[name]["message"]
         assert [f for f in output_files(out / name[:-4]) if not f.startswith(".thumbs")] == [], name
@@ -118,19 +118,17 @@ def test_photo_without_a_board_is_refused(runs):
                              r"found \d+ of 9x6 inner corners in .*(is the whole board in view|re-frame so the whole board)", out)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "calibration/detect.py (_check_single_board / MultipleBoards): a second identical board 250 px beside the first "
-    "is not reported; the run lays furniture out on one of them silently (at 150 px it ends in IntrinsicsUnreliable)"))
 def test_two_boards_are_refused(runs):
     res, out = runs["two"]
-    assert_named_failure(res, "MultipleBoards", r"board", out)
+    assert_named_failure(res, "MultipleBoards", r"found two 9x6 boards in two.png, centred near .*leave one board in view", out)
 
 
 def test_board_too_small_and_board_cut_off_are_refused(runs):
     res, out = runs["tiny"]
     assert_named_failure(res, "CheckerboardNotFound", r"found 0 of 9x6 inner corners in tiny.png.*is the whole board in view", out)
     res, out = runs["cutoff"]
-    assert_named_failure(res, "CheckerboardNotFound", r"found 0 of 9x6 inner corners in cutoff.png.*is the whole board in view", out)
+    assert_named_failure(res, "BoardCutOff", r"found \d+ of 9x6 inner corners in cutoff.png \(a \d+x\d+ part of the board\) "
+                         r"running off the image edge: re-frame so the whole board", out)
 
 
 def test_wrong_board_size_suggests_the_right_one(runs):

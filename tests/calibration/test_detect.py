@@ -237,3 +237,41 @@ def test_two_boards_in_view():
     assert min(d[0, 0] + d[1, 1], d[0, 1] + d[1, 0]) < 2.0
     # either board alone is found
     assert detect_corners(one, spec).corners_px.shape == (54, 2)
+
+
+K_VGA = np.array([[550.0, 0, 319.5], [0, 550.0, 239.5], [0, 0, 1]])
+
+
+def test_two_boards_of_small_squares_in_view():
+    # squares of about 9 px: cv2.checkChessboard misses the second board at this size unless enlarged
+    spec = BoardSpec(9, 6, 0.03)
+    T = look_at([0.5, -1.5, 0.9], [0.45, 0.1, 0])
+    one = render_board(9, 6, 0.03, K_VGA, T, (640, 480))
+    two = render_board(9, 6, 0.03, K_VGA, T, (640, 480), origin_m=(0.45, 0.0), background=one)
+    with pytest.raises(MultipleBoards, match=r"found two 9x6 boards in two\.png, centred near \(\d+, \d+\) and \(\d+, \d+\) px") as e:
+        detect_corners(two, spec, name="two.png")
+    truth = [project(K_VGA, T, spec.object_points() + [ox, 0, 0]).mean(axis=0) for ox in (0.0, 0.45)]
+    d = np.linalg.norm(np.array(e.value.centres_px)[:, None] - np.array(truth)[None], axis=2)
+    assert min(d[0, 0] + d[1, 1], d[0, 1] + d[1, 0]) < 2.0
+    assert detect_corners(one, spec).corners_px.shape == (54, 2)
+
+
+def test_small_board_cut_off_by_the_image_edge_is_not_a_smaller_board():
+    # the last corner column is just outside the image; the 7x6 part found ends squares away from the edge,
+    # but its checker pattern runs on up to it
+    spec = BoardSpec(9, 6, 0.03)
+    T = look_at([0.1, -1.2, 0.7], [0.45, 0.1, 0])
+    img = render_board(9, 6, 0.03, K_VGA, T, (640, 480))
+    u_max = project(K_VGA, T, spec.object_points())[:, 0].max()
+    cut = np.ascontiguousarray(img[:, : int(u_max) - 4])
+    with pytest.raises(BoardCutOff, match=r"found \d+ of 9x6 inner corners in cut\.png \(a \d+x\d+ part of the board\) running off"):
+        detect_corners(cut, spec, name="cut.png")
+
+
+def test_lattice_of_unrelated_corners_in_a_street_photo_is_no_board():
+    # window frames, a car and a hedge give SB a 3x3 'grid' at the image edge; it fits no plane homography
+    f = need(DATA / "no-floor" / "ade20k" / "ADE_val_00000003.jpg")
+    img = cv2.imread(str(f))[:, :, ::-1]
+    with pytest.raises(CheckerboardNotFound, match=r"found 0 of 9x6 inner corners in ADE_val_00000003\.jpg; is the whole board") as e:
+        detect_corners(img, BoardSpec(9, 6, 0.025), name=f.name)
+    assert type(e.value) is CheckerboardNotFound
