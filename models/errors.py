@@ -7,7 +7,7 @@ says what is wrong and how to fix it.
 
 from __future__ import annotations
 
-__all__ = ["SegmenterError", "UnknownSegmenter", "ImageFormatError", "PriorsError"]
+__all__ = ["SegmenterError", "UnknownSegmenter", "ImageFormatError", "PriorsError", "ModelCardError"]
 
 
 class SegmenterError(ValueError):
@@ -24,3 +24,7 @@ class ImageFormatError(SegmenterError):
 
 class PriorsError(SegmenterError):
     """Priors with the wrong shapes or values (a polygon of fewer than 3 points, a zero horizon line, ...)."""
+
+
+class ModelCardError(SegmenterError):
+    """A model card (YAML) that is missing, unreadable, or lacks or mistypes a field; or its model file is missing."""

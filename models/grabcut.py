@@ -50,6 +50,7 @@ __all__ = [
     "postprocess_mask",
     "refine_full_resolution",
     "postprocess_mask_coarse",
+    "labels_from_probability",
 ]
 
 
@@ -81,6 +82,9 @@ class GrabCutConfig:
     """Guided-filter regulariser (guide in [0, 1]); larger smooths more, smaller follows edges more."""
     hole_max_frac: float = 0.002
     """Holes in the floor mask smaller than this fraction of the image are filled."""
+    prob_sure_erode_frac: float = 0.03
+    """With an initial probability (from a model): its floor and non-floor, eroded by this fraction of the
+    work image's long side, become sure floor and sure background; GrabCut decides the band between."""
 
     def __post_init__(self):
         if self.work_max_side < 32:
@@ -185,6 +189,49 @@ def initial_labels(image_rgb: np.ndarray, priors: Priors | None, config: GrabCut
         r0 = int(round(config.default_floor_top_frac * h))
         c0, c1 = int(round(0.1 * w)), int(round(0.9 * w))
         labels[r0:, c0:c1] = cv2.GC_PR_FGD
+    return labels
+
+
+def labels_from_probability(prob: np.ndarray, priors: Priors | None,
+                            config: GrabCutConfig = GrabCutConfig()) -> np.ndarray:
+    """GrabCut's initial label map from a floor probability (a model's), with the priors on top.
+
+    Parameters
+    ----------
+    prob : ndarray of shape (h, w), float
+        Floor probability at GrabCut's working resolution.
+    priors : Priors or None
+        In the same pixel coordinates.
+    config : GrabCutConfig
+
+    Returns
+    -------
+    ndarray of shape (h, w), uint8
+        ``GC_PR_FGD`` where ``prob > 0.5``, ``GC_PR_BGD`` elsewhere; the
+        interiors (eroded by ``prob_sure_erode_frac``) of confident floor
+        (``prob > 0.9``) and non-floor (``prob < 0.1``) sure; the board sure
+        floor and the far side of the horizon sure background.
+
+    Examples
+    --------
+    >>> p = np.zeros((40, 60), np.float32); p[20:] = 1.0
+    >>> lab = labels_from_probability(p, None)
+    >>> [int(lab[v, 30]) for v in (2, 19, 21, 38)] == [cv2.GC_BGD, cv2.GC_PR_BGD, cv2.GC_PR_FGD, cv2.GC_FGD]
+    True
+    """
+    h, w = prob.shape
+    labels = np.where(prob > 0.5, cv2.GC_PR_FGD, cv2.GC_PR_BGD).astype(np.uint8)
+    r = max(1, int(round(config.prob_sure_erode_frac * max(h, w))))
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    sure_fg = cv2.erode((prob > 0.9).astype(np.uint8), k, borderType=cv2.BORDER_REPLICATE).astype(bool)
+    sure_bg = cv2.erode((prob < 0.1).astype(np.uint8), k, borderType=cv2.BORDER_REPLICATE).astype(bool)
+    labels[sure_fg] = cv2.GC_FGD
+    labels[sure_bg] = cv2.GC_BGD
+    dist = _floor_distance_map((h, w), priors)
+    if dist is not None:
+        labels[dist < -config.horizon_margin_frac * h] = cv2.GC_BGD
+    board = _fill_polys((h, w), priors.sure_floor_px if priors is not None else ()).astype(bool)
+    labels[board] = cv2.GC_FGD
     return labels
 
 
@@ -483,7 +530,8 @@ class GrabCutSegmenter:
             raise ValueError(f"unknown GrabCut setting(s) {unknown}; the settings are {sorted(fields)}")
         self.config = replace(PRESETS[preset], **overrides)
 
-    def segment(self, image_rgb: np.ndarray, priors: Priors | None = None) -> Segmentation:
+    def segment(self, image_rgb: np.ndarray, priors: Priors | None = None, *,
+                init_probability: np.ndarray | None = None) -> Segmentation:
         """Segment the floor of ``image_rgb``.
 
         Parameters
@@ -491,6 +539,10 @@ class GrabCutSegmenter:
         image_rgb : ndarray of shape (H, W, 3), uint8
         priors : Priors or None
             In the pixel coordinates of ``image_rgb``.
+        init_probability : ndarray of shape (h, w), float, optional
+            A floor probability (a model's, any size: it is resized to the
+            work size) to initialise GrabCut from instead of the colour priors
+            (:func:`labels_from_probability`).
 
         Returns
         -------
@@ -513,7 +565,14 @@ class GrabCutSegmenter:
         w, h = max(8, int(round(W * scale))), max(8, int(round(H * scale)))
         small = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA) if (w, h) != (W, H) else img
         sp = priors.scaled(w / W, h / H) if priors is not None else None
-        labels = initial_labels(small, sp, cfg)
+        if init_probability is not None:
+            ip = np.asarray(init_probability, dtype=np.float32)
+            if ip.ndim != 2:
+                raise PriorsError(f"`init_probability` must have shape (h, w), got {ip.shape}")
+            ip = cv2.resize(ip, (w, h), interpolation=cv2.INTER_LINEAR) if ip.shape != (h, w) else ip
+            labels = labels_from_probability(ip, sp, cfg)
+        else:
+            labels = initial_labels(small, sp, cfg)
         t1 = time.perf_counter()
 
         fg = (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
@@ -556,6 +615,7 @@ class GrabCutSegmenter:
             "init_counts": {"sure_floor": n_sure_fg, "floor": n_fg, "sure_background": n_sure_bg,
                             "background": n_bg},
             "priors": {"board": bool(seed.any()), "horizon": priors is not None and priors.horizon is not None},
+            "init": "probability" if init_probability is not None else "priors",
             "floor_fraction": float(mask.mean()),
             "seconds": {"init": t1 - t0, "grabcut": t2 - t1, "refine": t3 - t2, "postprocess": t4 - t3,
                         "total": t4 - t0},

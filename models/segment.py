@@ -14,10 +14,14 @@ Priors are plain arrays, so this package does not depend on ``pipeline``
   ``sign(a*u + b*v + c) == floor_side_sign`` on the floor side. Nothing on
   the other side of the horizon can be floor.
 
-Segmenters are found by name with :func:`get_segmenter`. The registry maps a
-name to ``"module:attribute"`` and imports it on first use, so a segmenter's
-heavy dependencies (onnxruntime) load only when it is asked for. Another
-module adds its segmenter with :func:`register_segmenter`.
+Segmenters are found by name with :func:`get_segmenter`: ``grabcut``
+(:mod:`models.grabcut`), ``onnx`` (any network described by a model card,
+the shipped ``models/floor.onnx`` by default) and ``auto`` (the model refined
+by GrabCut, GrabCut alone when the model is missing or implausible), both in
+:mod:`models.onnx`. The registry maps a name to ``"module:attribute"`` and
+imports it on first use, so a segmenter's heavy dependencies (onnxruntime)
+load only when it is asked for. Another module adds its segmenter with
+:func:`register_segmenter`.
 """
 
 from __future__ import annotations
@@ -216,6 +220,8 @@ def check_image(image_rgb: Any) -> np.ndarray:
 
 _REGISTRY: dict[str, str | Callable[..., Segmenter]] = {
     "grabcut": "models.grabcut:GrabCutSegmenter",
+    "onnx": "models.onnx:OnnxSegmenter",
+    "auto": "models.onnx:AutoSegmenter",
 }
 
 

@@ -441,3 +441,53 @@ def fit_floor_polygon(
         raise NoFloorFound("the floor mask holds no region around the board; is the board lying on the floor?")
     types = _edge_types(poly, np.concatenate(ref_xy), np.concatenate(ref_border), np.concatenate(ref_occ))
     return Floor(polygon=poly, edge_types=types, segmenter=segmenter)
+
+
+def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, segmenter: str = "auto",
+                  model_card=None):
+    """Segment the floor of a photo with the named segmenter and the board's priors.
+
+    Parameters
+    ----------
+    rgb : ndarray of shape (H, W, 3), uint8
+    camera : Camera or None
+        With a camera: the horizon prior (nothing beyond it is floor); with a
+        board as well: the board and its margin are sure floor. None: no priors.
+    board : pipeline.scene.Board or None
+    segmenter : str
+        Registry name (``auto``, ``onnx``, ``grabcut``).
+    model_card : str or Path or None
+        Model card of the network for ``onnx`` and ``auto`` (the shipped one by default).
+
+    Returns
+    -------
+    models.segment.Segmentation
+        ``segmenter`` says which ran (``"onnx+grabcut"``, ``"onnx"``,
+        ``"grabcut"``); for ``auto``, ``info["auto"]`` says why.
+
+    Raises
+    ------
+    models.errors.SegmenterError
+        For an unknown segmenter, a model card given to ``grabcut``, or a bad card.
+    """
+    from models.errors import UnknownSegmenter
+    from models.segment import get_segmenter
+
+    kw = {}
+    if model_card is not None:
+        if segmenter not in ("onnx", "auto"):
+            raise UnknownSegmenter(
+                f"a model card ({model_card}) only applies to the onnx and auto segmenters, not {segmenter!r}; "
+                "drop --segmenter-model or pass --segmenter onnx"
+            )
+        from models.onnx import load_card
+
+        load_card(model_card)  # a card the user names must exist and be valid (auto falls back only for the model file)
+        kw["card"] = model_card
+    seg = get_segmenter(segmenter, **kw)
+    priors = None
+    if camera is not None:
+        from pipeline.run import floor_priors
+
+        priors = floor_priors(camera, board)
+    return seg.segment(rgb, priors)

@@ -2,11 +2,17 @@
 
 A :class:`RoomSpec` describes a room in the floor frame (origin at the
 board's first inner corner, x along the board's first row, z up, metres):
-floor polygon (rectangular or L-shaped), walls with baseboards and a door
-opening onto a darker space, procedural floor and wall materials, lights,
-and the printed checkerboard lying on the floor. :func:`random_room_spec`
-and :func:`random_camera` draw them from a seeded generator;
-:func:`render_room` renders a photo plus its exact floor mask.
+floor polygon (rectangular, L-shaped or irregular), walls with baseboards,
+a door opening onto a darker space, windows onto a bright outside with a
+light just inside them, procedural floor and wall materials (or textures cut
+from scikit-image's bundled photographs), glossy floors, clutter (boxes,
+cylinders, tables, sofa-like blocks) standing on the floor and hiding it,
+lights, and the printed checkerboard lying on the floor (or no board).
+:func:`random_room_spec` and :func:`random_camera` draw them from a seeded
+generator; :func:`randomize_room_spec` and :func:`random_room_camera` widen
+the draw for training a segmenter (domain randomisation);
+:func:`render_room` renders a photo plus its exact floor mask (clutter is
+not floor).
 
 The board is geometry, not a texture: one flat-coloured quad per printed
 cell (squares and a one-square white margin) on a regular grid, at
@@ -23,11 +29,13 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import cv2
 import numpy as np
 import shapely
+import shapely.affinity
 import shapely.geometry as sg
 
 from pipeline.errors import ArlayoutError
@@ -40,6 +48,10 @@ __all__ = [
     "SynthPhoto",
     "random_room_spec",
     "random_camera",
+    "random_room_camera",
+    "randomize_room_spec",
+    "CLUTTER_KINDS",
+    "PHOTO_TEXTURES",
     "render_room",
     "board_cells",
     "FLOOR_KINDS",
@@ -48,8 +60,12 @@ __all__ = [
     "main",
 ]
 
-FLOOR_KINDS = ("wood", "tiles", "carpet", "concrete")
-WALL_KINDS = ("paint", "stripes")
+FLOOR_KINDS = ("wood", "tiles", "carpet", "concrete", "photo")
+WALL_KINDS = ("paint", "stripes", "photo")
+CLUTTER_KINDS = ("box", "cylinder", "table", "sofa")
+PHOTO_TEXTURES = ("brick", "grass", "gravel", "camera", "coffee", "astronaut", "chelsea", "rocket", "coins",
+                  "moon", "immunohistochemistry", "hubble_deep_field", "cell", "clock", "text", "page")
+"""scikit-image bundled photographs usable as ``floor_kind``/``wall_kind`` ``"photo"`` textures."""
 BOARD_Z_M = 0.0
 """Height of the printed board above the floor plane: 0, as the floor has a hole where the board lies (no z-fighting)."""
 
@@ -113,6 +129,24 @@ class RoomSpec:
         Sensor noise, 8-bit levels.
     vignette : float
         Lens vignetting: brightness falls by this fraction at the image corners.
+    floor_photo, wall_photo : str
+        Name in :data:`PHOTO_TEXTURES` for the ``"photo"`` kinds (tiled,
+        tinted by ``floor_rgb`` / ``wall_rgb``).
+    floor_roughness : float or None
+        PBR roughness of the floor; None for the kind's default. Low values
+        (0.1 to 0.3) give a glossy floor with specular highlights of the lights.
+    windows : tuple of (int, float, float, float, float)
+        ``(edge_index, offset_m, width_m, sill_m, top_m)``: openings in the
+        walls onto a bright outside, each with a point light just inside it.
+    window_intensity : float
+        Intensity (candela) of the light inside each window.
+    clutter : tuple of (str, float, float, float, float, float, float, (float, float, float))
+        ``(kind, x_m, y_m, width_m, depth_m, height_m, yaw_rad, rgb)``
+        objects standing on the floor (:data:`CLUTTER_KINDS`); they are not floor.
+    board_visible : bool
+        False renders the floor without the printed board.
+    texture_max_px : int
+        Longest side of the floor texture (lower is faster to render).
     """
 
     floor_polygon_m: tuple
@@ -139,6 +173,14 @@ class RoomSpec:
     board_margin_squares: float = 1.0
     noise_std: float = 1.5
     vignette: float = 0.0
+    floor_photo: str = "gravel"
+    wall_photo: str = "brick"
+    floor_roughness: float | None = None
+    windows: tuple = ()
+    window_intensity: float = 6.0
+    clutter: tuple = ()
+    board_visible: bool = True
+    texture_max_px: int = 1024
 
     def __post_init__(self):
         poly = sg.Polygon(self.floor_polygon_m)
@@ -171,6 +213,34 @@ class RoomSpec:
                 raise SynthError(
                     f"`door` {self.door} does not fit wall {e} (length {L:.2f} m, height {self.wall_height_m} m)"
                 )
+        if self.floor_kind == "photo" and self.floor_photo not in PHOTO_TEXTURES:
+            raise SynthError(f"`floor_photo` must be one of {PHOTO_TEXTURES}, got {self.floor_photo!r}")
+        if self.wall_kind == "photo" and self.wall_photo not in PHOTO_TEXTURES:
+            raise SynthError(f"`wall_photo` must be one of {PHOTO_TEXTURES}, got {self.wall_photo!r}")
+        n = len(self.floor_polygon_m)
+        spans = {}
+        if self.door is not None:
+            spans.setdefault(int(self.door[0]), []).append((self.door[1], self.door[1] + self.door[2]))
+        for wdw in self.windows:
+            e, off, ww, sill, top = wdw
+            if not 0 <= int(e) < n:
+                raise SynthError(f"window edge index must be 0..{n - 1}, got {e}")
+            a, b = np.array(self.floor_polygon_m[int(e)]), np.array(self.floor_polygon_m[(int(e) + 1) % n])
+            L = float(np.linalg.norm(b - a))
+            if off < 0 or off + ww > L or ww <= 0 or not 0 < sill < top <= self.wall_height_m:
+                raise SynthError(f"window {tuple(wdw)} does not fit wall {e} (length {L:.2f} m, "
+                                 f"height {self.wall_height_m} m); need 0 <= offset, offset + width <= length, "
+                                 "0 < sill < top <= wall height")
+            spans.setdefault(int(e), []).append((off, off + ww))
+        for e, sp in spans.items():
+            sp = sorted(sp)
+            if any(sp[i][1] > sp[i + 1][0] for i in range(len(sp) - 1)):
+                raise SynthError(f"openings on wall {e} overlap ({sp}); move the door or the windows apart")
+        for item in self.clutter:
+            if len(item) != 8 or item[0] not in CLUTTER_KINDS:
+                raise SynthError(f"clutter items are (kind in {CLUTTER_KINDS}, x, y, w, d, h, yaw, rgb), got {item!r}")
+            if not (item[3] > 0 and item[4] > 0 and item[5] > 0):
+                raise SynthError(f"clutter sizes must be positive, got {item!r}")
 
     @property
     def polygon(self) -> sg.Polygon:
@@ -238,8 +308,10 @@ def random_room_spec(
     rng : numpy Generator
     board : (int, int, float)
         ``(cols, rows, square_m)`` of the printed board.
-    shape : {"rect", "L", None}
-        Room outline; None picks one (rectangles twice as often).
+    shape : {"rect", "L", "irregular", None}
+        Room outline; None picks rect or L (rectangles twice as often).
+        ``"irregular"`` cuts one or two corners of a rectangle diagonally
+        and may add an alcove.
     size_m : (float, float)
         Range of the room's side lengths, metres.
 
@@ -253,12 +325,14 @@ def random_room_spec(
     """
     if shape is None:
         shape = "L" if rng.random() < 1 / 3 else "rect"
-    if shape not in ("rect", "L"):
-        raise SynthError(f"`shape` must be 'rect', 'L' or None, got {shape!r}")
+    if shape not in ("rect", "L", "irregular"):
+        raise SynthError(f"`shape` must be 'rect', 'L', 'irregular' or None, got {shape!r}")
     cols, rows, sq = int(board[0]), int(board[1]), float(board[2])
     W, D = _u(rng, size_m), _u(rng, size_m)
     if shape == "rect":
         room = [(0, 0), (W, 0), (W, D), (0, D)]
+    elif shape == "irregular":
+        room = _irregular_outline(rng, W, D)
     else:
         W, D = max(W, 4.0), max(D, 4.0)
         a, b = W * rng.uniform(0.3, 0.5), D * rng.uniform(0.3, 0.5)
@@ -292,7 +366,7 @@ def random_room_spec(
             dw = _u(rng, (0.75, 0.95))
             off = _u(rng, (0.3, lengths[e] - dw - 0.3))
             door = (e, off, dw, _u(rng, (1.95, min(2.15, wall_h - 0.15))))
-    kind = str(rng.choice(FLOOR_KINDS, p=[0.4, 0.3, 0.15, 0.15]))
+    kind = str(rng.choice(FLOOR_KINDS[:4], p=[0.4, 0.3, 0.15, 0.15]))
     base = _FLOOR_BASE[kind][int(rng.integers(len(_FLOOR_BASE[kind])))]
     scale = {"wood": (0.09, 0.22), "tiles": (0.2, 0.6), "carpet": (0.01, 0.03), "concrete": (0.3, 1.0)}[kind]
     paint = _jitter(rng, _PAINTS[int(rng.integers(len(_PAINTS)))])
@@ -331,6 +405,132 @@ def random_room_spec(
         noise_std=_u(rng, (0.5, 3.0)),
         vignette=_u(rng, (0.0, 0.35)),
     )
+
+
+def _irregular_outline(rng, W, D):
+    """A rectangle W x D with one or two corners cut diagonally and maybe an alcove; CCW vertices."""
+    W, D = max(W, 3.6), max(D, 3.6)
+    corners = [(0.0, 0.0), (W, 0.0), (W, D), (0.0, D)]
+    cut = set(rng.choice(4, size=int(rng.integers(1, 3)), replace=False).tolist())
+    out = []
+    for i, (x, y) in enumerate(corners):
+        if i not in cut:
+            out.append((x, y))
+            continue
+        c = rng.uniform(0.5, 1.3)
+        prev, nxt = np.array(corners[i - 1]), np.array(corners[(i + 1) % 4])
+        p = np.array([x, y])
+        out.append(tuple(p + (prev - p) / np.linalg.norm(prev - p) * c))
+        out.append(tuple(p + (nxt - p) / np.linalg.norm(nxt - p) * c))
+    poly = sg.Polygon(out)
+    aw, ad = rng.uniform(0.9, 1.6), rng.uniform(0.5, 1.0)
+    if rng.random() < 0.5 and W - aw - 2.6 > 0:  # an alcove on the top wall, clear of cut corners
+        x0 = rng.uniform(1.3, W - aw - 1.3)
+        poly = poly.union(sg.box(x0, D - 0.01, x0 + aw, D + ad)).simplify(1e-6)
+        if not isinstance(poly, sg.Polygon):
+            poly = sg.Polygon(out)
+    poly = shapely.geometry.polygon.orient(poly, 1.0)
+    return [tuple(map(float, c)) for c in poly.exterior.coords[:-1]]
+
+
+def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_floor=0.2, p_photo_wall=0.2,
+                        p_glossy=0.3, p_window=0.5, max_clutter=6, p_no_board=0.15,
+                        texture_max_px: int = 512) -> RoomSpec:
+    """Widen a room for segmenter training: photo textures, gloss, windows, clutter, sometimes no board.
+
+    Parameters
+    ----------
+    rng : numpy Generator
+    spec : RoomSpec
+        A room from :func:`random_room_spec`.
+    p_photo_floor, p_photo_wall : float
+        Probability of a floor / wall texture cut from :data:`PHOTO_TEXTURES`.
+    p_glossy : float
+        Probability of a glossy floor (roughness 0.1 to 0.3).
+    p_window : float
+        Probability of each of up to two windows.
+    max_clutter : int
+        Up to this many clutter objects, clear of the board.
+    p_no_board : float
+        Probability that the board is not rendered.
+    texture_max_px : int
+        Floor texture size (training renders are small).
+
+    Returns
+    -------
+    RoomSpec
+
+    >>> rng = np.random.default_rng(0)
+    >>> spec = randomize_room_spec(rng, random_room_spec(rng), max_clutter=3, p_no_board=0.0)
+    >>> spec.board_visible, len(spec.clutter) <= 3
+    (True, True)
+    """
+    poly = spec.polygon
+    pts = np.asarray(spec.floor_polygon_m)
+    n = len(pts)
+    kw = {"texture_max_px": int(texture_max_px)}
+    if rng.random() < p_photo_floor:
+        kw["floor_kind"] = "photo"
+        kw["floor_photo"] = str(rng.choice(PHOTO_TEXTURES))
+        kw["floor_scale_m"] = _u(rng, (0.5, 2.5))
+    if rng.random() < p_photo_wall:
+        kw["wall_kind"] = "photo"
+        kw["wall_photo"] = str(rng.choice(PHOTO_TEXTURES))
+    if rng.random() < p_glossy:
+        kw["floor_roughness"] = _u(rng, (0.1, 0.3))
+    # windows on walls without the door, or beside it
+    windows = []
+    used = {}
+    if spec.door is not None:
+        used[int(spec.door[0])] = [(spec.door[1] - 0.2, spec.door[1] + spec.door[2] + 0.2)]
+    for _ in range(2):
+        if rng.random() >= p_window:
+            continue
+        e = int(rng.integers(n))
+        L = float(np.linalg.norm(pts[(e + 1) % n] - pts[e]))
+        ww = _u(rng, (0.6, 1.8))
+        if L < ww + 0.6:
+            continue
+        off = _u(rng, (0.3, L - ww - 0.3))
+        if any(off < b and off + ww > a for a, b in used.get(e, [])):
+            continue
+        sill = _u(rng, (0.3, 1.0))
+        top = _u(rng, (min(sill + 0.8, spec.wall_height_m - 0.1), spec.wall_height_m - 0.1))
+        if top <= sill:
+            continue
+        windows.append((e, off, ww, sill, top))
+        used.setdefault(e, []).append((off - 0.2, off + ww + 0.2))
+    kw["windows"] = tuple(windows)
+    kw["window_intensity"] = _u(rng, (3.0, 15.0))
+    # clutter clear of the board and inside the room
+    keep_out = spec.board_footprint_m().buffer(0.15)
+    items = []
+    for _ in range(int(rng.integers(0, max_clutter + 1))):
+        kind = str(rng.choice(CLUTTER_KINDS, p=[0.4, 0.2, 0.25, 0.15]))
+        if kind == "box":
+            size = (_u(rng, (0.2, 1.2)), _u(rng, (0.2, 1.0)), _u(rng, (0.1, 1.2)))
+        elif kind == "cylinder":
+            r = _u(rng, (0.08, 0.4))
+            size = (2 * r, 2 * r, _u(rng, (0.2, 1.1)))
+        elif kind == "table":
+            size = (_u(rng, (0.6, 1.6)), _u(rng, (0.5, 1.0)), _u(rng, (0.4, 0.8)))
+        else:
+            size = (_u(rng, (1.2, 2.2)), _u(rng, (0.7, 1.0)), _u(rng, (0.7, 0.95)))
+        minx, miny, maxx, maxy = poly.bounds
+        for _try in range(10):
+            x, y = rng.uniform(minx, maxx), rng.uniform(miny, maxy)
+            yaw = rng.uniform(0, 2 * math.pi)
+            fp = shapely.affinity.rotate(sg.box(-size[0] / 2, -size[1] / 2, size[0] / 2, size[1] / 2), yaw,
+                                         use_radians=True)
+            fp = shapely.affinity.translate(fp, x, y)
+            if poly.buffer(-0.02).contains(fp) and not fp.intersects(keep_out) and not any(
+                    fp.intersects(o) for o in (it[1] for it in items)):
+                rgb = tuple(float(c) for c in rng.uniform(0.05, 0.95, 3))
+                items.append(((kind, float(x), float(y), *map(float, size), float(yaw), rgb), fp))
+                break
+    kw["clutter"] = tuple(it[0] for it in items)
+    kw["board_visible"] = bool(rng.random() >= p_no_board)
+    return replace(spec, **kw)
 
 
 def _look_rotation(heading_rad: float, pitch_down_rad: float, roll_rad: float) -> np.ndarray:
@@ -408,7 +608,7 @@ def random_camera(
     centre = np.array([(cols - 1) * sq / 2, (rows - 1) * sq / 2, 0.0])
     grid = board_object_points(cols, rows, sq)
     poly = room.polygon if room is not None else None
-    inner = poly.buffer(-0.25) if poly is not None else None
+    inner = _free_floor(room) if room is not None else None
     view_ok = poly.buffer(1e-6) if poly is not None else None
     for _ in range(max_tries):
         hfov = math.radians(_u(rng, hfov_deg))
@@ -450,6 +650,110 @@ def random_camera(
         f"no camera pose in the given ranges sees the whole {cols}x{rows} board after {max_tries} tries; "
         "widen `board_distance_m`, `pitch_down_deg` or `hfov_deg`, or use a bigger room"
     )
+
+
+def _clutter_footprint(item) -> sg.Polygon:
+    """Floor-frame footprint of a clutter item (its rotated bounding box)."""
+    _, x, y, w, d, _, yaw, _ = item
+    fp = shapely.affinity.rotate(sg.box(-w / 2, -d / 2, w / 2, d / 2), yaw, use_radians=True)
+    return shapely.affinity.translate(fp, x, y)
+
+
+def _free_floor(room: RoomSpec):
+    """Where a camera may stand: 0.25 m from the walls, 0.3 m from clutter."""
+    free = room.polygon.buffer(-0.25)
+    for item in room.clutter:
+        free = free.difference(_clutter_footprint(item).buffer(0.3))
+    return free
+
+
+def random_room_camera(
+    rng: np.random.Generator,
+    size_wh,
+    room: RoomSpec,
+    *,
+    hfov_deg=(40, 90),
+    height_m=(0.9, 1.9),
+    pitch_down_deg=(0, 60),
+    roll_deg=(-10, 10),
+    max_tries: int = 200,
+) -> Camera:
+    """Draw a camera standing anywhere in ``room`` and looking anywhere (the board need not be in view).
+
+    Parameters
+    ----------
+    rng : numpy Generator
+    size_wh : (int, int)
+    room : RoomSpec
+    hfov_deg, height_m, pitch_down_deg, roll_deg : (float, float)
+        Ranges of field of view, height, downward pitch and roll.
+    max_tries : int
+
+    Returns
+    -------
+    Camera
+
+    Raises
+    ------
+    SynthError
+        When no free spot for the camera is found.
+
+    >>> rng = np.random.default_rng(0)
+    >>> cam = random_room_camera(rng, (64, 48), random_room_spec(rng))
+    >>> 0.9 <= cam.height_m <= 1.9
+    True
+    """
+    w, h = (int(v) for v in size_wh)
+    free = _free_floor(room)
+    if free.is_empty:
+        raise SynthError("the room has no free floor for a camera (0.25 m from walls, 0.3 m from clutter)")
+    minx, miny, maxx, maxy = free.bounds
+    for _ in range(max_tries):
+        c_xy = np.array([rng.uniform(minx, maxx), rng.uniform(miny, maxy)])
+        if not free.contains(sg.Point(c_xy)):
+            continue
+        cam_h = min(_u(rng, height_m), room.wall_height_m - 0.2)
+        hfov = math.radians(_u(rng, hfov_deg))
+        f = (w / 2) / math.tan(hfov / 2)
+        K = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1.0]])
+        R = _look_rotation(rng.uniform(0, 2 * math.pi), math.radians(_u(rng, pitch_down_deg)),
+                           math.radians(_u(rng, roll_deg)))
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = -R @ np.array([c_xy[0], c_xy[1], cam_h])
+        return Camera(K, np.zeros(5), (w, h), T, "synthetic")
+    raise SynthError(f"no free spot for a camera in the room after {max_tries} tries")
+
+
+@lru_cache(maxsize=None)
+def _photo_texture(name: str) -> np.ndarray:
+    """A scikit-image bundled photograph as float32 (h, w, 3) in [0, 1], normalised to mean 1 per channel."""
+    import skimage.data
+
+    img = np.asarray(getattr(skimage.data, name)())
+    if img.dtype == bool:
+        img = img.astype(np.uint8) * 255
+    if img.ndim == 2:
+        img = np.repeat(img[..., None], 3, axis=2)
+    img = img[..., :3].astype(np.float32) / 255.0
+    return img / np.maximum(img.reshape(-1, 3).mean(0), 1e-3)
+
+
+def _tiled_photo(name: str, rng, tw: int, th: int, tile_px: int) -> np.ndarray:
+    """``name`` tiled (with random mirror and crop) over (th, tw), each tile ``tile_px`` wide; float32 (th, tw, 3)."""
+    src = _photo_texture(name)
+    sh, sw = src.shape[:2]
+    c = int(rng.integers(0, max(1, sw // 4)))
+    r = int(rng.integers(0, max(1, sh // 4)))
+    crop = src[r:, c:]
+    if rng.random() < 0.5:
+        crop = crop[:, ::-1]
+    tile_px = max(8, int(tile_px))
+    tile = cv2.resize(np.ascontiguousarray(crop), (tile_px, max(8, int(tile_px * crop.shape[0] / crop.shape[1]))),
+                      interpolation=cv2.INTER_AREA)
+    reps_y = th // tile.shape[0] + 1
+    reps_x = tw // tile.shape[1] + 1
+    return np.tile(tile, (reps_y, reps_x, 1))[:th, :tw]
 
 
 # --- procedural textures -------------------------------------------------------------
@@ -497,6 +801,12 @@ def _floor_texture(spec: RoomSpec, rng, extent_m, px_per_m):
         shade = np.where(is_grout, grout_level, shade)
     elif k == "carpet":
         shade = 1 + 0.10 * _noise(rng, (th, tw), max(8, tw // 3)) + 0.05 * _noise(rng, (th, tw), 10)
+    elif k == "photo":
+        tex = _tiled_photo(spec.floor_photo, rng, tw, th, s * px_per_m)
+        grey = tex.mean(axis=2, keepdims=True)
+        sat = rng.uniform(0.0, 1.0)
+        img = np.clip(base[None, None, :] * (grey + sat * (tex - grey)), 0, 1)
+        return (img * 255 + 0.5).astype(np.uint8)
     else:  # concrete
         shade = 1 + 0.08 * _noise(rng, (th, tw), 6) + 0.04 * _noise(rng, (th, tw), max(8, tw // 5))
         speck = rng.random((th, tw)) < 0.004
@@ -584,7 +894,7 @@ def _board_outline(spec: RoomSpec) -> list:
 
 
 def _floor_surface(spec: RoomSpec, rng) -> Surface:
-    poly = sg.Polygon(spec.floor_polygon_m, [_board_outline(spec)])
+    poly = sg.Polygon(spec.floor_polygon_m, [_board_outline(spec)] if spec.board_visible else None)
     tris = shapely.constrained_delaunay_triangles(poly)
     P = []
     for t in tris.geoms:
@@ -600,11 +910,13 @@ def _floor_surface(spec: RoomSpec, rng) -> Surface:
     local = P @ np.array([[ca, -sa], [sa, ca]])  # rotate by -a
     lo = local.min(0)
     ext = local.max(0) - lo
-    px_per_m = min(200.0, 1024.0 / float(ext.max()))
+    px_per_m = min(200.0, float(spec.texture_max_px) / float(ext.max()))
     tex = _floor_texture(spec, rng, ext, px_per_m)
     uv = (local - lo) / ext
     uv[:, 1] = 1 - uv[:, 1]  # texture rows go down; our texture row 0 is at local y = lo
-    rough = {"wood": 0.6, "tiles": 0.45, "carpet": 1.0, "concrete": 0.85}[spec.floor_kind]
+    rough = {"wood": 0.6, "tiles": 0.45, "carpet": 1.0, "concrete": 0.85, "photo": 0.8}[spec.floor_kind]
+    if spec.floor_roughness is not None:
+        rough = float(spec.floor_roughness)
     return Surface(
         pos, np.tile([0, 0, 1.0], (len(pos), 1)), np.arange(len(pos)).reshape(-1, 3),
         texcoord=uv, texture_rgb=tex, in_mask=True, roughness=rough,
@@ -615,18 +927,25 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
     pts = np.asarray(spec.floor_polygon_m, np.float64)
     n = len(pts)
     H, hb = spec.wall_height_m, spec.baseboard_height_m
-    wall_q, wall_n, wall_uv, bb_q, bb_n, dark = [], [], [], [], [], []
+    wall_q, wall_n, wall_uv, bb_q, bb_n, dark, outside, window_lights = [], [], [], [], [], [], [], []
     dist0 = 0.0
     for e in range(n):
         a, b = pts[e], pts[(e + 1) % n]
         L = float(np.linalg.norm(b - a))
         d = (b - a) / L
         inward = np.array([-d[1], d[0], 0.0])  # CCW polygon: interior on the left
-        pieces = [(0.0, L, 0.0, H)]
+        openings = []  # (s0, s1, z0, z1) holes in this wall
         if spec.door is not None and int(spec.door[0]) == e:
             _, off, dw, dh = spec.door
-            pieces = [(0.0, off, 0.0, H), (off + dw, L, 0.0, H), (off, off + dw, dh, H)]
+            openings.append((off, off + dw, 0.0, dh))
             dark.extend(_door_space(a, d, inward, off, dw, dh))
+        for we, off, ww, sill, top in spec.windows:
+            if int(we) == e:
+                openings.append((off, off + ww, sill, top))
+                outside.append(_window_pane(a, d, inward, off, ww, sill, top))
+                c = a + d * (off + ww / 2) + inward[:2] * 0.35
+                window_lights.append(((float(c[0]), float(c[1]), (sill + top) / 2), spec.window_intensity))
+        pieces = _wall_pieces(L, H, openings)
         for s0, s1, z0, z1 in pieces:
             if s1 - s0 <= 1e-6:
                 continue
@@ -635,6 +954,8 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
             if z0 == 0.0 and hb > 0:
                 bb_q.append([[*p0, 0.0], [*p0, hb], [*p1, hb], [*p1, 0.0]])
                 bb_n.append(inward)
+            if z1 - zb <= 1e-6:
+                continue
             wall_q.append([[*p0, zb], [*p0, z1], [*p1, z1], [*p1, zb]])
             wall_n.append(inward)
             u0, u1 = (dist0 + s0) / spec.stripe_m / 2, (dist0 + s1) / spec.stripe_m / 2
@@ -644,6 +965,11 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
         tex = np.zeros((2, 64, 3), np.uint8)
         tex[:, :32] = np.round(np.asarray(spec.wall_rgb) * 255)
         tex[:, 32:] = np.round(np.asarray(spec.wall_rgb2) * 255)
+        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=0.95)
+    elif spec.wall_kind == "photo":
+        src = _photo_texture(spec.wall_photo)
+        tex = cv2.resize(src, (256, max(16, int(256 * src.shape[0] / src.shape[1]))), interpolation=cv2.INTER_AREA)
+        tex = np.clip(tex * np.asarray(spec.wall_rgb, np.float32) * 255 + 0.5, 0, 255).astype(np.uint8)
         walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=0.95)
     else:
         walls = _merge(wall_q, wall_n, wall_uv, base_rgb=spec.wall_rgb, roughness=0.95)
@@ -660,7 +986,93 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
         q, nn, col = zip(*dark)
         for qq, nv, cc in zip(q, nn, col):
             out.append(_quad_surface(qq, nv, base_rgb=cc, roughness=1.0))
+    for qq, nv in outside:
+        out.append(_quad_surface(qq, nv, base_rgb=(1.0, 1.0, 1.0), roughness=1.0))
+    return out, window_lights
+
+
+def _wall_pieces(L, H, openings):
+    """Split a wall of length L and height H into rectangles (s0, s1, z0, z1) around non-overlapping openings."""
+    openings = sorted(openings)
+    pieces, s = [], 0.0
+    for o0, o1, z0, z1 in openings:
+        pieces.append((s, o0, 0.0, H))
+        if z0 > 0:
+            pieces.append((o0, o1, 0.0, z0))
+        if z1 < H:
+            pieces.append((o0, o1, z1, H))
+        s = o1
+    pieces.append((s, L, 0.0, H))
+    return pieces
+
+
+def _window_pane(a, d, inward, off, ww, sill, top, depth=0.6):
+    """The bright outside seen through a window: a quad ``depth`` behind the wall, facing the room."""
+    out_dir = -inward[:2]
+    p0, p1 = a + d * (off - 0.5) + out_dir * depth, a + d * (off + ww + 0.5) + out_dir * depth
+    z0, z1 = max(0.0, sill - 0.5), top + 0.5
+    return [[*p0, z0], [*p1, z0], [*p1, z1], [*p0, z1]], np.array([*inward[:2], 0.0])
+
+
+def _clutter_surfaces(spec: RoomSpec) -> list:
+    """Boxes, cylinders, tables and sofa-like blocks standing on the floor (not floor: ``in_mask=False``)."""
+    out = []
+    for kind, x, y, w, d, h, yaw, rgb in spec.clutter:
+        c, s = math.cos(yaw), math.sin(yaw)
+        R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+        t = np.array([x, y, 0.0])
+        parts = []
+        if kind == "box":
+            parts.append(((0, 0, h / 2), (w, d, h)))
+        elif kind == "table":
+            top_t = 0.04
+            parts.append(((0, 0, h - top_t / 2), (w, d, top_t)))
+            lw = 0.05
+            for sx in (-1, 1):
+                for sy in (-1, 1):
+                    parts.append(((sx * (w / 2 - lw), sy * (d / 2 - lw), (h - top_t) / 2), (lw, lw, h - top_t)))
+        elif kind == "sofa":
+            seat_h = 0.45
+            parts.append(((0, 0.1 * d, seat_h / 2), (w, 0.8 * d, seat_h)))
+            parts.append(((0, -0.4 * d, h / 2), (w, 0.2 * d, h)))
+        if kind == "cylinder":
+            import trimesh
+
+            m = trimesh.creation.cylinder(radius=w / 2, height=h, sections=24)
+            P = np.asarray(m.vertices) + [0, 0, h / 2]
+            out.append(Surface(P @ R.T + t, np.asarray(m.vertex_normals) @ R.T, np.asarray(m.faces),
+                               base_rgb=rgb, roughness=0.7))
+            continue
+        for centre, size in parts:
+            P, N, I = _box_mesh(np.asarray(centre, float), np.asarray(size, float))
+            out.append(Surface(P @ R.T + t, N @ R.T, I, base_rgb=rgb, roughness=0.7))
     return out
+
+
+def _box_mesh(centre, size):
+    """An axis-aligned box as 24 vertices (flat normals) and 12 triangles."""
+    hx, hy, hz = size / 2
+    faces = []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u, v = [i for i in range(3) if i != axis]
+            quad = []
+            for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                p = np.zeros(3)
+                p[axis] = sign
+                p[u], p[v] = du, dv
+                quad.append(p * [hx, hy, hz] + centre)
+            quad = np.array(quad)
+            if np.dot(np.cross(quad[1] - quad[0], quad[2] - quad[0]), n) < 0:
+                quad = quad[::-1]
+            faces.append((quad, n))
+    P = np.concatenate([f[0] for f in faces])
+    N = np.repeat(np.array([f[1] for f in faces]), 4, axis=0)
+    base = (np.arange(6) * 4)[:, None]
+    I = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]])
+    return P, N, I
 
 
 def _door_space(a, d, inward, off, dw, dh, depth=1.3):
@@ -713,12 +1125,16 @@ def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = N
             "board; draw it with random_camera(rng, size_wh, room=spec)"
         )
     rng = np.random.default_rng(spec.texture_seed)
-    surfaces = [_floor_surface(spec, rng), _board_surface(spec), *_wall_surfaces(spec, rng)]
+    walls, window_lights = _wall_surfaces(spec, rng)
+    surfaces = [_floor_surface(spec, rng), *([_board_surface(spec)] if spec.board_visible else []), *walls,
+                *_clutter_surfaces(spec)]
     lr = tuple(spec.light_rgb)
+    points = () if spec.point_light_m is None else ((spec.point_light_m, spec.point_intensity, lr),)
+    points = points + tuple((p, inten, (1.0, 0.98, 0.95)) for p, inten in window_lights)
     lights = SceneLights(
         ambient_rgb=tuple(spec.ambient * c for c in lr),
         directional=((spec.key_dir_floor, spec.key_intensity, lr),),
-        point=(() if spec.point_light_m is None else ((spec.point_light_m, spec.point_intensity, lr),)),
+        point=points,
     )
     rgb, cov = render_surfaces(camera, surfaces, lights=lights, ssaa=ssaa, mask=True, renderer=renderer)
     img = rgb * 255.0

@@ -227,3 +227,139 @@ def test_other_synth_errors():
     T[:3, 3] = -cam.R @ np.array([10.0, 0.0, 1.5])  # the same view from 10 m away, outside the walls
     with pytest.raises(SynthError, match="outside the room"):
         render_room(spec, dataclasses.replace(cam, cam_from_floor=T))
+
+
+# --- domain randomisation for segmenter training -----------------------------------
+
+
+def test_irregular_rooms_are_valid_and_hold_the_board():
+    for seed in range(8):
+        spec = random_room_spec(np.random.default_rng(seed), shape="irregular")
+        poly = spec.polygon
+        assert poly.is_valid and len(spec.floor_polygon_m) >= 5  # at least one corner cut
+        assert poly.contains(spec.board_footprint_m())
+        assert poly.area < shapely.box(*poly.bounds).area  # not a rectangle
+
+
+def test_clutter_hides_floor_and_is_not_floor():
+    """A box standing on the floor between the camera and the board: its pixels leave the floor mask."""
+    from pipeline.synthroom import random_room_camera  # noqa: F401  (public API)
+
+    rng = np.random.default_rng(5)
+    spec = _rect_spec()
+    cam = random_camera(rng, (160, 120), room=spec, min_square_px=0)
+    foot = cam.center_floor_m[:2]
+    centre = np.array([0.16, 0.12])
+    mid = foot + 0.55 * (centre - foot)
+    box_item = ("box", float(mid[0]), float(mid[1]), 0.3, 0.3, 0.25, 0.0, (0.8, 0.1, 0.1))
+    bare = render_room(spec, cam, ssaa=1)
+    cluttered = render_room(dataclasses.replace(spec, clutter=(box_item,)), cam, ssaa=1)
+    lost = bare.floor_mask & ~cluttered.floor_mask
+    assert lost.sum() > 50
+    assert not (cluttered.floor_mask & ~bare.floor_mask).any()
+    # the pixels the box took are red, not floor-coloured
+    assert cluttered.image[lost][:, 0].mean() > 1.5 * cluttered.image[lost][:, 1].mean()
+
+
+def test_no_board_window_gloss_and_photo_textures_render():
+    rng = np.random.default_rng(3)
+    spec = _rect_spec()
+    cam = random_camera(rng, (160, 120), room=spec, min_square_px=0)
+    with_board = render_room(spec, cam, ssaa=1)
+    wide = dataclasses.replace(spec, board_visible=False, floor_kind="photo", floor_photo="gravel",
+                               wall_kind="photo", wall_photo="brick", floor_roughness=0.15,
+                               windows=((1, 0.5, 1.2, 0.6, 2.2),), texture_max_px=256)
+    p = render_room(wide, cam, ssaa=1)
+    # without the board its pixels are floor-textured: no black and white squares there
+    ring = np.asarray(spec.board_footprint_m().exterior.coords)[:-1]
+    uv = cam.project(np.c_[ring, np.zeros(len(ring))])
+    board_px = np.zeros((120, 160), np.uint8)
+    cv2.fillPoly(board_px, [np.round(uv).astype(np.int32)], 1)
+    board_px = board_px.astype(bool)
+    assert board_px.sum() > 20
+    grey_with = with_board.image[board_px].astype(float).mean(axis=1)
+    grey_without = p.image[board_px].astype(float).mean(axis=1)
+    assert grey_with.std() > 2 * grey_without.std()
+    np.testing.assert_array_equal(p.floor_mask, with_board.floor_mask)  # the board counts as floor either way
+
+
+def test_window_is_bright_and_not_floor():
+    spec = RoomSpec(floor_polygon_m=((-1, -1), (3, -1), (3, 3), (-1, 3)), windows=((2, 0.8, 1.6, 0.4, 2.3),),
+                    window_intensity=10.0)
+    # a camera in the room looking at the window wall (the edge from (3, 3) to (-1, 3)), level
+    from pipeline.synthroom import _look_rotation
+
+    R = _look_rotation(np.pi / 2, 0.0, 0.0)
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = -R @ np.array([1.0, 0.0, 1.4])
+    cam = Camera(np.array([[80.0, 0, 80], [0, 80.0, 60], [0, 0, 1]]), np.zeros(5), (160, 120), T, "synthetic")
+    p = render_room(spec, cam, ssaa=1)
+    plain = render_room(dataclasses.replace(spec, windows=()), cam, ssaa=1)
+    centre = p.camera.project(np.array([[1.0, 3.0, 1.35]]))[0]
+    u, v = int(round(centre[0])), int(round(centre[1]))
+    assert p.image[v, u].mean() > 230
+    assert p.image[v, u].mean() > plain.image[v, u].mean() + 10
+    assert not p.floor_mask[v, u]
+
+
+def test_randomized_specs_are_deterministic_and_varied():
+    from pipeline.synthroom import randomize_room_spec
+
+    def draw(seed):
+        rng = np.random.default_rng(seed)
+        return randomize_room_spec(rng, random_room_spec(rng))
+
+    a, b = draw(11), draw(11)
+    assert a.clutter == b.clutter and a.windows == b.windows and a.floor_kind == b.floor_kind
+    specs = [draw(s) for s in range(40)]
+    assert any(s.clutter for s in specs) and any(s.windows for s in specs)
+    assert any(not s.board_visible for s in specs) and any(s.floor_roughness is not None for s in specs)
+    assert {"photo"} & {s.floor_kind for s in specs} and {"photo"} & {s.wall_kind for s in specs}
+    for s in specs:  # clutter never covers the board
+        for item in s.clutter:
+            from pipeline.synthroom import _clutter_footprint
+
+            assert not _clutter_footprint(item).intersects(s.board_footprint_m())
+
+
+def test_random_room_camera_stands_clear_of_clutter():
+    from pipeline.synthroom import _clutter_footprint, random_room_camera
+
+    item = ("box", 1.0, 1.0, 1.5, 1.5, 0.5, 0.0, (0.5, 0.5, 0.5))
+    spec = dataclasses.replace(_rect_spec(), clutter=(item,))
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        cam = random_room_camera(rng, (64, 48), spec)
+        c = cam.center_floor_m
+        assert spec.polygon.buffer(-0.2).contains(shapely.Point(c[:2]))
+        assert _clutter_footprint(item).distance(shapely.Point(c[:2])) > 0.25
+        assert 0.9 <= c[2] <= 1.9
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"floor_kind": "photo", "floor_photo": "nothing"}, "`floor_photo` must be one of"),
+        ({"wall_kind": "photo", "wall_photo": "nothing"}, "`wall_photo` must be one of"),
+        ({"windows": ((7, 0.5, 1.0, 0.5, 2.0),)}, "window edge index must be"),
+        ({"windows": ((0, 3.5, 1.0, 0.5, 2.0),)}, "does not fit wall 0"),
+        ({"windows": ((0, 0.5, 1.0, 1.5, 1.0),)}, "0 < sill < top"),
+        ({"windows": ((0, 0.5, 1.0, 0.5, 2.0), (0, 1.0, 1.0, 0.5, 2.0))}, "openings on wall 0 overlap"),
+        ({"door": (0, 0.5, 0.8, 2.0), "windows": ((0, 1.0, 1.0, 0.5, 2.0),)}, "openings on wall 0 overlap"),
+        ({"clutter": (("piano", 0, 0, 1, 1, 1, 0, (1, 1, 1)),)}, "clutter items are"),
+        ({"clutter": (("box", 0, 0, 1, 0, 1, 0, (1, 1, 1)),)}, "clutter sizes must be positive"),
+    ],
+)
+def test_bad_randomisation_fields_raise(kw, match):
+    with pytest.raises(SynthError, match=match):
+        _rect_spec(**kw)
+
+
+def test_room_camera_error_without_free_floor():
+    from pipeline.synthroom import random_room_camera
+
+    item = ("box", 1.0, 1.0, 3.9, 3.9, 0.5, 0.0, (0.5, 0.5, 0.5))
+    spec = dataclasses.replace(_rect_spec(), clutter=(item,))
+    with pytest.raises(SynthError, match="no free floor for a camera"):
+        random_room_camera(np.random.default_rng(0), (64, 48), spec)

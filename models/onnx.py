@@ -1,0 +1,428 @@
+"""A generic ONNX floor segmenter driven by a model card, and the ``auto`` segmenter.
+
+A model card is a YAML file beside the ``.onnx`` that says how to feed the
+network and read its output::
+
+    model: floor.onnx              # path relative to the card
+    input:
+      size_wh: [256, 192]          # the network's input size (the photo is resized to it)
+      color_order: RGB             # or BGR
+      layout: NCHW                 # or NHWC
+      scale: 0.00392156862745098   # pixel value multiplier before mean/std (1/255)
+      mean: [0.485, 0.456, 0.406]
+      std: [0.229, 0.224, 0.225]
+      name: image                  # optional: the input's name (default: the first input)
+    output:
+      kind: probability            # probability | logit | class_logits | class_probabilities | labels
+      floor_classes: [0]           # which classes count as floor (class outputs; 0-based)
+      name: floor_prob             # optional (default: the first output)
+    provenance: ...
+    licence: ...
+    metrics: {...}
+
+``probability``/``logit`` outputs are one channel ``(1, 1, h, w)`` or
+``(1, h, w)``; ``class_logits`` are ``(1, C, h, w)`` (softmax over C; an
+ADE20K network exported by a user has floor at class 3, 0-based);
+``class_probabilities`` likewise without the softmax; ``labels`` are
+``(1, h, w)`` integers. With ``layout: NHWC`` outputs are read channels-last.
+
+:class:`OnnxSegmenter` (registry name ``"onnx"``) runs any such model and
+applies the geometric priors (beyond the horizon is not floor, the board is
+floor). :class:`AutoSegmenter` (``"auto"``) runs the model, checks that its
+output is plausible, and refines it with GrabCut initialised from the
+model's probabilities; it falls back to GrabCut alone (initialised from the
+priors) when the model file is missing or its output is implausible, and says
+which ran and why in ``Segmentation.info["auto"]``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from models.errors import ModelCardError, PriorsError
+from models.segment import Priors, Segmentation, check_image
+
+__all__ = ["DEFAULT_CARD", "ModelCard", "load_card", "OnnxSegmenter", "AutoSegmenter", "Plausibility",
+           "check_plausible"]
+
+DEFAULT_CARD = Path(__file__).resolve().parent / "floor.yaml"
+"""The shipped model's card (``models/floor.yaml`` beside ``models/floor.onnx``)."""
+
+OUTPUT_KINDS = ("probability", "logit", "class_logits", "class_probabilities", "labels")
+
+
+@dataclass(frozen=True)
+class ModelCard:
+    """What a model card says (see the module docstring for the YAML)."""
+
+    card_path: Path
+    model_path: Path
+    size_wh: tuple
+    color_order: str = "RGB"
+    layout: str = "NCHW"
+    scale: float = 1.0 / 255.0
+    mean: tuple = (0.0, 0.0, 0.0)
+    std: tuple = (1.0, 1.0, 1.0)
+    input_name: str | None = None
+    output_kind: str = "probability"
+    floor_classes: tuple = (0,)
+    output_name: str | None = None
+    name: str = "onnx"
+    provenance: str = ""
+    licence: str = ""
+    metrics: dict = field(default_factory=dict)
+
+
+def _field(d, key, where, types, default=None, required=False):
+    if key not in d:
+        if required:
+            raise ModelCardError(f"{where}: the card has no `{key}`; add it (see models/onnx.py for the format)")
+        return default
+    v = d[key]
+    if not isinstance(v, types):
+        raise ModelCardError(f"{where}: `{key}` must be {types}, got {v!r}")
+    return v
+
+
+def load_card(card_path) -> ModelCard:
+    """Read and check a model card.
+
+    Parameters
+    ----------
+    card_path : str or Path
+        The card's YAML file; ``model`` in it is relative to the card.
+
+    Returns
+    -------
+    ModelCard
+
+    Raises
+    ------
+    ModelCardError
+        When the card is missing, not a mapping, lacks a field or has a wrong one.
+    """
+    import yaml  # PyYAML: only to read the card
+
+    p = Path(card_path)
+    if not p.is_file():
+        raise ModelCardError(f"model card {p} does not exist; pass the .yaml beside the .onnx (--segmenter-model)")
+    try:
+        d = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except yaml.YAMLError as e:
+        raise ModelCardError(f"model card {p} is not valid YAML: {e}") from None
+    if not isinstance(d, dict):
+        raise ModelCardError(f"model card {p} must be a YAML mapping with `model`, `input` and `output`")
+    where = str(p)
+    model = _field(d, "model", where, str, required=True)
+    inp = _field(d, "input", where, dict, required=True)
+    out = _field(d, "output", where, dict, required=True)
+    size = _field(inp, "size_wh", where + " input", (list, tuple), required=True)
+    if len(size) != 2 or not all(isinstance(v, int) and v >= 8 for v in size):
+        raise ModelCardError(f"{where}: `input.size_wh` must be two integers >= 8 (width, height), got {size!r}")
+    order = str(_field(inp, "color_order", where + " input", str, "RGB")).upper()
+    if order not in ("RGB", "BGR"):
+        raise ModelCardError(f"{where}: `input.color_order` must be RGB or BGR, got {order!r}")
+    layout = str(_field(inp, "layout", where + " input", str, "NCHW")).upper()
+    if layout not in ("NCHW", "NHWC"):
+        raise ModelCardError(f"{where}: `input.layout` must be NCHW or NHWC, got {layout!r}")
+    mean = _field(inp, "mean", where + " input", (list, tuple), [0.0, 0.0, 0.0])
+    std = _field(inp, "std", where + " input", (list, tuple), [1.0, 1.0, 1.0])
+    if len(mean) != 3 or len(std) != 3 or any(float(s) == 0 for s in std):
+        raise ModelCardError(f"{where}: `input.mean` and `input.std` must be 3 numbers each (std non-zero)")
+    kind = _field(out, "kind", where + " output", str, "probability")
+    if kind not in OUTPUT_KINDS:
+        raise ModelCardError(f"{where}: `output.kind` must be one of {OUTPUT_KINDS}, got {kind!r}")
+    classes = _field(out, "floor_classes", where + " output", (list, tuple), [0])
+    if not classes or not all(isinstance(c, int) and c >= 0 for c in classes):
+        raise ModelCardError(f"{where}: `output.floor_classes` must be a non-empty list of 0-based class indices")
+    return ModelCard(
+        card_path=p.resolve(),
+        model_path=(p.parent / model).resolve(),
+        size_wh=(int(size[0]), int(size[1])),
+        color_order=order,
+        layout=layout,
+        scale=float(_field(inp, "scale", where + " input", (int, float), 1.0 / 255.0)),
+        mean=tuple(float(v) for v in mean),
+        std=tuple(float(v) for v in std),
+        input_name=_field(inp, "name", where + " input", str),
+        output_kind=kind,
+        floor_classes=tuple(int(c) for c in classes),
+        output_name=_field(out, "name", where + " output", str),
+        name=str(d.get("name", "onnx")),
+        provenance=str(d.get("provenance", "")),
+        licence=str(d.get("licence", "")),
+        metrics=dict(d.get("metrics") or {}),
+    )
+
+
+def _ort():
+    try:
+        import onnxruntime as ort
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ModelCardError("the onnx segmenter needs onnxruntime: pip install onnxruntime") from e
+    return ort
+
+
+def _board_and_horizon(shape_hw, priors: Priors | None):
+    """(board mask (H, W) bool, floor-side distance map (H, W) float32 or None) at full resolution."""
+    from models.grabcut import _fill_polys, _floor_distance_map
+
+    board = _fill_polys(shape_hw, priors.sure_floor_px if priors is not None else ()).astype(bool)
+    return board, _floor_distance_map(shape_hw, priors)
+
+
+class OnnxSegmenter:
+    """Floor segmenter running an ONNX network described by a model card.
+
+    Parameters
+    ----------
+    card : str or Path
+        The model card; the shipped model's by default (:data:`DEFAULT_CARD`).
+    threads : int
+        onnxruntime intra-op threads.
+    hole_max_frac : float
+        Holes in the mask smaller than this fraction of the image are filled.
+    horizon_margin_frac : float
+        Probability is set to 0 beyond the horizon by this fraction of the height.
+
+    Raises
+    ------
+    ModelCardError
+        When the card or its ``.onnx`` is missing or malformed.
+    """
+
+    name = "onnx"
+
+    def __init__(self, card=DEFAULT_CARD, *, threads: int = 2, hole_max_frac: float = 0.002,
+                 horizon_margin_frac: float = 0.02):
+        self.card = load_card(card)
+        if not self.card.model_path.is_file():
+            raise ModelCardError(
+                f"the model file {self.card.model_path} named by {self.card.card_path} does not exist; "
+                "train it (python -m models.training.train_floor) or fix `model` in the card"
+            )
+        ort = _ort()
+        so = ort.SessionOptions()
+        so.intra_op_num_threads = int(threads)
+        so.inter_op_num_threads = 1
+        so.log_severity_level = 3
+        try:
+            self._sess = ort.InferenceSession(str(self.card.model_path), sess_options=so,
+                                              providers=["CPUExecutionProvider"])
+        except Exception as e:  # onnxruntime raises its own types for corrupt files
+            raise ModelCardError(f"onnxruntime cannot load {self.card.model_path}: {e}") from None
+        self._in = self.card.input_name or self._sess.get_inputs()[0].name
+        self._out = self.card.output_name or self._sess.get_outputs()[0].name
+        self.hole_max_frac = float(hole_max_frac)
+        self.horizon_margin_frac = float(horizon_margin_frac)
+
+    def _input(self, small_rgb: np.ndarray) -> np.ndarray:
+        c = self.card
+        x = small_rgb[..., ::-1] if c.color_order == "BGR" else small_rgb
+        x = (x.astype(np.float32) * np.float32(c.scale) - np.asarray(c.mean, np.float32)) / np.asarray(c.std, np.float32)
+        x = x[None] if c.layout == "NHWC" else x.transpose(2, 0, 1)[None]
+        return np.ascontiguousarray(x, dtype=np.float32)
+
+    def _probability(self, out: np.ndarray) -> np.ndarray:
+        """The network output (batch of one) as a floor probability (h, w) float32."""
+        c = self.card
+        y = np.asarray(out)
+        if y.ndim >= 3 and y.shape[0] == 1:
+            y = y[0]
+        if c.output_kind == "labels":
+            if y.ndim == 3 and y.shape[0] == 1:
+                y = y[0]
+            return np.isin(y.astype(np.int64), c.floor_classes).astype(np.float32)
+        if y.ndim == 3 and c.layout == "NHWC":
+            y = np.moveaxis(y, -1, 0)
+        if y.ndim == 2:
+            y = y[None]
+        if y.ndim != 3:
+            raise ModelCardError(f"{c.card_path}: the model's output has shape {np.shape(out)}; expected (1, C, h, w)")
+        y = y.astype(np.float32)
+        if c.output_kind == "probability":
+            return np.clip(y[0], 0, 1)
+        if c.output_kind == "logit":
+            return (1.0 / (1.0 + np.exp(-y[0]))).astype(np.float32)
+        if max(c.floor_classes) >= y.shape[0]:
+            raise ModelCardError(f"{c.card_path}: `floor_classes` {list(c.floor_classes)} out of range for "
+                                 f"{y.shape[0]} output classes")
+        if c.output_kind == "class_logits":
+            y = np.exp(y - y.max(axis=0, keepdims=True))
+            y /= y.sum(axis=0, keepdims=True)
+        return np.clip(y[list(c.floor_classes)].sum(axis=0), 0, 1).astype(np.float32)
+
+    def predict_small(self, image_rgb: np.ndarray) -> np.ndarray:
+        """The network's floor probability at its input size, (h, w) float32, without priors."""
+        img = check_image(image_rgb)
+        w, h = self.card.size_wh
+        small = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA) if img.shape[:2] != (h, w) else img
+        out = self._sess.run([self._out], {self._in: self._input(small)})[0]
+        return self._probability(out)
+
+    def segment(self, image_rgb: np.ndarray, priors: Priors | None = None) -> Segmentation:
+        """Segment the floor of ``image_rgb``.
+
+        Parameters
+        ----------
+        image_rgb : ndarray of shape (H, W, 3), uint8
+        priors : Priors or None
+            In the pixel coordinates of ``image_rgb``.
+
+        Returns
+        -------
+        Segmentation
+            ``probability`` (H, W) float32 (the network's output brought to
+            full size bilinearly, zero beyond the horizon, one on the board),
+            ``mask`` (H, W) bool (the component holding the board, or the
+            largest; small holes filled), ``info`` with ``model``,
+            ``input_size_wh``, ``model_floor_fraction`` and ``seconds``.
+        """
+        from models.grabcut import postprocess_mask, postprocess_mask_coarse
+
+        t0 = time.perf_counter()
+        img = check_image(image_rgb)
+        if priors is not None and not isinstance(priors, Priors):
+            raise PriorsError(f"`priors` must be a models.segment.Priors or None, got {type(priors).__name__}")
+        H, W = img.shape[:2]
+        p_small = self.predict_small(img)
+        t1 = time.perf_counter()
+        prob = cv2.resize(p_small, (W, H), interpolation=cv2.INTER_LINEAR)
+        board, dist = _board_and_horizon((H, W), priors)
+        if dist is not None:
+            prob[dist < -self.horizon_margin_frac * H] = 0.0
+        prob[board] = 1.0
+        seed = board if board.any() else None
+        scale = min(1.0, 1024 / max(H, W))
+        rw, rh = max(8, int(round(W * scale))), max(8, int(round(H * scale)))
+        if (rw, rh) == (W, H):
+            mask = postprocess_mask(prob > 0.5, seed, max_hole_px=int(self.hole_max_frac * H * W))
+        else:
+            mask = postprocess_mask_coarse(prob > 0.5, seed, (rw, rh), max_hole_frac=self.hole_max_frac)
+        t2 = time.perf_counter()
+        info = {
+            "model": str(self.card.model_path.name),
+            "card": str(self.card.card_path),
+            "input_size_wh": list(self.card.size_wh),
+            "size_wh": [W, H],
+            "model_floor_fraction": float((p_small > 0.5).mean()),
+            "floor_fraction": float(mask.mean()),
+            "priors": {"board": bool(board.any()), "horizon": dist is not None},
+            "seconds": {"model": t1 - t0, "postprocess": t2 - t1, "total": t2 - t0},
+        }
+        seg = Segmentation(probability=prob, mask=mask, segmenter=self.name, info=info)
+        return seg
+
+
+@dataclass(frozen=True)
+class Plausibility:
+    """Whether a model's floor probability agrees with the geometry, and why not."""
+
+    ok: bool
+    reason: str
+    board_mean_prob: float | None
+    above_horizon_frac: float | None
+    floor_fraction: float
+
+
+def check_plausible(p_small: np.ndarray, priors_small: Priors | None, *, min_board_prob: float = 0.5,
+                    max_above_horizon: float = 0.25, max_floor_fraction: float = 0.97) -> Plausibility:
+    """Check a model's probability (h, w) against the priors (in the same pixel coordinates).
+
+    Implausible: the board is not floor to the model (mean probability on it
+    below ``min_board_prob``); more than ``max_above_horizon`` of its floor
+    lies beyond the horizon; or it calls nearly the whole image floor.
+
+    >>> p = np.zeros((20, 20), np.float32); p[12:] = 1.0
+    >>> check_plausible(p, Priors(horizon=[0, 1, -10])).ok
+    True
+    >>> check_plausible(1 - p, Priors(horizon=[0, 1, -10])).reason.startswith("more than")
+    True
+    """
+    h, w = p_small.shape
+    board, dist = _board_and_horizon((h, w), priors_small)
+    fg = p_small > 0.5
+    frac = float(fg.mean())
+    board_prob = float(p_small[board].mean()) if board.any() else None
+    above = float((fg & (dist < 0)).sum() / max(1, fg.sum())) if dist is not None else None
+    if board_prob is not None and board_prob < min_board_prob:
+        return Plausibility(False, f"the model gives the board floor probability {board_prob:.2f} "
+                            f"(< {min_board_prob})", board_prob, above, frac)
+    if above is not None and above > max_above_horizon:
+        return Plausibility(False, f"more than {100 * max_above_horizon:.0f} % of the model's floor "
+                            f"({100 * above:.0f} %) lies beyond the horizon", board_prob, above, frac)
+    if frac > max_floor_fraction:
+        return Plausibility(False, f"the model calls {100 * frac:.0f} % of the image floor", board_prob, above, frac)
+    return Plausibility(True, "", board_prob, above, frac)
+
+
+class AutoSegmenter:
+    """The model refined by GrabCut, or GrabCut alone when the model is missing or implausible.
+
+    Parameters
+    ----------
+    card : str or Path
+        Model card of the network (the shipped one by default).
+    min_model_floor_fraction : float
+        When the model finds less floor than this (and there is no board),
+        its (empty) answer is kept: GrabCut would invent floor.
+    grabcut : dict
+        Settings for :class:`~models.grabcut.GrabCutSegmenter`.
+
+    The result's ``segmenter`` is ``"onnx+grabcut"``, ``"onnx"`` (no floor
+    found) or ``"grabcut"``; ``info["auto"]`` holds ``ran`` and ``reason``.
+    """
+
+    name = "auto"
+
+    def __init__(self, card=DEFAULT_CARD, *, min_model_floor_fraction: float = 0.01, grabcut: dict | None = None,
+                 threads: int = 2):
+        from models.grabcut import GrabCutSegmenter
+
+        self.card_path = Path(card)
+        self.grabcut = GrabCutSegmenter(**(grabcut or {}))
+        self.min_model_floor_fraction = float(min_model_floor_fraction)
+        self.model = None
+        self.model_error = None
+        try:
+            self.model = OnnxSegmenter(card, threads=threads)
+        except ModelCardError as e:
+            self.model_error = str(e)
+
+    def segment(self, image_rgb: np.ndarray, priors: Priors | None = None) -> Segmentation:
+        """Segment the floor of ``image_rgb`` (H, W, 3) uint8; see the class docstring."""
+        t0 = time.perf_counter()
+        img = check_image(image_rgb)
+        if self.model is None:
+            seg = self.grabcut.segment(img, priors)
+            return self._tag(seg, "grabcut", f"model unavailable: {self.model_error}", t0)
+        H, W = img.shape[:2]
+        p_small = self.model.predict_small(img)
+        h, w = p_small.shape
+        ps = priors.scaled(w / W, h / H) if priors is not None else None
+        pl = check_plausible(p_small, ps)
+        extra = {"model_floor_fraction": pl.floor_fraction, "board_mean_prob": pl.board_mean_prob,
+                 "above_horizon_frac": pl.above_horizon_frac, "model_seconds": time.perf_counter() - t0}
+        if not pl.ok:
+            seg = self.grabcut.segment(img, priors)
+            return self._tag(seg, "grabcut", f"model output implausible: {pl.reason}", t0, extra)
+        if pl.floor_fraction < self.min_model_floor_fraction and not (ps is not None and ps.sure_floor_px):
+            seg = self.model.segment(img, priors)
+            return self._tag(seg, "onnx", f"the model finds {100 * pl.floor_fraction:.1f} % floor; "
+                             "GrabCut was not run (it would invent floor)", t0, extra)
+        seg = self.grabcut.segment(img, priors, init_probability=p_small)
+        return self._tag(seg, "onnx+grabcut", "model output plausible; GrabCut initialised from it", t0, extra)
+
+    @staticmethod
+    def _tag(seg: Segmentation, ran: str, reason: str, t0: float, extra: dict | None = None) -> Segmentation:
+        info = dict(seg.info)
+        info["auto"] = {"ran": ran, "reason": reason, **(extra or {})}
+        info.setdefault("seconds", {})
+        info["seconds"] = {**info["seconds"], "auto_total": time.perf_counter() - t0}
+        return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=ran, info=info)
+

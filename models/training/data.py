@@ -1,0 +1,168 @@
+"""Synthetic training data for the floor model, rendered with :mod:`pipeline.synthroom`.
+
+Each sample is drawn from its own seed: a room (rectangular, L-shaped or
+irregular, :func:`~pipeline.synthroom.random_room_spec`) widened by
+:func:`~pipeline.synthroom.randomize_room_spec` (photo textures, glossy
+floors, windows, clutter, sometimes no board), seen by a camera 0.9 to
+1.9 m high, pitched 0 to 60 degrees down, rolled up to 10 degrees, with a
+40 to 90 degree field of view: 80 % aimed so that the board is in view, 20 %
+anywhere in the room. Training seeds are ``TRAIN_SEED_BASE + i``, held-out
+seeds ``HELDOUT_SEED_BASE + i``: the two never meet, so materials, rooms and
+cameras of the held-out set are draws the model never saw.
+
+``python -m models.training.data --n 100 --heldout --out /tmp/heldout.npz``
+writes a compressed cache (``images`` (N, H, W, 3) uint8, ``masks`` (N, H, W)
+bool, ``seeds`` (N,) int64).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from models.training.augment import augment
+from pipeline.synthroom import (
+    SynthError,
+    random_camera,
+    random_room_camera,
+    random_room_spec,
+    randomize_room_spec,
+    render_room,
+)
+
+__all__ = ["TRAIN_SEED_BASE", "HELDOUT_SEED_BASE", "render_sample", "render_sample_photo", "render_set", "load_or_render", "heldout_photos",
+           "truth_priors"]
+
+TRAIN_SEED_BASE = 1_000_000
+HELDOUT_SEED_BASE = 9_000_000
+SHAPES = ("rect", "rect", "L", "irregular")
+
+
+def render_sample_photo(seed: int, size_wh=(256, 192), *, ssaa: int = 2):
+    """The :class:`~pipeline.synthroom.SynthPhoto` of sample ``seed`` (no degradation): see :func:`render_sample`."""
+    for attempt in range(20):
+        rng = np.random.default_rng([seed, attempt])
+        try:
+            spec = random_room_spec(rng, shape=SHAPES[int(rng.integers(len(SHAPES)))])
+            spec = randomize_room_spec(rng, spec)
+            if rng.random() < 0.8:
+                cam = random_camera(rng, size_wh, room=spec, hfov_deg=(40, 90), height_m=(0.9, 1.9),
+                                    pitch_down_deg=(5, 60), roll_deg=(-10, 10), board_distance_m=(1.0, 5.0),
+                                    border_frac=0.0, min_square_px=0.0, max_tries=500)
+            else:
+                cam = random_room_camera(rng, size_wh, spec)
+            return render_room(spec, cam, ssaa=ssaa)
+        except SynthError:
+            continue
+    raise SynthError(f"no renderable room for seed {seed} in 20 attempts")
+
+
+def render_sample(seed: int, size_wh=(256, 192), *, degrade: bool = False):
+    """One randomised render and its exact floor mask.
+
+    Parameters
+    ----------
+    seed : int
+    size_wh : (int, int)
+    degrade : bool
+        Apply :func:`~models.training.augment.augment` (without mirroring),
+        seeded by ``seed``: used for held-out sets, whose photos should carry
+        the same camera effects as the training inputs.
+
+    Returns
+    -------
+    image : ndarray of shape (H, W, 3), uint8
+    mask : ndarray of shape (H, W), bool
+    """
+    photo = render_sample_photo(seed, size_wh)
+    img, mask = photo.image, photo.floor_mask
+    if degrade:
+        img, mask = augment(img, mask, np.random.default_rng([seed, 77]), flip=False)
+    return img, mask
+
+
+def render_set(seeds, size_wh=(256, 192), *, degrade=False, progress=None):
+    """Render many samples; returns ``images`` (N, H, W, 3) uint8 and ``masks`` (N, H, W) bool."""
+    w, h = size_wh
+    images = np.zeros((len(seeds), h, w, 3), np.uint8)
+    masks = np.zeros((len(seeds), h, w), bool)
+    t0 = time.perf_counter()
+    for i, s in enumerate(seeds):
+        images[i], masks[i] = render_sample(int(s), size_wh, degrade=degrade)
+        if progress is not None and (i + 1) % 100 == 0:
+            progress(f"rendered {i + 1}/{len(seeds)} in {time.perf_counter() - t0:.0f} s")
+    return images, masks
+
+
+def load_or_render(path, seeds, size_wh=(256, 192), *, degrade=False, progress=None):
+    """Load a cache written for exactly these seeds and size, or render it and write it (compressed npz)."""
+    path = Path(path)
+    seeds = np.asarray(seeds, np.int64)
+    if path.exists():
+        with np.load(path) as z:
+            if np.array_equal(z["seeds"], seeds) and tuple(z["images"].shape[1:3]) == (size_wh[1], size_wh[0]) \
+                    and bool(z["degraded"]) == bool(degrade):
+                return z["images"], z["masks"]
+    images, masks = render_set(seeds, size_wh, degrade=degrade, progress=progress)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, images=images, masks=masks, seeds=seeds, degraded=np.array(bool(degrade)))
+    tmp.replace(path)
+    return images, masks
+
+
+def truth_priors(photo):
+    """Priors from a synthetic photo's true camera and board (what calibration would give)."""
+    from models.segment import Priors
+    from pipeline.plots import horizon_line
+
+    sure = []
+    if photo.spec.board_visible:
+        cols, rows, s = photo.spec.board
+        m = 0.9 * s + s
+        ring = np.array([[-m, -m], [(cols - 1) * s + m, -m], [(cols - 1) * s + m, (rows - 1) * s + m],
+                         [-m, (rows - 1) * s + m]])
+        dense = np.concatenate([np.linspace(ring[i], ring[(i + 1) % 4], 16, endpoint=False) for i in range(4)])
+        uv = photo.camera.project(np.c_[dense, np.zeros(len(dense))])
+        if np.all(np.isfinite(uv)):
+            sure.append(uv)
+    return Priors(sure_floor_px=tuple(sure), horizon=tuple(float(v) for v in horizon_line(photo.camera)),
+                  floor_side_sign=-1)
+
+
+def heldout_photos(n, size_wh, start=0):
+    """``n`` held-out photos: a list of (degraded image (H, W, 3) uint8, SynthPhoto), seeds ``HELDOUT_SEED_BASE + start + i``."""
+    out = []
+    for i in range(start, start + n):
+        seed = HELDOUT_SEED_BASE + i
+        photo = render_sample_photo(seed, size_wh)
+        img, _ = augment(photo.image, photo.floor_mask, np.random.default_rng([seed, 77]), flip=False)
+        out.append((img, photo))
+    return out
+
+
+def main(argv=None) -> int:
+    """``python -m models.training.data``: render a cache of training or held-out samples."""
+    ap = argparse.ArgumentParser(prog="python -m models.training.data", description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, required=True, help="number of samples")
+    ap.add_argument("--start", type=int, default=0, help="first sample index")
+    ap.add_argument("--heldout", action="store_true", help="held-out seeds (and degraded photos)")
+    ap.add_argument("--size", default="256x192", help="WxH")
+    ap.add_argument("--out", required=True, help="output .npz")
+    a = ap.parse_args(argv)
+    w, h = (int(v) for v in a.size.split("x"))
+    base = HELDOUT_SEED_BASE if a.heldout else TRAIN_SEED_BASE
+    seeds = base + a.start + np.arange(a.n)
+    t0 = time.perf_counter()
+    images, masks = load_or_render(a.out, seeds, (w, h), degrade=a.heldout,
+                                   progress=lambda m: print(m, file=sys.stderr, flush=True))
+    print(f"{a.out}: {len(images)} samples, floor fraction {masks.mean():.3f}, {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

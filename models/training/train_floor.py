@@ -1,0 +1,366 @@
+"""Train the shipped floor model on synthetic renders and export it to ONNX with its model card.
+
+One reproducible command (torch on CPU, everything seeded)::
+
+    python -m models.training.train_floor --n-train 2400 --minutes 20 --out models/floor.onnx
+
+renders (or loads from ``--cache``) the training set from
+:mod:`models.training.data`, trains :class:`FloorNet` (a compact U-Net of
+depthwise-separable convolutions with a global-context branch) with
+on-the-fly camera degradations (:mod:`models.training.augment`), exports it
+with ``torch.onnx.export``, checks that onnxruntime gives the same output as
+torch, measures IoU on the held-out renders and writes the model card
+(``floor.yaml`` beside the ``.onnx``). ``--smoke`` is the tiny CI version.
+
+torch is imported only here: nothing outside ``models/training`` needs it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["build_model", "train", "export_onnx", "main"]
+
+MEAN_RGB = (0.485, 0.456, 0.406)
+STD_RGB = (0.229, 0.224, 0.225)
+
+
+def _torch():
+    try:
+        import torch
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise SystemExit("training needs torch (CPU build): pip install torch --index-url "
+                         "https://download.pytorch.org/whl/cpu") from e
+    return torch
+
+
+def build_model(width: int = 1):
+    """The floor network: (N, 3, H, W) normalised RGB in, (N, 1, H, W) floor logits out (H, W multiples of 32)."""
+    torch = _torch()
+    nn = torch.nn
+
+    def cbr(cin, cout, k=3, s=1, groups=1, dil=1):
+        return nn.Sequential(nn.Conv2d(cin, cout, k, s, padding=dil * (k // 2), dilation=dil, groups=groups,
+                                       bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+    def ds(cin, cout, s=1, dil=1):  # depthwise-separable block
+        return nn.Sequential(cbr(cin, cin, 3, s, groups=cin, dil=dil), cbr(cin, cout, 1))
+
+    c = [16 * width, 24 * width, 40 * width, 80 * width, 160 * width]
+
+    class FloorNet(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.stem = cbr(3, c[0], 3, 2)                                     # 1/2
+            self.e1 = nn.Sequential(ds(c[0], c[1], 2), ds(c[1], c[1]))         # 1/4
+            self.e2 = nn.Sequential(ds(c[1], c[2], 2), ds(c[2], c[2]))         # 1/8
+            self.e3 = nn.Sequential(ds(c[2], c[3], 2), ds(c[3], c[3]), ds(c[3], c[3], dil=2))  # 1/16
+            self.e4 = nn.Sequential(ds(c[3], c[4], 2), ds(c[4], c[4]), ds(c[4], c[4], dil=2))  # 1/32
+            self.ctx = cbr(c[4], c[4], 1)
+            self.d3 = ds(c[4] * 2 + c[3], c[3])
+            self.d2 = ds(c[3] + c[2], c[2])
+            self.d1 = ds(c[2] + c[1], c[1])
+            self.d0 = ds(c[1] + c[0], c[0])
+            self.head = nn.Conv2d(c[0], 1, 1)
+
+        def forward(self, x):
+            up = nn.functional.interpolate
+            s0 = self.stem(x)
+            s1 = self.e1(s0)
+            s2 = self.e2(s1)
+            s3 = self.e3(s2)
+            s4 = self.e4(s3)
+            g = self.ctx(s4.mean(dim=(2, 3), keepdim=True)).expand_as(s4)
+            y = torch.cat([s4, g], 1)
+            y = self.d3(torch.cat([up(y, scale_factor=2.0, mode="bilinear", align_corners=False), s3], 1))
+            y = self.d2(torch.cat([up(y, scale_factor=2.0, mode="bilinear", align_corners=False), s2], 1))
+            y = self.d1(torch.cat([up(y, scale_factor=2.0, mode="bilinear", align_corners=False), s1], 1))
+            y = self.d0(torch.cat([up(y, scale_factor=2.0, mode="bilinear", align_corners=False), s0], 1))
+            y = up(self.head(y), scale_factor=2.0, mode="bilinear", align_corners=False)
+            return y
+
+    return FloorNet()
+
+
+def _to_input(images_u8: np.ndarray) -> np.ndarray:
+    """(N, H, W, 3) uint8 RGB to (N, 3, H, W) float32 normalised like the card says."""
+    x = images_u8.astype(np.float32) / 255.0
+    x = (x - np.asarray(MEAN_RGB, np.float32)) / np.asarray(STD_RGB, np.float32)
+    return np.ascontiguousarray(x.transpose(0, 3, 1, 2))
+
+
+def iou(pred: np.ndarray, truth: np.ndarray) -> float:
+    """Intersection over union of two boolean masks (1.0 when both are empty)."""
+    union = np.logical_or(pred, truth).sum()
+    return 1.0 if union == 0 else float(np.logical_and(pred, truth).sum() / union)
+
+
+WARMUP_STEPS = 20
+
+
+def _lr_at(step, frac, lr_max):
+    """Linear warm-up over the first WARMUP_STEPS steps, then cosine decay to 2 % of ``lr_max`` at ``frac`` = 1."""
+    if step < WARMUP_STEPS:
+        return lr_max * (0.1 + 0.9 * step / WARMUP_STEPS)
+    f = min(1.0, max(0.0, frac))
+    return lr_max * (0.02 + 0.98 * 0.5 * (1 + np.cos(np.pi * f)))
+
+
+def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0, threads=2, log=print,
+          p_half=0.5, checkpoint=None, stop_file=None):
+    """Train a :func:`build_model` network; returns the model (eval mode) and a dict of training facts.
+
+    The length is ``steps`` (the schedule runs on the step count: exactly
+    reproducible), or ``minutes`` of wall time (the schedule runs on the
+    elapsed share of it, so it adapts to a shared machine; the step count is
+    recorded, and ``steps=`` that count gives the same kind of run). A fraction
+    ``p_half`` of the batches is shown at half resolution (4x cheaper on a
+    CPU, and a scale augmentation). Every 25 steps the weights are saved to
+    ``checkpoint`` (a ``.pt`` path) when given; when ``stop_file`` appears
+    the time budget ends there (the learning rate anneals from then on over
+    a tenth of the steps done).
+    """
+    import cv2
+
+    torch = _torch()
+    from models.training.augment import augment
+
+    torch.manual_seed(seed)
+    torch.set_num_threads(threads)
+    rng = np.random.default_rng(seed)
+    model = build_model()
+    n = len(images)
+    steps_per_epoch = max(1, n // batch)
+    if (steps is None) == (minutes is None):
+        raise ValueError("give exactly one of `steps` and `minutes`")
+    total = int(steps) if steps is not None else 10**9
+    budget_s = None if minutes is None else 60.0 * float(minutes)
+    opt = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
+    t0 = time.perf_counter()
+    step, losses = 0, []
+    model.train()
+    while step < total:
+        order = rng.permutation(n)
+        for k in range(steps_per_epoch):
+            if step >= total:
+                break
+            idx = order[k * batch:(k + 1) * batch]
+            half = rng.random() < p_half
+            xb, yb = [], []
+            for i in idx:
+                a, m = augment(images[i], masks[i], rng)
+                if half:
+                    hw = (a.shape[1] // 2, a.shape[0] // 2)
+                    a = cv2.resize(a, hw, interpolation=cv2.INTER_AREA)
+                    m = cv2.resize(m.astype(np.float32), hw, interpolation=cv2.INTER_AREA) > 0.5
+                xb.append(a)
+                yb.append(m)
+            x = torch.from_numpy(_to_input(np.stack(xb)))
+            y = torch.from_numpy(np.stack(yb).astype(np.float32)[:, None])
+            logits = model(x)
+            bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, y)
+            p = torch.sigmoid(logits)
+            inter = (p * y).sum(dim=(1, 2, 3))
+            dice = 1 - (2 * inter + 1) / (p.sum(dim=(1, 2, 3)) + y.sum(dim=(1, 2, 3)) + 1)
+            loss = bce + 0.5 * dice.mean()
+            if budget_s is not None:
+                if stop_file is not None and Path(stop_file).exists() and total == 10**9:
+                    total = step + max(10, step // 10)
+                    stop_at, frac_at = step, (time.perf_counter() - t0) / budget_s
+                    log(f"{stop_file} found: annealing over steps {step}..{total}")
+                if total != 10**9:
+                    frac = frac_at + (1 - frac_at) * (step - stop_at) / max(1, total - stop_at)
+                    if step >= total:
+                        break
+                else:
+                    frac = (time.perf_counter() - t0) / budget_s
+                if frac >= 1.0:
+                    total = step
+                    break
+            else:
+                frac = (step - WARMUP_STEPS) / max(1, total - WARMUP_STEPS)
+            for g in opt.param_groups:
+                g["lr"] = _lr_at(step, frac, lr)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(float(loss.detach()))
+            step += 1
+            if checkpoint is not None and step % 25 == 0:
+                torch.save(model.state_dict(), str(checkpoint))
+            if step % 25 == 0 or step == total:
+                log(f"step {step} loss {np.mean(losses[-50:]):.4f} {time.perf_counter() - t0:.0f} s")
+    model.eval()
+    facts = {"steps": step, "batch": batch, "epochs": round(step / steps_per_epoch, 2), "lr_max": lr,
+             "seconds": round(time.perf_counter() - t0, 1), "final_loss": round(float(np.mean(losses[-50:])), 4),
+             "threads": threads, "seed": seed, "p_half_resolution": p_half}
+    return model, facts
+
+
+def export_onnx(model, path, size_wh=(256, 192), opset=17) -> float:
+    """Export ``model`` to ``path`` and return the largest |torch - onnxruntime| probability difference."""
+    torch = _torch()
+    import onnxruntime as ort
+
+    w, h = size_wh
+    x = torch.from_numpy(np.random.default_rng(0).normal(0, 1, (1, 3, h, w)).astype(np.float32))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+    class WithSigmoid(torch.nn.Module):
+        def __init__(self, m):
+            super().__init__()
+            self.m = m
+
+        def forward(self, x):
+            return torch.sigmoid(self.m(x))
+
+    wrapped = WithSigmoid(model).eval()
+    try:
+        import onnx  # noqa: F401
+    except ImportError:
+        # Without the `onnx` package the TorchScript exporter fails only in the step that would splice
+        # onnx-script custom functions into the proto; this model has none, so that step is the identity.
+        from torch.onnx._internal.torchscript_exporter import onnx_proto_utils, utils as ts_utils
+
+        def _no_custom_functions(model_bytes, custom_opsets):
+            return model_bytes
+
+        onnx_proto_utils._add_onnxscript_fn = _no_custom_functions
+        ts_utils.onnx_proto_utils._add_onnxscript_fn = _no_custom_functions
+    tmp = path.with_name(path.name + ".tmp")
+    with torch.no_grad():
+        torch.onnx.export(wrapped, (x,), str(tmp), input_names=["image"], output_names=["floor_prob"],
+                          opset_version=opset, dynamo=False,
+                          dynamic_axes={"image": {0: "batch"}, "floor_prob": {0: "batch"}})
+        ref = wrapped(x).numpy()
+    sess = ort.InferenceSession(str(tmp), providers=["CPUExecutionProvider"])
+    got = sess.run(None, {"image": x.numpy()})[0]
+    tmp.replace(path)
+    return float(np.abs(got - ref).max())
+
+
+def evaluate_onnx(onnx_path, images, masks) -> list:
+    """IoU of the exported model (probability > 0.5) on each (image, mask) pair, at the model's input size."""
+    import onnxruntime as ort
+
+    sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    out = []
+    for i in range(0, len(images), 16):
+        p = sess.run(None, {"image": _to_input(images[i:i + 16])})[0][:, 0]
+        out.extend(iou(pp > 0.5, m) for pp, m in zip(p, masks[i:i + 16]))
+    return out
+
+
+def write_card(card_path, onnx_path, size_wh, facts, metrics):
+    """The model card (YAML) read by :class:`models.onnx.OnnxSegmenter`."""
+    import yaml
+
+    card = {
+        "name": "arlayout-floor-synth",
+        "model": Path(onnx_path).name,
+        "task": "floor probability (binary)",
+        "input": {"size_wh": list(size_wh), "color_order": "RGB", "layout": "NCHW", "scale": 1 / 255.0,
+                  "mean": list(MEAN_RGB), "std": list(STD_RGB), "name": "image"},
+        "output": {"kind": "probability", "floor_classes": [0], "name": "floor_prob"},
+        "provenance": ("trained by arlayout (python -m models.training.train_floor) from scratch on its own "
+                       "synthetic renders (pipeline.synthroom, domain randomised); no external data or weights"),
+        "licence": "same as arlayout",
+        "training": facts,
+        "metrics": metrics,
+        "limitations": ("trained on synthetic renders only (flat-shaded rooms, no real photos); real photos with "
+                        "strong texture, reflections or furniture resembling floor may be segmented poorly; "
+                        "GrabCut refinement (segmenter auto) corrects part of that"),
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+    }
+    Path(card_path).write_text(yaml.safe_dump(card, sort_keys=False), encoding="utf-8")
+    return card
+
+
+def main(argv=None) -> int:
+    """``python -m models.training.train_floor``: render data, train, export, measure, write the card."""
+    from models.training import data
+
+    ap = argparse.ArgumentParser(prog="python -m models.training.train_floor", description=__doc__.splitlines()[0])
+    ap.add_argument("--n-train", type=int, default=2400, help="training renders")
+    ap.add_argument("--n-heldout", type=int, default=100, help="held-out renders for the card's IoU")
+    ap.add_argument("--steps", type=int, default=None, help="training steps (batches)")
+    ap.add_argument("--minutes", type=float, default=None, help="train for this wall time instead of --steps")
+    ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument("--p-half", type=float, default=0.7, help="share of batches shown at half resolution")
+    ap.add_argument("--lr", type=float, default=4e-3)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--size", default="256x192", help="network input WxH (multiples of 32)")
+    ap.add_argument("--cache", default="/tmp/arlayout_floor", help="folder for the rendered data caches")
+    ap.add_argument("--shard", type=int, default=1200, help="renders per cache file")
+    ap.add_argument("--out", default="models/floor.onnx", help="output .onnx (the card goes beside it, .yaml)")
+    ap.add_argument("--smoke", action="store_true", help="tiny CI run: few renders, few steps")
+    ap.add_argument("--export-checkpoint", default=None, metavar="CKPT.pt",
+                    help="only export (and measure) the weights saved in CKPT.pt, no training")
+    a = ap.parse_args(argv)
+    w, h = (int(v) for v in a.size.split("x"))
+    if w % 32 or h % 32:
+        print(f"error: --size must be multiples of 32, got {a.size}", file=sys.stderr)
+        return 2
+    log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
+    cache = Path(a.cache)
+    t0 = time.perf_counter()
+    if a.smoke:
+        imgs, msks = data.render_set(data.TRAIN_SEED_BASE + np.arange(a.n_train), (w, h))
+        h_imgs, h_msks = data.render_set(data.HELDOUT_SEED_BASE + np.arange(a.n_heldout), (w, h), degrade=True)
+    else:
+        parts = []
+        for start in range(0, 0 if a.export_checkpoint else a.n_train, a.shard):
+            n = min(a.shard, a.n_train - start)
+            seeds = data.TRAIN_SEED_BASE + start + np.arange(n)
+            parts.append(data.load_or_render(cache / f"train_{start // a.shard}.npz", seeds, (w, h), progress=log))
+        imgs = np.concatenate([p[0] for p in parts]) if parts else np.zeros((0, h, w, 3), np.uint8)
+        msks = np.concatenate([p[1] for p in parts]) if parts else np.zeros((0, h, w), bool)
+        h_imgs, h_msks = data.load_or_render(cache / "heldout.npz", data.HELDOUT_SEED_BASE + np.arange(a.n_heldout),
+                                             (w, h), degrade=True, progress=log)
+    t_data = time.perf_counter() - t0
+    steps = 3 if a.smoke else a.steps
+    if steps is None and a.minutes is None:
+        steps = 600
+    if a.export_checkpoint:
+        torch = _torch()
+        model = build_model()
+        model.load_state_dict(torch.load(a.export_checkpoint))
+        model.eval()
+        facts = {"checkpoint": str(a.export_checkpoint)}
+    else:
+        model, facts = train(imgs, msks, steps=steps, minutes=None if steps is not None else a.minutes,
+                             batch=a.batch, lr=a.lr, seed=a.seed, threads=a.threads, log=log, p_half=a.p_half,
+                             checkpoint=None if a.smoke else cache / "floor_checkpoint.pt",
+                             stop_file=None if a.smoke else cache / "STOP")
+    out = Path(a.out)
+    diff = export_onnx(model, out, (w, h))
+    ious = evaluate_onnx(out, h_imgs, h_msks)
+    n_params = sum(int(p.numel()) for p in model.parameters())
+    facts.update({"data": {"train_renders": int(len(imgs)), "heldout_renders": int(len(h_imgs)),
+                           "train_seeds": f"{data.TRAIN_SEED_BASE}..{data.TRAIN_SEED_BASE + len(imgs) - 1}",
+                           "heldout_seeds": f"{data.HELDOUT_SEED_BASE}..{data.HELDOUT_SEED_BASE + len(h_imgs) - 1}",
+                           "render_size_wh": [w, h], "floor_fraction": round(float(msks.mean()), 4),
+                           "data_seconds": round(t_data, 1)},
+                  "parameters": n_params, "onnx_bytes": out.stat().st_size,
+                  "onnx_max_abs_diff_vs_torch": diff, "command": "python -m models.training.train_floor "
+                  + " ".join(argv if argv is not None else sys.argv[1:])})
+    metrics = {"synthetic_heldout_iou_mean_model_only": round(float(np.mean(ious)), 4),
+               "synthetic_heldout_iou_median_model_only": round(float(np.median(ious)), 4),
+               "synthetic_heldout_n": len(ious)}
+    card = write_card(out.with_suffix(".yaml"), out, (w, h), facts, metrics)
+    print(json.dumps({"onnx": str(out), "parameters": n_params, "bytes": card["training"]["onnx_bytes"],
+                      "max_abs_diff": diff, **metrics}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

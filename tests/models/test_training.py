@@ -1,0 +1,63 @@
+"""The training command, tiny: a few renders, a few steps, an ONNX file onnxruntime runs, a card the runner reads."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from models.training.augment import augment
+
+
+def test_smoke_training_exports_a_model_the_runner_loads(tmp_path):
+    from models.onnx import OnnxSegmenter
+    from models.training.train_floor import main
+
+    out = tmp_path / "floor.onnx"
+    rc = main(["--smoke", "--n-train", "4", "--n-heldout", "2", "--batch", "2", "--size", "64x64",
+               "--threads", "1", "--out", str(out)])
+    assert rc == 0 and out.is_file()
+    card = yaml.safe_load(out.with_suffix(".yaml").read_text())
+    assert card["input"]["size_wh"] == [64, 64]
+    assert card["training"]["steps"] == 3 and card["training"]["data"]["train_renders"] == 4
+    assert card["training"]["onnx_max_abs_diff_vs_torch"] < 1e-4
+    seg = OnnxSegmenter(out.with_suffix(".yaml"), threads=1)
+    res = seg.segment(np.full((50, 70, 3), 120, np.uint8))
+    assert res.probability.shape == (50, 70) and res.probability.dtype == np.float32
+    assert 0.0 <= float(res.probability.min()) <= float(res.probability.max()) <= 1.0
+
+
+def test_training_rejects_sizes_that_are_not_multiples_of_32(tmp_path, capsys):
+    from models.training.train_floor import main
+
+    assert main(["--smoke", "--size", "100x64", "--out", str(tmp_path / "x.onnx")]) == 2
+    assert "multiples of 32" in capsys.readouterr().err
+
+
+def test_train_needs_steps_or_minutes():
+    from models.training.train_floor import train
+
+    with pytest.raises(ValueError, match="exactly one of `steps` and `minutes`"):
+        train(np.zeros((2, 32, 32, 3), np.uint8), np.zeros((2, 32, 32), bool))
+
+
+def test_augment_degrades_but_keeps_shapes_and_mask_alignment():
+    rng = np.random.default_rng(0)
+    img = np.zeros((48, 64, 3), np.uint8)
+    img[:, :32] = 200
+    mask = np.zeros((48, 64), bool)
+    mask[:, :32] = True
+    flipped = 0
+    for _ in range(20):
+        a, m = augment(img, mask, rng)
+        assert a.shape == img.shape and m.shape == mask.shape
+        flipped += bool(m[:, -1].all())
+        # the bright half stays with the mask (blur smears only the boundary)
+        assert a[m][:, 0].astype(float).mean() > a[~m][:, 0].astype(float).mean() + 30
+    assert 0 < flipped < 20
+
+
+def test_heldout_and_training_seeds_never_meet():
+    from models.training.data import HELDOUT_SEED_BASE, TRAIN_SEED_BASE
+
+    assert HELDOUT_SEED_BASE - TRAIN_SEED_BASE > 1_000_000
