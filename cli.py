@@ -74,7 +74,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares (default 9x6, the shipped example's board)")
     p.add_argument("--square", default=None, metavar="SIZE", help="side of one square: metres (0.04) or with a unit (40mm, 4cm, 1.5in); default 0.04")
     p.add_argument("--seed", type=int, default=0, help="random seed of the layout (same inputs and seed give the same scene.json)")
-    p.add_argument("--segmenter", default="auto", help="floor segmenter: auto, grabcut (default auto)")
+    p.add_argument("--segmenter", default="auto", choices=("auto", "onnx", "grabcut"), help="floor segmenter: auto (the shipped model refined by GrabCut, falling back to GrabCut), onnx or grabcut (default auto)")
+    p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of another floor model (YAML beside its .onnx; see models/floor.yaml)")
     p.add_argument("--max-pixels", type=int, default=None, metavar="N", help="refuse photos with more pixels than this (default 100000000)")
     p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K (default 1)")
     p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
@@ -89,7 +90,7 @@ def _options(args):
 
     return RunOptions.from_cli(
         board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels,
-        scenario=args.scenario, variants=args.variants, format=args.format, strict=args.strict or None,
+        segmenter_model=args.segmenter_model, scenario=args.scenario, variants=args.variants, format=args.format, strict=args.strict or None,
     )
 
 

@@ -46,7 +46,9 @@ class RunOptions:
     seed: int = 0
     """Seed of the layout solver."""
     segmenter: str = "auto"
-    """Floor segmenter name."""
+    """Floor segmenter: ``auto`` (the shipped model refined by GrabCut), ``onnx`` or ``grabcut``."""
+    segmenter_model: str | None = None
+    """Model card (YAML beside an ``.onnx``) of another floor model; default the shipped one."""
     max_pixels: int = 100_000_000
     """Photos above this many pixels are refused before decoding."""
     min_floor_fraction: float = 0.02
@@ -73,8 +75,9 @@ class RunOptions:
 
     def to_config(self) -> dict:
         d = dataclasses.asdict(self)
-        if d["camera_file"] is not None:
-            d["camera_file"] = Path(d["camera_file"]).name
+        for key in ("camera_file", "segmenter_model"):
+            if d[key] is not None:
+                d[key] = Path(d[key]).name
         return d
 
 
@@ -362,7 +365,7 @@ def run_photo(
         camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif)
         warnings += w
     with _timed(timings, "segment"):
-        mask, segmenter = segment_stage(rgb, camera, board, options)
+        mask, segmenter, seg_info = segment_stage(rgb, camera, board, options, return_info=True)
     with _timed(timings, "floor"):
         floor = floor_stage(mask, camera, board, segmenter, options)
     with _timed(timings, "layout"):
@@ -390,6 +393,7 @@ def run_photo(
     report.update(measure_layout(on_floor, floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
     report["placed"] = len(placements)
     report["floor_mask_fraction"] = float(mask.mean())
+    report["segmentation"] = {k: v for k, v in seg_info.items() if k != "seconds"}
     report["board_reprojection_rms_px"] = board.reprojection_rms_px
     report["warnings"] = list(warnings)
     report.update(render_report)
