@@ -156,17 +156,20 @@ class Photo:
 
 def _header_pixels(data: bytes) -> int | None:
     """Pixel count from the image header, without decoding; None when unknown."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    limit = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = None  # the caller applies its own limit; Pillow's is restored below
     try:
-        from io import BytesIO
-
-        from PIL import Image
-
-        Image.MAX_IMAGE_PIXELS = None  # we apply our own limit below
         with Image.open(BytesIO(data)) as im:
             w, h = im.size
         return int(w) * int(h)
     except Exception:
         return None
+    finally:
+        Image.MAX_IMAGE_PIXELS = limit
 
 
 def read_photo(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> Photo:

@@ -59,9 +59,12 @@ def test_the_three_odd_formats_decode_to_8bit_rgb(images):
 def test_bomb_is_small_on_disk_but_says_400_megapixels(images):
     from PIL import Image
 
+    from pipeline.imageio import _header_pixels
+
     assert (images / "bomb.png").stat().st_size < 1_000_000
-    with Image.open(images / "bomb.png") as im:
-        assert im.size == (20000, 20000)
+    assert _header_pixels((images / "bomb.png").read_bytes()) == 20000 * 20000
+    with pytest.raises(Image.DecompressionBombError):  # Pillow's own guard is left as it was
+        Image.open(images / "bomb.png")
 
 
 @pytest.fixture(scope="module")
@@ -132,11 +135,10 @@ def test_path_that_fails_to_read_is_refused(single_runs):
     assert_named_failure(res, "ImageReadError", r"/proc/self/mem: cannot be read \(Input/output error\); .*copy the photo to a local folder", out)
 
 
-def test_bomb_is_refused_before_decoding(images, tmp_path):
-    """The refusal costs no decode: the process stays far below the 1.2 GB that 20000 x 20000 RGB needs."""
+def _cli_peak_rss_kb(photo: Path, out: Path):
     code = (
         "import resource, runpy, sys\n"
-        f"sys.argv = ['cli.py', {str(images / 'bomb.png')!r}, '--furniture', {str(LIVING)!r}, '--out', {str(tmp_path / 'o')!r}]\n"
+        f"sys.argv = ['cli.py', {str(photo)!r}, '--furniture', {str(LIVING)!r}, '--out', {str(out)!r}]\n"
         f"sys.path.insert(0, {str(ROOT)!r})\n"
         "try:\n"
         f"    runpy.run_path({str(ROOT / 'cli.py')!r}, run_name='__main__')\n"
@@ -144,10 +146,22 @@ def test_bomb_is_refused_before_decoding(images, tmp_path):
         "    print('maxrss_kb', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    return p, int(p.stderr.rsplit("maxrss_kb", 1)[1].split()[0])
+
+
+def test_bomb_is_refused_before_decoding(images, tmp_path):
+    """The refusal costs no decode: 20000 x 20000 RGB would need 1.2 GB more than refusing a text file does.
+
+    The baseline is the same CLI refusing a file that is not an image, in the same conditions (a first run
+    on a fresh clone also pays for compiling the numba kernels, which the baseline absorbs).
+    """
+    (tmp_path / "text.jpg").write_text("not a photo\n")
+    base, base_kb = _cli_peak_rss_kb(tmp_path / "text.jpg", tmp_path / "b")
+    assert base.returncode == 1 and "ImageReadError" in base.stderr
+    p, rss_kb = _cli_peak_rss_kb(images / "bomb.png", tmp_path / "o")
     assert p.returncode == 1
     assert "error: ImageReadError: " in p.stderr and "--max-pixels" in p.stderr
-    rss_kb = int(p.stderr.rsplit("maxrss_kb", 1)[1].split()[0])
-    assert rss_kb < 900_000, rss_kb
+    assert rss_kb < base_kb + 300_000, (rss_kb, base_kb)
     assert output_files(tmp_path / "o") == []
 
 

@@ -36,8 +36,7 @@ def _torch():
     try:
         import torch
     except ImportError as e:  # pragma: no cover - depends on the environment
-        raise SystemExit("training needs torch (CPU build): pip install torch --index-url "
-                         "https://download.pytorch.org/whl/cpu") from e
+        raise SystemExit("training needs torch: pip install -e '.[train]' (torch 2.13.0, CPU build)") from e
     return torch
 
 
