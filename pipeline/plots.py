@@ -175,9 +175,10 @@ def draw_overlay(
     h, w = img.shape[:2]
     lw = max(1, int(round(max(w, h) / 600)))
     if mask is not None:
-        tint = img.copy()
-        tint[mask.astype(bool)] = (0.55 * tint[mask.astype(bool)] + 0.45 * np.array([60, 200, 90])).astype(np.uint8)
-        img = tint
+        green = np.empty_like(img)
+        green[:] = (60, 200, 90)
+        tint = cv2.addWeighted(img, 0.55, green, 0.45, 0.0)
+        np.copyto(img, tint, where=mask.astype(bool)[..., None])
     if floor is not None:
         rings = [(floor.polygon.exterior, floor.edge_types)] + [(r, None) for r in floor.polygon.interiors]
         for ring, types in rings:

@@ -211,9 +211,9 @@ def board_on_a_table(tmp_path_factory):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "pipeline/floor.py segment_floor (auto): without the shipped ONNX model (models/floor.yaml absent) GrabCut alone "
-    "grows the board's sure-floor prior over ~78 % of a floorless photo and furniture is laid on the walls; "
-    "needs the model, or a plausibility check that raises NoFloorFound"))
+    "the shipped floor model (trained on indoor renders only) and GrabCut both mark most of this floorless photo "
+    "as floor around the board, so furniture is laid on the walls; needs a better model (non-room negatives in "
+    "its training data) or a plausibility check that raises NoFloorFound"))
 def test_board_found_but_no_floor_in_view_is_refused(board_on_a_table):
     res, out = board_on_a_table
     assert_named_failure(res, "NoFloorFound", r"floor", out)
