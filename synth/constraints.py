@@ -587,6 +587,15 @@ def distance_value(pos, i, j, lo, hi):
 
 
 @numba.njit(cache=True)
+def _correct_pair(pos, i, j, wi, wj, s, ux, uy):
+    """Eq. (2)-(3) for a pair along the unit axis ``u`` (from j to i): i moves by ``-s w_i u``, j by ``+s w_j u``."""
+    pos[i, 0] -= s * wi * ux
+    pos[i, 1] -= s * wi * uy
+    pos[j, 0] += s * wj * ux
+    pos[j, 1] += s * wj * uy
+
+
+@numba.njit(cache=True)
 def project_distance(pos, inv_mass, i, j, lo, hi, anchor_j, k):
     """Eq. (6): move ``i`` and ``j`` along their axis into the distance range.
 
@@ -598,11 +607,7 @@ def project_distance(pos, inv_mass, i, j, lo, hi, anchor_j, k):
     wj = 0.0 if anchor_j else inv_mass[j]
     if c == 0.0 or wi + wj <= 0.0:
         return c
-    s = k * c / (wi + wj)
-    pos[i, 0] -= s * wi * ux
-    pos[i, 1] -= s * wi * uy
-    pos[j, 0] += s * wj * ux
-    pos[j, 1] += s * wj * uy
+    _correct_pair(pos, i, j, wi, wj, k * c / (wi + wj), ux, uy)
     return c
 
 
@@ -693,11 +698,7 @@ def project_gap(pos, yaw, half, inv_mass, i, j, lo, hi, anchor_j, k):
     wj = 0.0 if anchor_j else inv_mass[j]
     if c == 0.0 or wi + wj <= 0.0:
         return c
-    s = k * c / (wi + wj)
-    pos[i, 0] -= s * wi * ux
-    pos[i, 1] -= s * wi * uy
-    pos[j, 0] += s * wj * ux
-    pos[j, 1] += s * wj * uy
+    _correct_pair(pos, i, j, wi, wj, k * c / (wi + wj), ux, uy)
     return c
 
 
@@ -785,11 +786,7 @@ def project_lane(pos, yaw, half, inv_mass, i, j, vx, vy, width, anchor_j, k):
     wj = 0.0 if anchor_j else inv_mass[j]
     if c >= 0.0 or wi + wj <= 0.0:
         return c
-    s = k * c / (wi + wj)
-    pos[i, 0] -= s * wi * ux
-    pos[i, 1] -= s * wi * uy
-    pos[j, 0] += s * wj * ux
-    pos[j, 1] += s * wj * uy
+    _correct_pair(pos, i, j, wi, wj, k * c / (wi + wj), ux, uy)
     return c
 
 

@@ -367,15 +367,18 @@ class CapsLayout:
         batches = [self._new_objects(req, pending) for req in requests]  # validate everything first
         for o in pending.values():
             self.objects[o.id] = o
-        placed, failed = [], []
-        for batch in batches:
-            for o in batch:
-                ok, reason = self._place_obj(o)
-                if ok:
-                    placed.append(self._public(o))
-                else:
-                    failed.append(Unplaced(o.id, o.cls, reason))
-        return CapsResult(tuple(placed), tuple(failed), self)
+        return self._place_all([o for batch in batches for o in batch])
+
+    def _place_all(self, objs, *, failed=()) -> "CapsResult":
+        """Place ``objs`` in order (never undoing earlier ones); what fails is listed with its reason."""
+        placed, unplaced = [], list(failed)
+        for o in objs:
+            ok, reason = self._place_obj(o)
+            if ok:
+                placed.append(self._public(o))
+            else:
+                unplaced.append(Unplaced(o.id, o.cls, reason))
+        return CapsResult(tuple(placed), tuple(unplaced), self)
 
     def _new_objects(self, req: PlaceRequest, pending: dict) -> list[_Obj]:
         if not isinstance(req.count, int) or req.count < 0:
@@ -768,14 +771,7 @@ class CapsLayout:
             o.over = set()
         _, failed = self._resettle([d for d in deps if self.objects[d].surface is not None])
         self.scenario = new
-        placed, failed = [], list(failed)
-        for o in moving:
-            ok, why = self._place_obj(o)
-            if ok:
-                placed.append(self._public(o))
-            else:
-                failed.append(Unplaced(o.id, o.cls, why))
-        return CapsResult(tuple(placed), tuple(failed), self)
+        return self._place_all(moving, failed=failed)
 
 
 def place_objects(
