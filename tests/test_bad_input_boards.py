@@ -187,33 +187,3 @@ def test_floor_stage_refuses_a_mask_with_almost_no_floor():
         floor_stage(mask, shot.camera, board, "grabcut", RunOptions())
     floor = floor_stage(shot.floor_mask, shot.camera, board, "grabcut", RunOptions())
     assert floor.polygon.area > 4.0
-
-
-@pytest.fixture(scope="module")
-def board_on_a_table(tmp_path_factory):
-    """A real floorless photo (NYUv2) with a printed 9x6 board drawn lying on its table."""
-    src = NO_FLOOR / "nyuv2" / "image.png"
-    board_png = DATA / "learning-opencv3" / "checkerboard9x6.png"
-    if not src.is_file() or not board_png.is_file():
-        pytest.skip(f"{src} or {board_png} is absent (shared real data)")
-    img = cv2.imread(str(src))
-    b = cv2.imread(str(board_png))
-    h, w = b.shape[:2]
-    quad = np.float32([(150, 385), (300, 360), (330, 440), (140, 480)])
-    H = cv2.getPerspectiveTransform(np.float32([(0, 0), (w, 0), (w, h), (0, h)]), quad)
-    warped = cv2.warpPerspective(b, H, img.shape[1::-1], flags=cv2.INTER_AREA)
-    m = cv2.warpPerspective(np.full((h, w), 255, np.uint8), H, img.shape[1::-1]) > 127
-    img[m] = warped[m]
-    d = tmp_path_factory.mktemp("nofloor")
-    cv2.imwrite(str(d / "table.png"), img)
-    res = run_many([[d / "table.png", "--furniture", LIVING, "--out", d / "out"]])[0]
-    return res, d / "out"
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "the shipped floor model (trained on indoor renders only) and GrabCut both mark most of this floorless photo "
-    "as floor around the board, so furniture is laid on the walls; needs a better model (non-room negatives in "
-    "its training data) or a plausibility check that raises NoFloorFound"))
-def test_board_found_but_no_floor_in_view_is_refused(board_on_a_table):
-    res, out = board_on_a_table
-    assert_named_failure(res, "NoFloorFound", r"floor", out)

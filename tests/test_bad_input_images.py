@@ -98,34 +98,53 @@ def test_missing_path_folder_and_pixel_limit_are_refused(single_runs, images):
 
 
 def test_unreadable_file_is_refused(images):
-    """A photo without read permission (as root, the CLI runs as ``nobody`` so that permissions hold)."""
+    """A photo without read permission.
+
+    Root reads any file through its DAC capabilities, so as root the CLI runs with CAP_DAC_OVERRIDE and
+    CAP_DAC_READ_SEARCH dropped from its bounding set (it stays root, reaches the interpreter, and the
+    file's permission bits hold for it as for any user).
+    """
     import tempfile
 
     d = Path(tempfile.mkdtemp(prefix="arlayout-locked-"))
     try:
-        d.chmod(0o755)
         p = d / "locked.png"
         shutil.copy(images / "alpha.png", p)
         p.chmod(0)
         kw = {}
         if os.geteuid() == 0:
-            kw["user"] = 65534
-            if not _nobody_can_run_python():
-                pytest.skip("running as root and the interpreter is not reachable as nobody, so no permission can hold")
+            if not _can_drop_dac_capabilities():
+                pytest.skip("running as root without CAP_SETPCAP: cannot give up the capability to read any file")
+            kw["preexec_fn"] = _drop_dac_capabilities
         elif os.access(p, os.R_OK):
             pytest.skip("this user reads files whatever their permissions")
         r = subprocess.run([*CLI, str(p), "--furniture", str(LIVING), "--out", str(d / "out")], capture_output=True,
-                           text=True, cwd=ROOT, timeout=300, env=dict(os.environ, HOME=str(d)), **kw)
+                           text=True, cwd=ROOT, timeout=300, **kw)
         res = Cli([str(p)], r.returncode, r.stdout, r.stderr)
         assert_named_failure(res, "ImageReadError", r"locked.png: cannot be read \(Permission denied\); check its permissions", d / "out")
     finally:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def _nobody_can_run_python() -> bool:
+_PR_CAPBSET_DROP = 24
+_CAP_DAC_OVERRIDE, _CAP_DAC_READ_SEARCH = 1, 2
+
+
+def _drop_dac_capabilities() -> None:
+    """In the child before exec: drop root's read-anything capabilities from the bounding set (Linux prctl)."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (_CAP_DAC_OVERRIDE, _CAP_DAC_READ_SEARCH):
+        if libc.prctl(_PR_CAPBSET_DROP, cap, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP) failed")
+
+
+def _can_drop_dac_capabilities() -> bool:
     try:
-        return subprocess.run([sys.executable, "-c", "pass"], user=65534, capture_output=True, timeout=60).returncode == 0
-    except OSError:
+        return subprocess.run([sys.executable, "-c", "pass"], preexec_fn=_drop_dac_capabilities,
+                              capture_output=True, timeout=60).returncode == 0
+    except (OSError, subprocess.SubprocessError):
         return False
 
 
