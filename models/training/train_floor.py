@@ -112,8 +112,69 @@ def _lr_at(step, frac, lr_max):
     return lr_max * (0.02 + 0.98 * 0.5 * (1 + np.cos(np.pi * f)))
 
 
+NEGATIVE_PHOTOS = ("astronaut", "camera", "chelsea", "coffee", "rocket", "horse", "hubble_deep_field", "clock",
+                   "coins", "immunohistochemistry", "moon", "page", "text", "colorwheel")
+
+
+def negative_pool(images, masks, rng, *, n_photo=120, n_wall=280) -> np.ndarray:
+    """Pictures with no floor in them, the size of ``images``: crops of walls and photographs.
+
+    Wall crops come from the training renders themselves (the part above the
+    floor's highest row, when that part is at least a third of the frame; a
+    render with no floor at all is used whole): walls, windows, doors and
+    baseboards seen without the floor under them. Photo crops are random
+    windows of scikit-image's bundled photographs (people, animals, outdoor
+    ground and sky, text, microscopy), none of which shows a floor.
+
+    Parameters
+    ----------
+    images : ndarray of shape (N, H, W, 3), uint8
+    masks : ndarray of shape (N, H, W), bool
+    rng : numpy Generator
+    n_photo, n_wall : int
+        How many crops of each kind.
+
+    Returns
+    -------
+    ndarray of shape (M, H, W, 3), uint8
+        ``M <= n_photo + n_wall`` (renders without a tall enough wall part are skipped).
+
+    Examples
+    --------
+    >>> imgs = np.zeros((2, 64, 96, 3), np.uint8); m = np.zeros((2, 64, 96), bool); m[0, 40:] = True
+    >>> negative_pool(imgs, m, np.random.default_rng(0), n_photo=3, n_wall=4).shape
+    (7, 64, 96, 3)
+    """
+    import cv2
+    import skimage.data
+
+    n, h, w = masks.shape
+    out = []
+    for _ in range(n_wall):
+        i = int(rng.integers(n))
+        rows = np.flatnonzero(masks[i].any(axis=1))
+        top = h if rows.size == 0 else int(rows[0]) - 2
+        if top < h // 3:
+            continue
+        cw = min(w, int(round(top * w / h * rng.uniform(0.8, 1.0))))
+        c0 = int(rng.integers(0, w - cw + 1))
+        out.append(cv2.resize(np.ascontiguousarray(images[i, :top, c0:c0 + cw]), (w, h), interpolation=cv2.INTER_AREA))
+    for _ in range(n_photo):
+        src = np.asarray(getattr(skimage.data, str(rng.choice(NEGATIVE_PHOTOS)))())
+        if src.ndim == 2:
+            src = np.repeat(src[..., None], 3, axis=2)
+        src = src[..., :3].astype(np.uint8)
+        sh, sw = src.shape[:2]
+        scale = rng.uniform(0.45, 1.0)
+        ch = int(min(sh, sw * h / w) * scale)
+        cw = int(ch * w / h)
+        r0, c0 = int(rng.integers(0, sh - ch + 1)), int(rng.integers(0, sw - cw + 1))
+        out.append(cv2.resize(np.ascontiguousarray(src[r0:r0 + ch, c0:c0 + cw]), (w, h), interpolation=cv2.INTER_AREA))
+    return np.stack(out) if out else np.zeros((0, h, w, 3), np.uint8)
+
+
 def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0, threads=2, log=print,
-          p_half=0.5, checkpoint=None, stop_file=None):
+          p_half=0.5, checkpoint=None, stop_file=None, init=None, p_negative=0.0):
     """Train a :func:`build_model` network; returns the model (eval mode) and a dict of training facts.
 
     The length is ``steps`` (the schedule runs on the step count: exactly
@@ -124,7 +185,10 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     CPU, and a scale augmentation). Every 25 steps the weights are saved to
     ``checkpoint`` (a ``.pt`` path) when given; when ``stop_file`` appears
     the time budget ends there (the learning rate anneals from then on over
-    a tenth of the steps done).
+    a tenth of the steps done). ``init`` (a ``.pt`` path) starts from saved
+    weights instead of random ones (a continued run). A fraction
+    ``p_negative`` of the samples is replaced by a picture with no floor
+    (:func:`negative_pool`) and an all-background mask.
     """
     import cv2
 
@@ -135,6 +199,10 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     torch.set_num_threads(threads)
     rng = np.random.default_rng(seed)
     model = build_model()
+    if init is not None:
+        model.load_state_dict(torch.load(str(init)))
+        log(f"starting from the weights in {init}")
+    negatives = negative_pool(images, masks, rng) if p_negative > 0 else None
     n = len(images)
     steps_per_epoch = max(1, n // batch)
     if (steps is None) == (minutes is None):
@@ -154,7 +222,10 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
             half = rng.random() < p_half
             xb, yb = [], []
             for i in idx:
-                a, m = augment(images[i], masks[i], rng)
+                if negatives is not None and len(negatives) and rng.random() < p_negative:
+                    a, m = augment(negatives[rng.integers(len(negatives))], np.zeros(masks.shape[1:], bool), rng)
+                else:
+                    a, m = augment(images[i], masks[i], rng)
                 if half:
                     hw = (a.shape[1] // 2, a.shape[0] // 2)
                     a = cv2.resize(a, hw, interpolation=cv2.INTER_AREA)
@@ -200,6 +271,12 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     facts = {"steps": step, "batch": batch, "epochs": round(step / steps_per_epoch, 2), "lr_max": lr,
              "seconds": round(time.perf_counter() - t0, 1), "final_loss": round(float(np.mean(losses[-50:])), 4),
              "threads": threads, "seed": seed, "p_half_resolution": p_half}
+    if init is not None:
+        facts["init"] = str(init)
+    if negatives is not None:
+        facts["p_negative"] = p_negative
+        facts["negatives"] = {"n": int(len(negatives)), "photos": list(NEGATIVE_PHOTOS),
+                              "kinds": "wall crops of the training renders + scikit-image photographs"}
     return model, facts
 
 
@@ -302,6 +379,9 @@ def main(argv=None) -> int:
     ap.add_argument("--shard", type=int, default=1200, help="renders per cache file")
     ap.add_argument("--out", default="models/floor.onnx", help="output .onnx (the card goes beside it, .yaml)")
     ap.add_argument("--smoke", action="store_true", help="tiny CI run: few renders, few steps")
+    ap.add_argument("--init", default=None, metavar="CKPT.pt", help="start from these weights (continue a run)")
+    ap.add_argument("--p-negative", type=float, default=0.0,
+                    help="share of samples replaced by a picture with no floor (wall crops, photographs)")
     ap.add_argument("--export-checkpoint", default=None, metavar="CKPT.pt",
                     help="only export (and measure) the weights saved in CKPT.pt, no training")
     a = ap.parse_args(argv)
@@ -339,7 +419,8 @@ def main(argv=None) -> int:
         model, facts = train(imgs, msks, steps=steps, minutes=None if steps is not None else a.minutes,
                              batch=a.batch, lr=a.lr, seed=a.seed, threads=a.threads, log=log, p_half=a.p_half,
                              checkpoint=None if a.smoke else cache / "floor_checkpoint.pt",
-                             stop_file=None if a.smoke else cache / "STOP")
+                             stop_file=None if a.smoke else cache / "STOP", init=a.init,
+                             p_negative=a.p_negative)
     out = Path(a.out)
     diff = export_onnx(model, out, (w, h))
     ious = evaluate_onnx(out, h_imgs, h_msks)

@@ -15,12 +15,13 @@ def test_smoke_training_exports_a_model_the_runner_loads(tmp_path):
 
     out = tmp_path / "floor.onnx"
     rc = main(["--smoke", "--n-train", "4", "--n-heldout", "2", "--batch", "2", "--size", "64x64",
-               "--threads", "1", "--out", str(out)])
+               "--threads", "1", "--p-negative", "0.5", "--out", str(out)])
     assert rc == 0 and out.is_file()
     card = yaml.safe_load(out.with_suffix(".yaml").read_text())
     assert card["input"]["size_wh"] == [64, 64]
     assert card["training"]["steps"] == 3 and card["training"]["data"]["train_renders"] == 4
     assert card["training"]["onnx_max_abs_diff_vs_torch"] < 1e-4
+    assert card["training"]["p_negative"] == 0.5 and card["training"]["negatives"]["n"] >= 120
     seg = OnnxSegmenter(out.with_suffix(".yaml"), threads=1)
     res = seg.segment(np.full((50, 70, 3), 120, np.uint8))
     assert res.probability.shape == (50, 70) and res.probability.dtype == np.float32
@@ -61,3 +62,22 @@ def test_heldout_and_training_seeds_never_meet():
     from models.training.data import HELDOUT_SEED_BASE, TRAIN_SEED_BASE
 
     assert HELDOUT_SEED_BASE - TRAIN_SEED_BASE > 1_000_000
+
+
+def test_negative_pool_holds_no_floor_from_the_renders():
+    """Wall crops are cut above each render's highest floor row, so no floor pixel of a render reaches the pool."""
+    from models.training.train_floor import negative_pool
+
+    rng = np.random.default_rng(3)
+    h, w = 48, 64
+    imgs = np.zeros((3, h, w, 3), np.uint8)
+    masks = np.zeros((3, h, w), bool)
+    for i, top in enumerate((20, 30, 40)):
+        imgs[i, :top] = (10, 200, 30)   # wall: green
+        imgs[i, top:] = (250, 0, 250)   # floor: magenta
+        masks[i, top:] = True
+    pool = negative_pool(imgs, masks, rng, n_photo=0, n_wall=30)
+    assert len(pool) == 30 and pool.shape[1:] == (h, w, 3)
+    assert int(pool[..., 0].max()) < 100 and int(pool[..., 2].max()) < 100   # not a trace of the magenta floor
+    photos = negative_pool(imgs, masks, rng, n_photo=5, n_wall=0)
+    assert photos.shape == (5, h, w, 3) and photos.std() > 10
