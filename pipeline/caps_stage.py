@@ -314,7 +314,7 @@ def place_small_objects(furniture, floor_placements, floor: Floor, *, scenario: 
         out.append(Placement(
             id=p.id, cls=p.cls, size_m=p.size_m, pos_m=p.pos_m, yaw_rad=p.yaw_rad,
             color_rgb=_shade(by_id[p.id].color_rgb, p.id, float(conf["shade_jitter"])),
-            mesh=by_id[p.id].mesh, support=p.support,
+            mesh=by_id[p.id].mesh, support=p.support, mesh_front=by_id[p.id].mesh_front, mesh_up=by_id[p.id].mesh_up,
         ))
         report["on"][p.id] = p.surface_id
     reasons = dict(skipped)

@@ -11,19 +11,36 @@ of rendered values equals the linear ratio raised to 1/2.2):
    ``out = color * alpha + base * (1 - alpha)`` (``color`` is straight, not
    premultiplied).
 
+3. With the photo's ``camera``, obstacles standing on the floor hide the
+   furniture behind them (:func:`occluded_pixels`): each hole of the floor
+   mask (a connected region of non-floor that does not reach the image
+   border, so floor surrounds it: a box, a pillar) is taken to stand on the
+   floor along its bottom boundary. In each image column the hole's distance
+   is the floor's camera depth where it stands: the first floor pixel below
+   its lowest pixel in that column, followed down the image of a vertical
+   line, and the nearest of that within :data:`FOOT_SPREAD_PX` columns.
+   Furniture pixels inside the hole whose rendered depth is greater keep the
+   photo, furniture in front of the obstacle stays. Non-floor that reaches
+   the border (walls, and an obstacle that touches the image edge or merges
+   with a wall in the image) never hides furniture: in an empty room the
+   furniture stands in front of the walls.
+
 Pixels outside the floor mask where the furniture's alpha is 0 are returned
-bit-for-bit unchanged.
+bit-for-bit unchanged, and so are the pixels an obstacle hides.
 """
 
 from __future__ import annotations
 
+import math
+
+import cv2
 import numba
 import numpy as np
 
 from pipeline.errors import ArlayoutError
 from pipeline.render import RenderResult
 
-__all__ = ["CompositeError", "composite", "floor_shading"]
+__all__ = ["CompositeError", "composite", "floor_shading", "occluded_pixels"]
 
 
 class CompositeError(ArlayoutError):
@@ -67,10 +84,11 @@ def composite(
     render: RenderResult,
     floor_mask: np.ndarray,
     *,
+    camera=None,
     shadow_strength: float = 1.0,
     contact_strength: float = 1.0,
 ) -> np.ndarray:
-    """Composite a furniture render with its shadows into the photo.
+    """Composite a furniture render with its shadows into the photo, behind the obstacles on the floor.
 
     Parameters
     ----------
@@ -79,7 +97,12 @@ def composite(
     render : RenderResult
         From :func:`pipeline.render.render_objects` with the photo's camera.
     floor_mask : ndarray of shape (H, W) and dtype bool
-        Floor pixels; shadows are applied there and nowhere else.
+        Floor pixels; shadows are applied there and nowhere else. Its holes
+        are obstacles standing on the floor (see the module notes).
+    camera : pipeline.scene.Camera or None
+        The photo's camera (the render's). Given, the mask's holes hide the
+        furniture behind them (:func:`occluded_pixels`); None draws the
+        furniture over everything.
     shadow_strength, contact_strength : float
         0 (none) to 1 (as rendered) for the key-light shadow and the
         contact shadow.
@@ -107,7 +130,284 @@ def composite(
     _composite_into(result, np.ascontiguousarray(render.color, np.float32), _f32(render.alpha), _f32(render.shadow),
                     _f32(render.contact), np.ascontiguousarray(floor_mask), np.float32(shadow_strength),
                     np.float32(contact_strength))
+    if camera is not None:
+        rows, cols = occluded_pixels(render, floor_mask, camera)
+        result[rows, cols] = np.asarray(photo_rgb)[rows, cols]  # non-floor, so the photo as it was
     return result
+
+
+def occluded_pixels(render: RenderResult, floor_mask: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:
+    """The furniture pixels that obstacles on the floor (the floor mask's holes) hide.
+
+    A hole is a connected region (8-neighbours) of non-floor that does not
+    reach the image border. In each image column, the hole's pixels are
+    given the camera depth of the floor where the hole stands on it: the
+    first floor pixel going from the hole's lowest pixel in that column down
+    the image of a vertical line (towards the vertical vanishing point, so
+    the overhanging top corner of a box finds the box's foot, not the floor
+    behind it). A furniture pixel (``alpha > 0``) of the hole whose
+    ``render.depth_m`` is greater is hidden; a pixel of the renderer's soft
+    silhouette rim (coverage without depth) takes its neighbours' depth.
+
+    Parameters
+    ----------
+    render : RenderResult
+        From :func:`pipeline.render.render_objects` with ``camera``.
+    floor_mask : ndarray of shape (H, W) and dtype bool
+    camera : pipeline.scene.Camera
+        Its ``K``, ``dist_coeffs`` and ``cam_from_floor`` give the floor's
+        depth at each contact pixel (lens distortion undone).
+
+    Returns
+    -------
+    (rows, cols) : two ndarrays of dtype intp
+        The hidden pixels, as :func:`numpy.nonzero` gives them.
+
+    Raises
+    ------
+    CompositeError
+        When sizes or dtypes do not match.
+
+    The holes are found on the mask's run-length code, so the cost is
+    about one read of the mask plus one of the furniture under the holes.
+
+    >>> from pipeline.render import RenderResult
+    >>> from pipeline.scene import Camera
+    >>> cam = Camera(np.array([[4.0, 0, 3.5], [0, 4, 3.5], [0, 0, 1]]), np.zeros(5), (8, 8),
+    ...              np.array([[1.0, 0, 0, 0], [0, 0, -1, 1], [0, 1, 0, 0], [0, 0, 0, 1]]), "doc")
+    >>> floor = np.ones((8, 8), bool); floor[:2] = False; floor[3:5, 3:5] = False  # a wall, and a box
+    >>> z = np.zeros((8, 8), np.float32); a = z.copy(); a[2:6, 2:6] = 1
+    >>> far = RenderResult(np.ones((8, 8, 3), np.float32), a, a * 9.0, z + 1, z + 1)
+    >>> [v.tolist() for v in occluded_pixels(far, floor, cam)]  # furniture 9 m away, the box's foot 2.7 m
+    [[3, 3, 4, 4], [3, 4, 3, 4]]
+    >>> near = RenderResult(far.color, a, a * 2.0, z + 1, z + 1)
+    >>> [v.tolist() for v in occluded_pixels(near, floor, cam)]
+    [[], []]
+    """
+    _check(np.broadcast_to(np.uint8(0), (*np.shape(floor_mask)[:2], 3)), render, floor_mask)
+    mask = np.ascontiguousarray(floor_mask)
+    down_h = np.asarray(camera.K, np.float64) @ -np.asarray(camera.cam_from_floor, np.float64)[:3, 2]
+    u8 = mask.view(np.uint8)
+    nw = mask.shape[1] // 8
+    words = np.ascontiguousarray(u8[:, :8 * nw]).view(np.uint64)  # no copy when the width is a multiple of 8
+    runs = _hole_runs(u8, words, _f32(render.alpha), down_h)  # col, rows, foot col, row, region, hit
+    if len(runs) == 0:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    foot_depth = _floor_depth_m(camera, runs[:, [3, 4]].astype(np.float64))
+    foot_depth[runs[:, 3] < 0] = np.inf  # its foot is out of sight: it hides nothing
+    foot_depth = _nearest_foot_nearby(runs[:, 0], runs[:, 5], foot_depth, FOOT_SPREAD_PX)
+    hit = runs[:, 6] == 1
+    runs, foot_depth = runs[hit], foot_depth[hit]
+    hidden = _hidden_in_runs(runs, foot_depth.astype(np.float32), _f32(render.alpha), _f32(render.depth_m))
+    order = np.lexsort((hidden[:, 1], hidden[:, 0]))  # row-major, as np.nonzero
+    return hidden[order, 0].astype(np.intp), hidden[order, 1].astype(np.intp)
+
+
+FOOT_SPREAD_PX = 2
+"""A hole's column takes the nearest foot of its region's columns this many pixels either side: at a
+silhouette the mask's one-pixel steps can send the way down from the hole's bottom past the obstacle's foot,
+onto floor behind it."""
+
+
+def _nearest_foot_nearby(cols: np.ndarray, region: np.ndarray, depth: np.ndarray, spread: int) -> np.ndarray:
+    """For each run, the least ``depth`` among the runs of its region within ``spread`` columns.
+
+    >>> _nearest_foot_nearby(np.array([0, 1, 2, 5, 1]), np.array([7, 7, 7, 7, 8]), np.array([3.0, 2, 4, 1, 9]), 1)
+    array([2., 2., 2., 1., 9.])
+    """
+    stride = int(cols.max()) + 2 * spread + 2  # a region's columns +- spread never reach the next region's keys
+    key = region.astype(np.int64) * stride + cols + spread + 1
+    uk, inv = np.unique(key, return_inverse=True)
+    ud = np.full(len(uk), np.inf)
+    np.minimum.at(ud, inv, depth)
+    best = ud.copy()
+    for step in range(1, spread + 1):
+        for sign in (1, -1):
+            j = np.minimum(np.searchsorted(uk, uk + sign * step), len(uk) - 1)
+            best = np.where(uk[j] == uk + sign * step, np.minimum(best, ud[j]), best)
+    return best[inv]
+
+
+def _floor_depth_m(camera, uv: np.ndarray) -> np.ndarray:
+    """Camera z (metres) of the floor plane seen at distorted pixels ``uv`` (n, 2); inf where the ray misses it."""
+    K = np.asarray(camera.K, np.float64)
+    dist = np.asarray(camera.dist_coeffs, np.float64)
+    xy = cv2.undistortPoints(uv.reshape(-1, 1, 2), K, dist).reshape(-1, 2)
+    T = np.asarray(camera.cam_from_floor, np.float64)
+    n, t = T[:3, 2], T[:3, 3]  # the floor's normal and a point on it, camera frame
+    denom = xy @ n[:2] + n[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = (n @ t) / denom
+    return np.where(np.isfinite(z) & (z > 0), z, np.inf)
+
+
+@numba.njit(cache=True)
+def _root(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True)
+def _hole_runs(floor_u8, words, alpha, down_h):
+    """The runs of hole pixels under furniture and where each stands on the floor.
+
+    A run is a vertical stretch of non-floor in one column; the regions are labelled on these runs (the mask's
+    run-length code, so the cost is one read of the mask, 8 bytes at a time through ``words``, its rows as
+    uint64): runs of neighbouring columns that touch (8-neighbours) are one region, and a region with a run on
+    the image border is no hole. For each run of a
+    hole with a pixel of ``alpha > 0`` somewhere returns (col, first row, last row, foot col, foot row, region,
+    1 if the run itself holds such a pixel): the foot is the first floor pixel met going from the bottom of the
+    region's lowest run in that column down the image of a vertical line (``down_h``: the homogeneous image
+    point of the floor's -z direction, the vertical vanishing point); (-1, -1) when that line leaves the image
+    or does not go down.
+    """
+    H, W = floor_u8.shape
+    nw = words.shape[1]  # the first 8 * nw bytes of each row, 8 at a time
+    tr = np.empty(1024, np.int64)  # x * H + y of every (y, x) whose floor value differs from (y - 1, x)
+    n = 0
+    for y in range(1, H):
+        wa = words[y - 1]
+        wb = words[y]
+        a = floor_u8[y - 1]
+        b = floor_u8[y]
+        for i in range(nw + 1):
+            if i < nw:
+                if wa[i] == wb[i]:  # most of a row equals the row above
+                    continue
+                x0, x1 = 8 * i, 8 * i + 8
+            else:
+                x0, x1 = 8 * nw, W
+            for x in range(x0, x1):
+                if a[x] != b[x]:
+                    if n == tr.shape[0]:
+                        bigger = np.empty(2 * n, np.int64)
+                        bigger[:n] = tr
+                        tr = bigger
+                    tr[n] = x * H + y
+                    n += 1
+    tr = np.sort(tr[:n])
+    runs = np.empty((n + W, 3), np.int32)  # col, first row, last row
+    col_start = np.zeros(W + 1, np.int64)
+    nr = 0
+    p = 0
+    for x in range(W):
+        col_start[x] = nr
+        inside = floor_u8[0, x] == 0
+        y0 = 0
+        while p < n and tr[p] // H == x:
+            y = tr[p] % H
+            if inside:
+                runs[nr, 0] = x
+                runs[nr, 1] = y0
+                runs[nr, 2] = y - 1
+                nr += 1
+            else:
+                y0 = y
+            inside = not inside
+            p += 1
+        if inside:
+            runs[nr, 0] = x
+            runs[nr, 1] = y0
+            runs[nr, 2] = H - 1
+            nr += 1
+    col_start[W] = nr
+    parent = np.arange(nr)
+    for x in range(W - 1):  # join touching runs of neighbouring columns (merge of two sorted lists)
+        i, ie = col_start[x], col_start[x + 1]
+        j, je = col_start[x + 1], col_start[x + 2]
+        while i < ie and j < je:
+            if runs[i, 1] <= runs[j, 2] + 1 and runs[j, 1] <= runs[i, 2] + 1:
+                ri, rj = _root(parent, i), _root(parent, j)
+                if ri != rj:
+                    parent[max(ri, rj)] = min(ri, rj)
+            if runs[i, 2] < runs[j, 2]:
+                i += 1
+            else:
+                j += 1
+    border = np.zeros(nr, np.bool_)
+    for r in range(nr):
+        if runs[r, 1] == 0 or runs[r, 2] == H - 1 or runs[r, 0] == 0 or runs[r, 0] == W - 1:
+            border[_root(parent, r)] = True
+    region_hit = np.zeros(nr, np.bool_)
+    run_hit = np.zeros(nr, np.bool_)
+    for r in range(nr):
+        root = _root(parent, r)
+        if border[root]:
+            continue
+        x = runs[r, 0]
+        for y in range(runs[r, 1], runs[r, 2] + 1):
+            if alpha[y, x] > 0:
+                run_hit[r] = True
+                region_hit[root] = True
+                break
+    out = np.empty((nr, 7), np.int32)
+    k = 0
+    for r in range(nr):
+        root = _root(parent, r)
+        if border[root] or not region_hit[root]:
+            continue
+        x = runs[r, 0]
+        bottom = runs[r, 2]
+        for q in range(r + 1, col_start[x + 1]):  # lower runs of the same region in this column
+            if _root(parent, q) == root:
+                bottom = runs[q, 2]
+        # from there down the image of a vertical line (towards the vertical vanishing point) to the floor
+        fx, fy = -1, -1
+        px, py = float(x), float(bottom)
+        dx, dy = down_h[0] - down_h[2] * px, down_h[1] - down_h[2] * py
+        norm = math.sqrt(dx * dx + dy * dy)
+        if norm > 0 and dy > 0:
+            dx, dy = dx / norm, dy / norm
+            for _ in range(H + W):
+                px += dx
+                py += dy
+                ix, iy = int(round(px)), int(round(py))
+                if ix < 0 or ix >= W or iy < 0 or iy >= H:
+                    break
+                if floor_u8[iy, ix] != 0:
+                    fx, fy = ix, iy
+                    break
+        out[k, 0] = x
+        out[k, 1] = runs[r, 1]
+        out[k, 2] = runs[r, 2]
+        out[k, 3] = fx
+        out[k, 4] = fy
+        out[k, 5] = root
+        out[k, 6] = run_hit[r]
+        k += 1
+    return out[:k]
+
+
+@numba.njit(cache=True)
+def _hidden_in_runs(runs, foot_depth, alpha, depth):
+    """(row, col) of the pixels of ``runs`` whose furniture lies farther than the run's foot. A pixel with
+    coverage but no depth (the renderer's soft rim of a silhouette) takes the nearest depth of its 3x3
+    neighbours."""
+    H, W = alpha.shape
+    n = 0
+    for i in range(runs.shape[0]):
+        n += runs[i, 2] - runs[i, 1] + 1
+    out = np.empty((n, 2), np.int32)
+    k = 0
+    for i in range(runs.shape[0]):
+        x = runs[i, 0]
+        for y in range(runs[i, 1], runs[i, 2] + 1):
+            if alpha[y, x] <= 0:
+                continue
+            d = depth[y, x]
+            if d <= 0:
+                d = np.float32(np.inf)
+                for yy in range(max(y - 1, 0), min(y + 2, H)):
+                    for xx in range(max(x - 1, 0), min(x + 2, W)):
+                        if 0 < depth[yy, xx] < d:
+                            d = depth[yy, xx]
+            if np.isfinite(d) and d > foot_depth[i]:
+                out[k, 0] = y
+                out[k, 1] = x
+                k += 1
+    return out[:k]
 
 
 def _f32(a):

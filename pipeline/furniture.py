@@ -76,6 +76,13 @@ Item keys
 ``mesh``
     A mesh file (.glb, .gltf, .obj, .ply, .stl, .off) to draw instead of the
     built-in shape, relative to the list's folder, which it may not leave.
+``mesh_front``, ``mesh_up``
+    Which of the mesh file's axes is the item's front and which its up:
+    ``+x``, ``-x``, ``+y``, ``-y``, ``+z`` or ``-z`` (only with ``mesh``; the
+    two may not be parallel). Defaults: glTF's own axes for ``.glb`` and
+    ``.gltf`` (front ``+z``, up ``+y``), else front ``+y``, up ``+z``. A
+    mesh exported with y up and its front along +x says
+    ``{mesh: chair.obj, mesh_front: +x, mesh_up: +y}``.
 ``against_wall``
     ``true`` to put the item's back against a wall. Default: the
     catalogue's (false for a custom class).
@@ -161,6 +168,7 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from pipeline.errors import FurnitureListError
+from pipeline.scene import MESH_AXES  # values of `mesh_front` and `mesh_up`
 
 __all__ = [
     "FurnitureItem",
@@ -185,6 +193,7 @@ __all__ = [
     "MAX_SIZE_M",
     "MAX_FILE_BYTES",
     "MESH_SUFFIXES",
+    "MESH_AXES",
     "CATALOGUE_PATH",
 ]
 
@@ -263,6 +272,10 @@ class FurnitureItem:
         sRGB in 0..1; None leaves it to the renderer.
     mesh : str or None
         Absolute path of a user mesh, None for the built-in shape.
+    mesh_front, mesh_up : str or None
+        The mesh file's axes (``"+x"`` ... ``"-z"``) that are the item's
+        front and up, as the list declared them; None for the file type's
+        default (see ``mesh_front`` above).
     against_wall : bool
         Whether the item's back goes against a wall.
     large, surface, floor_covering : bool
@@ -297,6 +310,8 @@ class FurnitureItem:
     small: bool = False
     on: tuple[str, ...] | None = None
     where: str = field(default="", compare=False)
+    mesh_front: str | None = None
+    mesh_up: str | None = None
 
     @property
     def on_surface(self) -> bool:
@@ -1152,7 +1167,8 @@ def load_catalogue(path: str | os.PathLike | None = None) -> dict[str, Catalogue
 
 _TOP_KEYS = ("items", "constraints", "version", "semantics")
 _SHORTCUTS = ("near", "face", "away")
-_ITEM_KEYS = ("class", "id", "count", "size", "color", "mesh", "against_wall") + _SHORTCUTS + ("at", "on")
+_ITEM_KEYS = (("class", "id", "count", "size", "color", "mesh", "mesh_front", "mesh_up", "against_wall") + _SHORTCUTS
+              + ("at", "on"))
 
 
 @dataclass
@@ -1197,6 +1213,44 @@ def _mesh(doc: _Doc, node: Node, path: str, base_dir: Path) -> str:
     if not full.is_file():
         raise doc.error(node, path, f"mesh file `{text}` does not exist (looked for {full})")
     return str(full)
+
+
+def _mesh_axes(doc: _Doc, m: Mapping[str, tuple[Node, Node]], path: str, mesh: str | None
+               ) -> tuple[str | None, str | None]:
+    """The entry's ``mesh_front`` and ``mesh_up`` (None where not given), checked against each other and the
+    file type's defaults."""
+    got: dict[str, str | None] = {"mesh_front": None, "mesh_up": None}
+    for key in got:
+        if key not in m:
+            continue
+        node, sub = m[key][1], _sub(path, key)
+        doc.tick(node, sub)
+        text = node.value.strip().lower() if isinstance(node, ScalarNode) and node.tag == _YAML_STR else None
+        if text in ("x", "y", "z"):
+            text = "+" + text
+        if text not in MESH_AXES:
+            raise doc.error(node, sub, f"must be one of {', '.join(MESH_AXES)} (the mesh file's axis that is the "
+                            f"item's {key[5:]}), got {doc.show(node)}")
+        if mesh is None:
+            raise doc.error(m[key][0], sub, f"`{key}` says how a `mesh` file is turned, but this entry has no "
+                            "`mesh`; add `mesh: FILE` or drop it")
+        got[key] = text
+    front, up = got["mesh_front"], got["mesh_up"]
+    if front is None and up is None:
+        return None, None
+    suffix = Path(str(mesh)).suffix.lower()
+    gltf = suffix in (".glb", ".gltf")
+    f = front or ("+z" if gltf else "+y")  # the defaults of pipeline.meshes.load_user_mesh
+    u = up or ("+y" if gltf else "+z")
+    if f[1] == u[1]:
+        key = "mesh_front" if front is not None else "mesh_up"
+        said = " and ".join(f"`{k}: {v}`" for k, v in got.items() if v is not None)
+        default = "" if front is not None and up is not None else (
+            f" (the default {'front' if front is None else 'up'} of a {suffix} file is "
+            f"{f if front is None else u}; give both keys)")
+        raise doc.error(m[key][1], _sub(path, key), f"{said}: front {f} and up {u} are parallel{default}; the front "
+                        f"must be perpendicular to the up, each one of {', '.join(MESH_AXES)}")
+    return front, up
 
 
 def _read_entry(
@@ -1269,6 +1323,7 @@ def _read_entry(
                 f"(the items get ids {cls}-1, {cls}-2, ...) or split the entry"
             )
     mesh = _mesh(doc, m["mesh"][1], _sub(path, "mesh"), base_dir) if "mesh" in m else None
+    mesh_front, mesh_up = _mesh_axes(doc, m, path, mesh)
     shortcuts = [(k, m[k][1], _sub(path, k)) for k in _SHORTCUTS if k in m]
     at = None
     if "at" in m:
@@ -1289,6 +1344,8 @@ def _read_entry(
         custom=entry is None,
         small=entry.small if entry else False,
         where=doc.where(node, path),
+        mesh_front=mesh_front,
+        mesh_up=mesh_up,
     )
     on = (m["on"][1], _sub(path, "on")) if "on" in m else None
     return _Entry(index, node, cls, user_id, id_node, count, proto, shortcuts, at, wall_node, on=on)

@@ -259,6 +259,8 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
             color_rgb=it.color_rgb,
             mesh=it.mesh,
             support=below.get(li.id, "floor"),
+            mesh_front=it.mesh_front,
+            mesh_up=it.mesh_up,
         )
     report = dict(res.report)
     unplaced = list(report.get("unplaced", []))
@@ -282,7 +284,8 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
             unplaced.append(rug.id)
             reasons[rug.id] = "no spot on the floor holds it"
             continue
-        placed[rug.id] = Placement(rug.id, rug.cls, rug.size_m, (pose[0], pose[1], 0.0), pose[2], rug.color_rgb, rug.mesh, "floor")
+        placed[rug.id] = Placement(rug.id, rug.cls, rug.size_m, (pose[0], pose[1], 0.0), pose[2], rug.color_rgb, rug.mesh,
+                                   "floor", mesh_front=rug.mesh_front, mesh_up=rug.mesh_up)
     report["unplaced"] = unplaced
     report["unplaced_reasons"] = reasons
     ordered = [placed[it.id] for it in furniture.items if it.id in placed]

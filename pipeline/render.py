@@ -223,9 +223,10 @@ def objects_from_placements(placements) -> list[RenderObject]:
     ----------
     placements : sequence of pipeline.scene.Placement
         A placement whose ``mesh`` names a mesh file gets that mesh
-        (:func:`pipeline.meshes.load_user_mesh`: glTF files in glTF's axes,
-        other formats z up and front +y; bounding box fitted to
-        ``size_m``); otherwise the procedural shape of its class.
+        (:func:`pipeline.meshes.load_user_mesh`, turned by the placement's
+        ``mesh_front`` and ``mesh_up``, which default to glTF's axes for glTF
+        files and to z up and front +y for other formats; bounding box fitted
+        to ``size_m``); otherwise the procedural shape of its class.
 
     Returns
     -------
@@ -242,7 +243,7 @@ def objects_from_placements(placements) -> list[RenderObject]:
     out = []
     for p in placements:
         if p.mesh:
-            m = load_user_mesh(p.mesh, p.size_m, color_rgb=p.color_rgb)
+            m = load_user_mesh(p.mesh, p.size_m, front_axis=p.mesh_front, up_axis=p.mesh_up, color_rgb=p.color_rgb)
         else:
             m = furniture_mesh(p.cls, p.size_m, p.color_rgb)
         out.append(RenderObject(m, p.floor_from_object()))

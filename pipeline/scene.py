@@ -32,9 +32,12 @@ import numpy as np
 import shapely.geometry
 
 SCHEMA_VERSION = 1
+MESH_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+"""Axis names a placement's ``mesh_front`` and ``mesh_up`` take (those of :func:`pipeline.meshes.load_user_mesh`)."""
 
 __all__ = [
     "SCHEMA_VERSION",
+    "MESH_AXES",
     "Camera",
     "Board",
     "Floor",
@@ -319,6 +322,9 @@ class Placement:
 
     ``pos_m`` is the centre of the object's footprint at the height of its
     base (``z`` is 0 on the floor, the top of what supports it otherwise).
+    ``mesh_front`` and ``mesh_up`` (one of :data:`MESH_AXES`, or None for
+    the file type's default) say which of the ``mesh`` file's axes are the
+    object's front and up; ``scene.json`` holds them only when set.
     """
 
     id: str
@@ -329,11 +335,20 @@ class Placement:
     color_rgb: tuple[float, float, float] | None = None
     mesh: str | None = None
     support: str | None = None
+    mesh_front: str | None = None
+    mesh_up: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "size_m", _ro(self.size_m, (3,), "size_m"))
         object.__setattr__(self, "pos_m", _ro(self.pos_m, (3,), "pos_m"))
         object.__setattr__(self, "yaw_rad", float(self.yaw_rad))
+        for name in ("mesh_front", "mesh_up"):
+            v = getattr(self, name)
+            if v is not None and v not in MESH_AXES:
+                raise ValueError(f"`{name}` must be one of {', '.join(MESH_AXES)} or absent, got {v!r}")
+        if self.mesh_front is not None and self.mesh_up is not None and self.mesh_front[1] == self.mesh_up[1]:
+            raise ValueError(f"`mesh_front` {self.mesh_front} and `mesh_up` {self.mesh_up} are parallel; "
+                             "the front must be perpendicular to the up")
         if self.color_rgb is not None:
             object.__setattr__(self, "color_rgb", tuple(float(c) for c in self.color_rgb))
 
@@ -341,8 +356,9 @@ class Placement:
         if not isinstance(other, Placement):
             return NotImplemented
         return (
-            (self.id, self.cls, self.yaw_rad, self.color_rgb, self.mesh, self.support)
-            == (other.id, other.cls, other.yaw_rad, other.color_rgb, other.mesh, other.support)
+            (self.id, self.cls, self.yaw_rad, self.color_rgb, self.mesh, self.support, self.mesh_front, self.mesh_up)
+            == (other.id, other.cls, other.yaw_rad, other.color_rgb, other.mesh, other.support, other.mesh_front,
+                other.mesh_up)
             and _arr_eq(self.size_m, other.size_m)
             and _arr_eq(self.pos_m, other.pos_m)
         )
@@ -470,18 +486,20 @@ def scene_to_dict(scene: Scene) -> dict:
             "area_m2": float(f.polygon.area),
         }
     for p in scene.placements:
-        out["placements"].append(
-            {
-                "id": p.id,
-                "class": p.cls,
-                "size_m": _tolist(p.size_m),
-                "pos_m": _tolist(p.pos_m),
-                "yaw_rad": p.yaw_rad,
-                "color_rgb": None if p.color_rgb is None else list(p.color_rgb),
-                "mesh": p.mesh,
-                "support": p.support,
-            }
-        )
+        d = {
+            "id": p.id,
+            "class": p.cls,
+            "size_m": _tolist(p.size_m),
+            "pos_m": _tolist(p.pos_m),
+            "yaw_rad": p.yaw_rad,
+            "color_rgb": None if p.color_rgb is None else list(p.color_rgb),
+            "mesh": p.mesh,
+        }
+        for k in ("mesh_front", "mesh_up"):  # only when declared, so older scene.json bytes stay as they were
+            if getattr(p, k) is not None:
+                d[k] = getattr(p, k)
+        d["support"] = p.support
+        out["placements"].append(d)
     return out
 
 
@@ -543,6 +561,8 @@ def scene_from_dict(d: dict, *, where: str = "scene.json") -> Scene:
                     color_rgb=None if col is None else tuple(col),
                     mesh=p.get("mesh"),
                     support=p.get("support"),
+                    mesh_front=p.get("mesh_front"),
+                    mesh_up=p.get("mesh_up"),
                 )
             )
     except (TypeError, ValueError) as e:

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from tests.bad_input_helpers import assert_named_failure, assert_success, output_files, room_shot, run_many, write_rgb
+from tests.bad_input_helpers import EXAMPLES, assert_named_failure, assert_success, output_files, room_shot, run_many, write_rgb
 
 LISTS = {
     "unknown_class": "items:\n  - spaceship\n",
@@ -23,6 +23,11 @@ LISTS = {
     "escaping_mesh": "items:\n  - class: plant\n    mesh: ../../outside.glb\n",
     "absolute_mesh": "items:\n  - class: plant\n    mesh: {outside}\n",
     "python_tag": "items: !!python/object/apply:os.system [\"touch {marker}\"]\n",
+    "bad_mesh_axis": "items:\n  - class: plant\n    mesh: meshes/ok.obj\n    mesh_front: forward\n",
+    "parallel_mesh_axes": "items:\n  - class: plant\n    mesh: meshes/ok.obj\n    mesh_front: +z\n    mesh_up: -z\n",
+    "default_parallel_axis": "items:\n  - class: plant\n    mesh: meshes/ok.obj\n    mesh_up: +y\n",
+    "mesh_axis_without_mesh": "items:\n  - class: plant\n    mesh_up: +y\n",
+    "mesh_axis_typo": "items:\n  - class: plant\n    mesh: meshes/ok.obj\n    mesh_frnt: +x\n",
 }
 
 # name -> (error class, message regex); every message names the file and says what to change
@@ -39,6 +44,11 @@ EXPECTED = {
     "escaping_mesh": ("FurnitureListError", r"items\[0\]\.mesh: `\.\./\.\./outside.glb` leads outside the list's folder .*copy the mesh next to the list"),
     "absolute_mesh": ("FurnitureListError", r"items\[0\]\.mesh: `/.*outside.glb` leads outside the list's folder"),
     "python_tag": ("FurnitureListError", r"line 1, items: the YAML tag `tag:yaml.org,2002:python/object/apply:os.system` is not allowed; .*plain values only"),
+    "bad_mesh_axis": ("FurnitureListError", r"bad_mesh_axis.yaml, line 4, items\[0\]\.mesh_front: must be one of \+x, -x, \+y, -y, \+z, -z \(the mesh file's axis that is the item's front\), got 'forward'"),
+    "parallel_mesh_axes": ("FurnitureListError", r"line 4, items\[0\]\.mesh_front: `mesh_front: \+z` and `mesh_up: -z`: front \+z and up -z are parallel; the front must be perpendicular to the up"),
+    "default_parallel_axis": ("FurnitureListError", r"line 4, items\[0\]\.mesh_up: `mesh_up: \+y`: front \+y and up \+y are parallel \(the default front of a \.obj file is \+y; give both keys\)"),
+    "mesh_axis_without_mesh": ("FurnitureListError", r"line 3, items\[0\]\.mesh_up: `mesh_up` says how a `mesh` file is turned, but this entry has no `mesh`; add `mesh: FILE` or drop it"),
+    "mesh_axis_typo": ("FurnitureListError", r"line 4, items\[0\]\.mesh_frnt: unknown key `mesh_frnt`; did you mean `mesh_front`\?"),
 }
 
 TOO_MANY = "items:\n  - sofa\n  - class: bed\n    count: 8\n"
@@ -60,6 +70,7 @@ def list_runs(photo, tmp_path_factory):
     lists = d / "a" / "b"
     (lists / "meshes").mkdir(parents=True)
     (lists / "meshes" / "broken.glb").write_bytes(b"glTF but not really\n" * 4)
+    (lists / "meshes" / "ok.obj").write_text((EXAMPLES / "meshes" / "lounge_chair.obj").read_text())
     outside = d / "outside.glb"
     outside.write_bytes((lists / "meshes" / "broken.glb").read_bytes())
     marker = d / "pwned"

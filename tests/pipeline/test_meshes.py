@@ -172,3 +172,34 @@ def test_user_mesh_errors_name_the_file(tmp_path):
         load_user_mesh(ok, (1, 1, 1), front_axis="+z", up_axis="-z")
     with pytest.raises(MeshError, match="must be 3 positive numbers"):
         load_user_mesh(ok, (1, 0, 1))
+
+
+# --- the shipped example of a mesh with declared axes ----------------------------------------------------------
+
+def test_example_mesh_is_what_its_script_writes_and_stands_up_with_the_declared_axes(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    from pipeline.furniture import load_furniture_list
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    spec = importlib.util.spec_from_file_location("make_meshes", examples / "meshes" / "make_meshes.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    (written,) = mod.write_meshes(tmp_path)
+    assert written.read_bytes() == (examples / "meshes" / "lounge_chair.obj").read_bytes()
+    assert written.stat().st_size < 4000
+
+    fl = load_furniture_list(examples / "reading-corner.yaml")
+    chair = next(it for it in fl.items if it.mesh)
+    assert (chair.mesh_front, chair.mesh_up) == ("+x", "+y")
+    m = load_user_mesh(chair.mesh, chair.size_m, front_axis=chair.mesh_front, up_axis=chair.mesh_up)
+    w, d, h = chair.size_m
+    assert np.allclose(m.bounds, [[-w / 2, -d / 2, 0], [w / 2, d / 2, h]])
+    back = m.vertices[m.vertices[:, 2] > 0.7 * h]
+    assert back[:, 1].max() < -0.25 * d  # the tall back is behind: the front is +y
+    feet = m.vertices[m.vertices[:, 2] < 0.05 * h]
+    assert len(feet) == 16 and np.allclose(np.abs(feet[:, 0]).max(), w / 2)  # four legs stand on the floor
+    # the OBJ's own default axes (z up, front +y) would lay it on its back
+    lying = load_user_mesh(chair.mesh, chair.size_m)
+    assert lying.vertices[lying.vertices[:, 2] > 0.7 * h][:, 1].max() > 0

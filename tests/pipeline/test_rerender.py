@@ -267,3 +267,129 @@ def test_a_rug_under_furniture_is_no_collision():
     chair = _p("chair", "armchair", (0.8, 0.8, 0.9), (3.2, 2.5, 0.0))
     rep, _ = check_placements([rug, sofa, chair], FLOOR)
     assert rep["collision_pairs"] == [["sofa", "chair"]]  # the rug lies under both, which is allowed
+
+
+# --- declared mesh axes, from the furniture list to the render, scene.json, re-render and scene.glb ----------------
+
+AXES_LIST = """\
+items:
+  - class: signpost
+    size: [0.6, 0.5, 0.5]
+    mesh: post.obj
+    mesh_front: +x
+    mesh_up: +y
+    at: [{x:.4f}, {y:.4f}, {yaw:.3f}]
+"""
+
+
+def _write_post_mesh(path: Path) -> None:
+    """A mesh in file axes y up, front +x (width along z): a low slab with a tall post on its front edge."""
+    import trimesh
+
+    slab = trimesh.creation.box((1.0, 0.2, 1.0))
+    slab.apply_translation((0, 0.1, 0))
+    post = trimesh.creation.box((0.2, 0.8, 0.2))
+    post.apply_translation((0.4, 0.6, 0))
+    trimesh.util.concatenate([slab, post]).export(path)
+
+
+@pytest.fixture(scope="module")
+def axes_run(tmp_path_factory):
+    """A run whose only item is a user mesh declared ``mesh_front: +x, mesh_up: +y``, pinned side-on to the camera."""
+    from pipeline.imageio import write_image_atomic
+    from pipeline.synthroom import random_camera, random_room_spec, render_room
+
+    base = tmp_path_factory.mktemp("axes")
+    rng = np.random.default_rng(42)
+    spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect", size_m=(4.5, 6.5))
+    cam = random_camera(rng, (640, 480), room=spec, board_distance_m=(2.0, 2.6))
+    photo = write_image_atomic(base / "room.png", render_room(spec, cam).image)
+    fwd = cam.R[2, :2] / np.linalg.norm(cam.R[2, :2])
+    right = cam.R[0, :2] / np.linalg.norm(cam.R[0, :2])
+    xy = np.array([0.16, 0.1]) + 0.6 * fwd
+    yaw_deg = float(np.degrees(np.arctan2(-right[0], right[1])))  # the front (object +y) points to the camera's right
+    _write_post_mesh(base / "post.obj")
+    (base / "list.yaml").write_text(AXES_LIST.format(x=xy[0], y=xy[1], yaw=yaw_deg))
+    res = run_photo(photo, base / "list.yaml", out_dir=base / "out" / "room", options=RunOptions(seed=3))
+    assert res.scene.report["placed"] == 1, res.scene.report
+    return base / "out" / "room", right
+
+
+def _front_and_back_alpha(scene_path: Path, **changes) -> tuple[float, float]:
+    """Rendered coverage at the top of the post's side (the front) and at the same height on the back side."""
+    from pipeline.render import objects_from_placements, render_objects
+
+    scene = read_scene(scene_path)
+    p = replace(scene.placements[0], **changes)
+    r = render_objects(scene.camera, objects_from_placements([p]))
+    T = p.floor_from_object()
+    h = p.size_m[2]
+    pts = (T @ np.array([[0, 0.2, 0.8 * h, 1], [0, -0.2, 0.8 * h, 1]]).T).T[:, :3]
+    (uf, vf), (ub, vb) = uv = np.rint(scene.camera.project(pts)).astype(int)
+    w_px, h_px = scene.camera.size_wh
+    assert np.all((uv >= 0) & (uv < [w_px, h_px])), uv  # both points in the picture
+    assert abs(uf - ub) > 10  # side on: the front and the back are apart in the picture
+    return float(r.alpha[vf, uf]), float(r.alpha[vb, ub])
+
+
+def test_declared_mesh_axes_put_the_mesh_front_at_the_placement_front(axes_run):
+    folder, _ = axes_run
+    d = json.loads((folder / "scene.json").read_text())["placements"][0]
+    assert (d["mesh_front"], d["mesh_up"]) == ("+x", "+y")
+    assert list(d) == ["id", "class", "size_m", "pos_m", "yaw_rad", "color_rgb", "mesh", "mesh_front", "mesh_up",
+                       "support"]
+    front, back = _front_and_back_alpha(folder / "scene.json")
+    assert front > 0.99 and back == 0.0  # the post stands at the front
+    # the same file read in the default axes of an OBJ (z up, front +y) puts nothing there: the test can tell
+    front0, _ = _front_and_back_alpha(folder / "scene.json", mesh_front=None, mesh_up=None)
+    assert front0 == 0.0
+
+
+def test_rerender_and_scene_glb_keep_the_declared_axes(axes_run, tmp_path):
+    import trimesh
+
+    from pipeline.export import GLTF_FROM_FLOOR
+
+    folder, right = axes_run
+    res = rerender_scene(folder / "scene.json", out_dir=tmp_path / "again")
+    p = res.scene.placements[0]
+    assert (p.mesh_front, p.mesh_up) == ("+x", "+y")
+    assert read_scene(tmp_path / "again" / "scene.json").placements == read_scene(folder / "scene.json").placements
+    assert _front_and_back_alpha(tmp_path / "again" / "scene.json")[0] > 0.99
+    for glb in (folder / "scene.glb", tmp_path / "again" / "scene.glb"):
+        ts = trimesh.load(glb)
+        node = next(n for n in ts.graph.nodes_geometry if n == p.id)
+        T, geom = ts.graph[node]
+        v = trimesh.transform_points(ts.geometry[geom].vertices, np.linalg.inv(GLTF_FROM_FLOOR) @ T)  # floor frame
+        top = v[v[:, 2] > 0.7 * p.size_m[2]]
+        assert len(top) > 0
+        ahead = (top[:, :2] - p.pos_m[:2]) @ right  # the placement's front is the camera's right
+        assert ahead.min() > 0.1, glb  # every vertex of the post is on the front half
+
+
+def test_placement_axes_are_written_only_when_set_and_checked_when_read(tmp_path):
+    from pipeline.scene import MESH_AXES, scene_from_dict, scene_to_dict
+
+    from pipeline.meshes import AXES
+
+    assert MESH_AXES == tuple(AXES)  # the names scene.json takes are the ones the mesh loader knows
+    base = Placement("a", "chair", (0.5, 0.5, 0.9), (0, 0, 0), 0.0)
+    assert Placement("a", "chair", (0.5, 0.5, 0.9), (0, 0, 0), 0.0, mesh_up="-z") != base
+    with pytest.raises(ValueError, match=r"`mesh_up` must be one of \+x, -x, \+y, -y, \+z, -z or absent, got 'up'"):
+        Placement("a", "chair", (0.5, 0.5, 0.9), (0, 0, 0), 0.0, mesh_up="up")
+    with pytest.raises(ValueError, match=r"`mesh_front` \+z and `mesh_up` -z are parallel"):
+        Placement("a", "chair", (0.5, 0.5, 0.9), (0, 0, 0), 0.0, mesh_front="+z", mesh_up="-z")
+    # scene.json: the keys only when set (older files keep their bytes), and a bad value read back is named
+    from tests.pipeline.test_export import _scene
+
+    scene = _scene()
+    d = scene_to_dict(scene)
+    assert all("mesh_front" not in p and "mesh_up" not in p for p in d["placements"])
+    turned = replace(scene, placements=(replace(scene.placements[0], mesh_front="-x", mesh_up="+y"),
+                                        *scene.placements[1:]))
+    d2 = scene_to_dict(turned)
+    assert (d2["placements"][0]["mesh_front"], d2["placements"][0]["mesh_up"]) == ("-x", "+y")
+    assert scene_from_dict(d2).placements == turned.placements
+    d2["placements"][0]["mesh_front"] = "front"
+    with pytest.raises(SceneFileError, match=r"scene.json: `mesh_front` must be one of \+x, .* got 'front'"):
+        scene_from_dict(d2)
