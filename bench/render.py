@@ -86,7 +86,7 @@ def run_once(cam, rgb, mask, objects):
     t0 = time.perf_counter()
     rr = render_objects(cam, objects, light=Lighting(), ssaa=2 if cam.size_wh[0] * cam.size_wh[1] <= 2_500_000 else 1)
     t1 = time.perf_counter()
-    out = composite(rgb, rr, mask)
+    out = composite(rgb, rr, mask, camera=cam)  # as the pipeline does: holes in the mask may hide furniture
     t2 = time.perf_counter()
     CPU_S.append(time.process_time() - c0)
     return out, rr, t1 - t0, t2 - t1
