@@ -182,6 +182,14 @@ landscape camera are turned back; photos of another size are refused.
 Writes the camera file (OpenCV FileStorage YAML: camera_matrix,
 distortion_coefficients, image_width, image_height, rms, per_view_rms, std_dev,
 board, flags) and a coverage picture beside it (camera.yaml -> camera-coverage.png).
+
+Corner refinement: by default each corner is refined with a cornerSubPix
+half-window of 0.4 of a square, which never reaches a neighbouring corner.
+OpenCV's calibration sample uses an 11 px half-window; to reproduce its
+reference result on its own left*.jpg views (fx 535.916 px, RMS 0.3926 px) add
+--subpix-window 11 --keep-outliers: fx 535.951 px, RMS 0.3928 px. The default
+refinement gives fx 535.409 px (-0.1 %) at RMS 0.340 px on the same views (without
+--keep-outliers an 11 px window makes left02.jpg, whose squares are small, an outlier).
 """
 
 
@@ -247,7 +255,7 @@ def _main_calibrate(argv: list[str]) -> int:
     k3.add_argument("--fix-k3", dest="fix_k3", action="store_const", const=True, default=None, help="k3 = 0 (advised with fewer than 10 views); default: k3 free unless the fit folds back inside the image")
     k3.add_argument("--free-k3", dest="fix_k3", action="store_const", const=False, help="k3 free even when the fit folds back (only warn)")
     p.add_argument("--keep-outliers", action="store_true", help="keep views whose RMS is far above the others (default: drop them and name them)")
-    p.add_argument("--subpix-window", type=int, default=None, metavar="N", help="refine corners again with this cornerSubPix half-window (OpenCV's sample uses 11); default: 0.4 of a square")
+    p.add_argument("--subpix-window", type=int, default=None, metavar="N", help="refine corners again with this cornerSubPix half-window in pixels (OpenCV's sample uses 11; see below); default: 0.4 of a square")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     args = p.parse_args(argv)

@@ -57,7 +57,7 @@ _DIAGNOSE_BUDGET_S = 1.5
 _BORDER_PX = 2.0
 _BORDER_SQUARES = 0.25
 #: Vertical stretches of the search copy tried when the board is not found as is.
-_STRETCH_V = (2.0,)
+_STRETCH_V = (2.0, 3.0)
 #: ``cv2.checkChessboard`` misses boards whose squares are smaller than this on
 #: the copy it looks at; the second-board check then also looks at a copy
 #: enlarged by ``_GATE_UPSCALE``.
@@ -385,6 +385,19 @@ def _stretch(small: np.ndarray, s: float, stretch_v: float) -> tuple[np.ndarray,
     return big, (s, s * hs / h)
 
 
+def _stretched_copy(gray: np.ndarray, s: float, stretch_v: float) -> tuple[np.ndarray, tuple[float, float]]:
+    """Search copy of the full-resolution ``gray`` at scale ``s``, stretched vertically by ``stretch_v``.
+
+    Made from the full-resolution photo (area-averaged where it shrinks), so
+    the stretch brings back vertical detail the plain search copy lost.
+    Returns the copy and its (sx, sy) scale to full size.
+    """
+    h, w = gray.shape
+    ws, hs = max(8, round(w * s)), max(8, round(h * s * stretch_v))
+    big = cv2.resize(gray, (ws, hs), interpolation=cv2.INTER_AREA if hs <= h else cv2.INTER_LINEAR)
+    return big, (ws / w, hs / h)
+
+
 def _run_detectors(small, s, spec, deadline, detectors, *, mode="quick"):
     """Run the detectors on ``small`` (corners returned at full resolution via scale ``s``).
 
@@ -437,8 +450,8 @@ def detect_corners(
     Both ``cv2.findChessboardCornersSB`` and ``cv2.findChessboardCorners``
     (adaptive threshold, fast check) search a copy whose longest side is
     ``max_side_px``. When neither finds the board, further tries run while
-    time is left, cheapest first: both on that copy stretched vertically by 2
-    (a board seen at a grazing angle, far away from an upright camera, is
+    time is left, cheapest first: both on a copy of the same width made from
+    the full photo but stretched vertically by 2, then by 3 (a board seen at a grazing angle, far away from an upright camera, is
     squashed vertically into slanted slivers that neither detector takes for
     squares, and the stretch undoes most of that); exhaustive SB and the
     classic detector with histogram normalisation on a copy of at most
@@ -499,7 +512,7 @@ def detect_corners(
     tries = [("quick", lambda: (small, s), 1.0)]
     # a board seen at a grazing angle (far away, an upright camera) is squashed vertically into
     # slanted slivers that neither detector takes for squares; a vertically stretched copy undoes most of it
-    tries += [("stretched", lambda sv=sv: _stretch(small, s, sv), sv) for sv in _STRETCH_V]
+    tries += [("stretched", lambda sv=sv: _stretched_copy(gray, s, sv), sv) for sv in _STRETCH_V]
     tries.append(("thorough", lambda: (small, s), 1.0))
     if s < 1.0 and "sb" in detectors:
         tries.append(("sb", lambda: _resize(gray, 2 * max_side_px), 1.0))

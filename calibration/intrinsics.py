@@ -258,16 +258,87 @@ def read_camera_file(path: str | os.PathLike, image_size_wh: tuple[int, int], *,
     return cands[0] if len(cands) == 1 or rotation == "clockwise" else cands[1]
 
 
-def write_camera_file(path: str | os.PathLike, intr: CameraIntrinsics) -> None:
-    """Write ``intr`` as OpenCV FileStorage (YAML or XML by the file extension)."""
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+def write_camera_file(path: str | os.PathLike, camera, *, extra: dict | None = None) -> str:
+    """Write a camera as OpenCV FileStorage (YAML, or XML for a ``.xml`` path).
+
+    The one camera-file writer. It always writes ``image_width``,
+    ``image_height``, ``camera_matrix`` (3x3) and ``distortion_coefficients``
+    (1xN), in that order; then, for a multi-view calibration, the fields of
+    its ``camera_file_fields()`` (see
+    :meth:`calibration.multiview.MultiViewCalibration.camera_file_fields`);
+    then ``extra``. :func:`load_camera_file` reads the file back. It is
+    written under a temporary name and renamed, so a reader never sees half
+    a file.
+
+    Parameters
+    ----------
+    path : str or PathLike
+    camera : CameraIntrinsics or MultiViewCalibration
+        Anything with ``intrinsics()`` and ``camera_file_fields()`` counts
+        as a multi-view calibration.
+    extra : dict, optional
+        More top-level fields, in order. Values: int, float, str, ndarray
+        (written as a matrix), list or tuple of str (a sequence), or dict of
+        these (a map).
+
+    Returns
+    -------
+    str
+        The path written.
+
+    Raises
+    ------
+    TypeError
+        A field value of another type.
+    """
+    fields = {}
+    if not isinstance(camera, CameraIntrinsics):
+        fields.update(camera.camera_file_fields())
+        camera = camera.intrinsics()
+    fields.update(extra or {})
+    path = os.fspath(path)
+    root, ext = os.path.splitext(path)
+    tmp = f"{root}.tmp{os.getpid()}{ext or '.yaml'}"
+    fs = cv2.FileStorage(tmp, cv2.FILE_STORAGE_WRITE)
     try:
-        fs.write("image_width", int(intr.size_wh[0]))
-        fs.write("image_height", int(intr.size_wh[1]))
-        fs.write("camera_matrix", np.asarray(intr.K))
-        fs.write("distortion_coefficients", np.asarray(intr.dist_coeffs).reshape(1, -1))
-    finally:
+        fs.write("image_width", int(camera.size_wh[0]))
+        fs.write("image_height", int(camera.size_wh[1]))
+        fs.write("camera_matrix", np.asarray(camera.K, dtype=np.float64))
+        fs.write("distortion_coefficients", np.asarray(camera.dist_coeffs, dtype=np.float64).reshape(1, -1))
+        for k, v in fields.items():
+            _write_field(fs, k, v)
+    except BaseException:
         fs.release()
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    fs.release()
+    os.replace(tmp, path)
+    return path
+
+
+def _write_field(fs, name: str, value) -> None:
+    """One FileStorage field: a scalar, a matrix, a sequence of strings or a map of these."""
+    if isinstance(value, (bool, np.bool_)) or isinstance(value, (int, np.integer)):
+        fs.write(name, int(value))
+    elif isinstance(value, (float, np.floating)):
+        fs.write(name, float(value))
+    elif isinstance(value, str):
+        fs.write(name, value)
+    elif isinstance(value, np.ndarray):
+        fs.write(name, value)
+    elif isinstance(value, (list, tuple)):
+        fs.startWriteStruct(name, cv2.FileNode_SEQ)
+        for v in value:
+            fs.write("", str(v))
+        fs.endWriteStruct()
+    elif isinstance(value, dict):
+        fs.startWriteStruct(name, cv2.FileNode_MAP)
+        for k, v in value.items():
+            _write_field(fs, k, v)
+        fs.endWriteStruct()
+    else:
+        raise TypeError(f"camera file field `{name}` must be a number, str, ndarray, list of str or dict, got {type(value).__name__}")
 
 
 def focal_from_exif(

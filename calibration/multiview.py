@@ -44,7 +44,7 @@ import numpy as np
 from .board import BoardSpec, board_ambiguity_warning
 from .detect import detect_corners, to_gray
 from .errors import CalibrationError, CheckerboardNotFound
-from .intrinsics import CameraIntrinsics
+from .intrinsics import CameraIntrinsics, write_camera_file
 
 __all__ = [
     "ImageSizeMismatch",
@@ -382,6 +382,36 @@ class MultiViewCalibration:
     def intrinsics(self) -> CameraIntrinsics:
         """The result as :class:`calibration.CameraIntrinsics` (source ``"calibrate"``)."""
         return CameraIntrinsics(self.K, self.dist_coeffs, self.size_wh, "calibrate")
+
+    def camera_file_fields(self) -> dict:
+        """What :func:`calibration.write_camera_file` writes after the four standard fields, in order.
+
+        ``rms``, ``per_view_rms`` (Nx1, the used views) with ``view_names``,
+        ``std_dev`` (a map ``fx`` ... ``k3``), ``board`` (a map: ``type``,
+        ``cols``, ``rows``, ``square_m``; for ChArUco ``squares_x``,
+        ``squares_y``, ``square_m``, ``marker_m``, ``dictionary``), ``flags``
+        (int) with ``flag_names``, ``dropped_views``, ``rotated_views``,
+        ``warnings``.
+        """
+        sp = self.spec
+        if isinstance(sp, CharucoSpec):
+            board = {"type": "charuco", "squares_x": int(sp.squares_x), "squares_y": int(sp.squares_y),
+                     "square_m": float(sp.square_m), "marker_m": float(sp.marker_m), "dictionary": sp.dictionary}
+        else:
+            board = {"type": "checkerboard", "cols": int(sp.cols), "rows": int(sp.rows), "square_m": float(sp.square_m)}
+        used = self.used
+        return {
+            "rms": float(self.rms_px),
+            "per_view_rms": np.array([v.rms_px for v in used], dtype=np.float64).reshape(-1, 1),
+            "view_names": [v.name for v in used],
+            "std_dev": {k: float(v) for k, v in self.std_dev.items()},
+            "board": board,
+            "flags": int(self.flags),
+            "flag_names": list(self.flag_names),
+            "dropped_views": list(self.dropped),
+            "rotated_views": [f"{v.name} {v.rotation}" for v in self.views if v.rotation != "none"],
+            "warnings": list(self.warnings),
+        }
 
     def summary_lines(self) -> list[str]:
         """Human-readable result: intrinsics with uncertainties, RMS, views, warnings."""
@@ -952,69 +982,3 @@ def coverage_image(calib: MultiViewCalibration, *, max_side_px: int = 800) -> np
     label = f"{len(calib.used)} views, RMS {calib.rms_px:.3f} px, {100 * calib.coverage.covered_fraction:.0f} % of cells covered"
     cv2.putText(img, label, (8, h - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (30, 30, 30), 1, cv2.LINE_AA)
     return img
-
-
-def write_camera_file(path: str | os.PathLike, calib: MultiViewCalibration) -> str:
-    """Write the calibration as OpenCV FileStorage (YAML, or XML for a ``.xml`` path).
-
-    Fields: ``camera_matrix`` (3x3), ``distortion_coefficients`` (1x5),
-    ``image_width``, ``image_height``, ``rms``, ``per_view_rms`` (Nx1, the
-    used views) with ``view_names``, ``std_dev`` (a map ``fx`` ... ``k3``),
-    ``board`` (a map: ``type``, ``cols``, ``rows``, ``square_m``), ``flags``
-    (int) with ``flag_names``, ``dropped_views``, ``rotated_views``,
-    ``warnings``. :func:`calibration.read_camera_file` reads it back. The file
-    is written under a temporary name and renamed.
-
-    Returns
-    -------
-    str
-        The path written.
-    """
-    path = os.fspath(path)
-    root, ext = os.path.splitext(path)
-    tmp = f"{root}.tmp{os.getpid()}{ext or '.yaml'}"
-    fs = cv2.FileStorage(tmp, cv2.FILE_STORAGE_WRITE)
-    try:
-        fs.write("image_width", int(calib.size_wh[0]))
-        fs.write("image_height", int(calib.size_wh[1]))
-        fs.write("camera_matrix", np.asarray(calib.K, dtype=np.float64))
-        fs.write("distortion_coefficients", np.asarray(calib.dist_coeffs, dtype=np.float64).reshape(1, -1))
-        fs.write("rms", float(calib.rms_px))
-        used = calib.used
-        fs.write("per_view_rms", np.array([v.rms_px for v in used], dtype=np.float64).reshape(-1, 1))
-        _write_strings(fs, "view_names", [v.name for v in used])
-        fs.startWriteStruct("std_dev", cv2.FileNode_MAP)
-        for k, v in calib.std_dev.items():
-            fs.write(k, float(v))
-        fs.endWriteStruct()
-        fs.startWriteStruct("board", cv2.FileNode_MAP)
-        sp = calib.spec
-        if isinstance(sp, CharucoSpec):
-            fs.write("type", "charuco")
-            fs.write("squares_x", int(sp.squares_x))
-            fs.write("squares_y", int(sp.squares_y))
-            fs.write("square_m", float(sp.square_m))
-            fs.write("marker_m", float(sp.marker_m))
-            fs.write("dictionary", sp.dictionary)
-        else:
-            fs.write("type", "checkerboard")
-            fs.write("cols", int(sp.cols))
-            fs.write("rows", int(sp.rows))
-            fs.write("square_m", float(sp.square_m))
-        fs.endWriteStruct()
-        fs.write("flags", int(calib.flags))
-        _write_strings(fs, "flag_names", list(calib.flag_names))
-        _write_strings(fs, "dropped_views", list(calib.dropped))
-        _write_strings(fs, "rotated_views", [f"{v.name} {v.rotation}" for v in calib.views if v.rotation != "none"])
-        _write_strings(fs, "warnings", list(calib.warnings))
-    finally:
-        fs.release()
-    os.replace(tmp, path)
-    return path
-
-
-def _write_strings(fs, name: str, values: list) -> None:
-    fs.startWriteStruct(name, cv2.FileNode_SEQ)
-    for v in values:
-        fs.write("", str(v))
-    fs.endWriteStruct()

@@ -56,6 +56,7 @@ def calibrate_single_view(
     exif_focal_35mm: float | None = None,
     exif_focal_mm: float | None = None,
     sensor_width_mm: float | None = None,
+    detect_time_budget_s: float = 3.0,
 ) -> SingleViewCalibration:
     """Detect the board, get intrinsics, solve the floor pose.
 
@@ -77,7 +78,19 @@ def calibrate_single_view(
        falls back to the board. Implausible EXIF values are ignored with a
        warning.
     3. The board itself (:func:`focal_from_board`: principal point at the
-       centre, no distortion).
+       centre, no distortion). Lens distortion and an off-centre principal
+       point bias this estimate, most when the board lies far from the image
+       centre: on the Learning OpenCV 3 birdseye photos (phone, board in the
+       lower half) it is 1754 px for IMG_0214 and 1817 px for IMG_0217
+       against the book's 1752 px; undistorting IMG_0217's corners with a
+       20-view calibration of that phone (k1 = 0.12) gives 1783 px. Fitting
+       f together with k1 from the one view was tried and is not used: it
+       lands both birdseye photos within 3 % (1731 and 1749 px) but with
+       k1 = -0.07, the wrong sign; on the 23 calibration views of that phone
+       it lowers the error against the 20-view result (median 1.6 to 1.3 %,
+       max 7.9 to 4.9 %) while stating a focal uncertainty several times too
+       small; on 50 renders without distortion it is a little worse (median
+       0.30 to 0.36 %, max 4.1 to 5.7 %).
 
     Parameters
     ----------
@@ -93,6 +106,9 @@ def calibrate_single_view(
         EXIF ``FocalLength``, millimetres; used only with ``sensor_width_mm``.
     sensor_width_mm : float, optional
         Width of the camera's sensor (its long side), millimetres.
+    detect_time_budget_s : float
+        Wall time the board search may take (``detect_corners``'s
+        ``time_budget_s``).
 
     Returns
     -------
@@ -107,7 +123,7 @@ def calibrate_single_view(
     """
     gray = to_gray(image)
     h, w = gray.shape
-    det = detect_corners(gray, spec, name=name)
+    det = detect_corners(gray, spec, name=name, time_budget_s=detect_time_budget_s)
     warnings = list(det.warnings)
     if camera_file is not None:
         intr = camera_file if isinstance(camera_file, CameraIntrinsics) else load_camera_file(camera_file)

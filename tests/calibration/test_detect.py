@@ -275,3 +275,20 @@ def test_lattice_of_unrelated_corners_in_a_street_photo_is_no_board():
     with pytest.raises(CheckerboardNotFound, match=r"found 0 of 9x6 inner corners in ADE_val_00000003\.jpg; is the whole board") as e:
         detect_corners(img, BoardSpec(9, 6, 0.025), name=f.name)
     assert type(e.value) is CheckerboardNotFound
+
+
+def test_far_board_at_a_grazing_angle_is_found_on_a_stretched_copy():
+    # a 12 MP photo from 1.1 m up with a wide lens, the board 4.7 m away: its squares are slanted
+    # slivers with sides of 22 and 36 px; the search copy stretched 2x must be made from the full photo, not from the
+    # 1280 px copy (whose squares are too flat and blurred for either detector)
+    w, h = 4032, 3024
+    f = (w / 2) / np.tan(np.radians(79.0 / 2))
+    K = np.array([[f, 0, (w - 1) / 2], [0, f, (h - 1) / 2], [0, 0, 1]])
+    spec = BoardSpec(9, 6, 0.08)
+    target = np.array([0.32, 0.2, 0.0])
+    T = look_at([-3.63, 2.53, 1.13], target)
+    img = render_board(9, 6, 0.08, K, T, (w, h), supersample=2)
+    det = detect_corners(img, spec, time_budget_s=30.0)
+    assert det.search_stretch_v == 2.0
+    truth = project(K, T, spec.object_points())
+    assert np.sqrt(np.mean(np.sum((det.corners_px - truth) ** 2, axis=1))) < 0.3

@@ -66,6 +66,25 @@ def test_opencv_stereo_file_without_size():
         adapt_intrinsics(load_camera_file(f), (320, 240))
 
 
+def test_camera_file_extra_fields(tmp_path):
+    K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])
+    intr = CameraIntrinsics(K, np.zeros(5), (1280, 960), "test")
+    extra = {"rms": 0.25, "flags": 3, "camera": "phone", "names": ["a.jpg", "b.jpg"], "std_dev": {"fx": 1.5},
+             "per_view_rms": np.array([[0.2], [0.3]])}
+    p = write_camera_file(tmp_path / "cam.yaml", intr, extra=extra)
+    assert p == str(tmp_path / "cam.yaml") and sorted(x.name for x in tmp_path.iterdir()) == ["cam.yaml"]
+    fs = cv2.FileStorage(p, cv2.FILE_STORAGE_READ)
+    assert fs.getNode("rms").real() == 0.25 and int(fs.getNode("flags").real()) == 3
+    assert fs.getNode("camera").string() == "phone" and fs.getNode("names").at(1).string() == "b.jpg"
+    assert fs.getNode("std_dev").getNode("fx").real() == 1.5
+    np.testing.assert_array_equal(fs.getNode("per_view_rms").mat(), [[0.2], [0.3]])
+    fs.release()
+    np.testing.assert_allclose(load_camera_file(p).K, K)
+    with pytest.raises(TypeError, match="camera file field `bad` must be a number, str, ndarray, list of str or dict, got set"):
+        write_camera_file(tmp_path / "bad.yaml", intr, extra={"bad": {1}})
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["cam.yaml"]  # no half-written file left behind
+
+
 @pytest.mark.parametrize("ext", ["yml", "xml"])
 def test_write_read_round_trip_and_scaling(tmp_path, ext):
     K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])

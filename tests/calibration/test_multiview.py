@@ -126,6 +126,21 @@ def test_camera_file_round_trip(left_views, tmp_path):
     assert rot.K[0, 0] == pytest.approx(calib.K[1, 1]) and rot.size_wh == (480, 640)
 
 
+def test_one_writer_for_single_and_multi_view_camera_files(left_views, tmp_path):
+    # a calibration's file is its intrinsics' file plus the calibration's fields, byte for byte
+    calib = calibrate_detections(left_views, SPEC_LEFT, fix_aspect_ratio=True)
+    for ext in ("yaml", "xml"):
+        full = Path(write_camera_file(tmp_path / f"full.{ext}", calib)).read_text()
+        bare = Path(write_camera_file(tmp_path / f"bare.{ext}", calib.intrinsics())).read_text()
+        closing = "</opencv_storage>\n" if ext == "xml" else ""
+        assert full.startswith(bare[: len(bare) - len(closing)])
+        assert "per_view_rms" in full and "per_view_rms" not in bare
+    # extra fields go after the calibration's own
+    path = write_camera_file(tmp_path / "x.yaml", calib, extra={"note": "left camera", "n": 13})
+    text = Path(path).read_text()
+    assert text.index("warnings") < text.index("note: left camera") < text.index("n: 13")
+
+
 def test_portrait_views_are_rotated_back(lo3_calib):
     calib, seen = lo3_calib
     assert [d for d, _, _ in seen] == list(range(1, 24)) and seen[-1][1] == 23

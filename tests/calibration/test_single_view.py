@@ -25,15 +25,29 @@ def test_birdseye_with_book_camera_file(n):
     assert cal.focal_std_px is None
 
 
-@pytest.mark.parametrize("n", ["IMG_0214.jpg", "IMG_0217.jpg"])
-def test_birdseye_from_board_alone(n):
+#: The book's calibration of the birdseye phone (intrinsics.xml, landscape fy) is the portrait photos' fx.
+BOOK_FX_PORTRAIT = 1752.333
+
+
+@pytest.mark.parametrize(
+    "n",
+    [
+        "IMG_0214.jpg",
+        pytest.param("IMG_0217.jpg", marks=pytest.mark.xfail(strict=True, reason=(
+            "issue 3 asks for 3 %; the single-view estimate is 1817 +- 30 px, +3.7 % from the book's 1752 px. "
+            "Lens distortion biases it: undistorting the corners with a 20-view calibration of this phone "
+            "(k1 0.12, principal point fixed) gives 1783 px; a one-view fit of f with k1 lands at 1749 px "
+            "but with k1 = -0.07, the wrong sign, so it is not adopted (see calibration/single_view.py)"))),
+    ],
+)
+def test_birdseye_from_board_alone_within_3_percent_of_the_book(n):
     img = cv2.imread(str(need(BIRDSEYE / n)), 0)
     cal = calibrate_single_view(img, BoardSpec(12, 12, 0.02), name=n)
     assert cal.intrinsics_source == "board"
-    # the data README: single-view estimates land within -0.3 % to +3 % of 1760 px (we get -0.4 %, +3.3 %)
-    assert abs(cal.K[0, 0] - 1760.0) / 1760.0 < 0.035
     assert 0 < cal.focal_std_px < 0.05 * cal.K[0, 0]
     assert np.all(cal.dist_coeffs == 0)
+    # IMG_0214: 1753.6 px (+0.07 %); IMG_0217: 1817.3 px (+3.7 %)
+    assert abs(cal.K[0, 0] / BOOK_FX_PORTRAIT - 1) < 0.03
 
 
 @pytest.mark.parametrize(
