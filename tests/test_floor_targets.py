@@ -39,7 +39,7 @@ def board_on_a_table(tmp_path_factory):
 
 @pytest.mark.xfail(strict=True, reason=(
     "issue 4 target not reached: the shipped floor model (trained on indoor renders only) and GrabCut both mark "
-    "about 45 % of this floorless photo as floor around the board (the table, the wall beside it), so furniture "
+    "about 40 % of this floorless photo as floor around the board (the table, the wall beside it), so furniture "
     "is laid on the walls; needs a floor model that finds under 2 % floor here (non-room negatives, more training)"))
 def test_board_found_but_no_floor_in_view_is_refused(board_on_a_table):
     res, out = board_on_a_table
