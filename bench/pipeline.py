@@ -3,9 +3,12 @@
     python bench/pipeline.py [--size 4032x3024] [--repeat 2] [--json FILE]
 
 The photo is a synthetic room rendered by the project's own generator at the
-requested size. The first run pays for imports, GL context creation and
-numba compilation ("cold"); the table reports the best of the warm repeats
-per stage and the cold total apart.
+requested size, in a child process (the generator's own buffers, several GB
+at 12 MP, would otherwise be the process's peak memory). The first run pays
+for imports, GL context creation and numba compilation ("cold"); the table
+reports the best of the warm repeats per stage and the cold total apart.
+Peak memory is this process's maximum resident set: imports, the model, the
+GL context and the runs.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -28,23 +32,21 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--furniture", default=str(ROOT / "examples" / "living-room.yaml"))
     ap.add_argument("--json", default=None)
+    ap.add_argument("--make-photo", default=None, metavar="FILE", help=argparse.SUPPRESS)  # the child's job
     args = ap.parse_args()
     w, h = (int(v) for v in args.size.lower().split("x"))
+    if args.make_photo:
+        make_photo(Path(args.make_photo), (w, h))
+        return 0
 
-    import numpy as np
+    tmp = Path(tempfile.mkdtemp(prefix="arlayout-bench-"))
+    photo = tmp / "room.jpg"
+    subprocess.run([sys.executable, __file__, "--size", f"{w}x{h}", "--make-photo", str(photo)], check=True)
 
     t0 = time.perf_counter()
-    from pipeline.imageio import write_image_atomic
     from pipeline.run import RunOptions, run_photo
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
 
     t_import = time.perf_counter() - t0
-    rng = np.random.default_rng(5)
-    spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
-    cam = random_camera(rng, (w, h), room=spec, hfov_deg=(65, 65), pitch_down_deg=(35, 35), height_m=(1.5, 1.5), board_distance_m=(2.0, 2.0))
-    shot = render_room(spec, cam)
-    tmp = Path(tempfile.mkdtemp(prefix="arlayout-bench-"))
-    photo = write_image_atomic(tmp / "room.jpg", shot.image)
     opts = RunOptions(board="9x6", square="0.04", seed=0)
 
     t0 = time.perf_counter()
@@ -69,6 +71,20 @@ def main() -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({"size_wh": [w, h], "cold_s": t_cold, "warm_s": best_total, "stages_warm_s": best, "stages_cold_s": cold.timings_s, "imports_s": t_import, "peak_mb": peak_mb}, indent=2))
     return 0
+
+
+def make_photo(path: Path, size_wh: tuple[int, int]) -> Path:
+    """The benchmark's photo: a seeded synthetic room with the 9x6 board 2 m in front of the camera."""
+    import numpy as np
+
+    from pipeline.imageio import write_image_atomic
+    from pipeline.synthroom import random_camera, random_room_spec, render_room
+
+    rng = np.random.default_rng(5)
+    spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")
+    cam = random_camera(rng, size_wh, room=spec, hfov_deg=(65, 65), pitch_down_deg=(35, 35), height_m=(1.5, 1.5),
+                        board_distance_m=(2.0, 2.0))
+    return write_image_atomic(path, render_room(spec, cam).image)
 
 
 if __name__ == "__main__":

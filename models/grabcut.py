@@ -257,35 +257,48 @@ def guided_filter_coefficients(guide: np.ndarray, src: np.ndarray, radius: int, 
         Box-averaged coefficients.
     b : ndarray of shape (h, w), float32
     """
-    I = guide.astype(np.float32)
-    p = src.astype(np.float32)
+    I = np.asarray(guide, dtype=np.float32)
+    p = np.asarray(src, dtype=np.float32)
     mI = _box(I, radius)
     mp = _box(p, radius)
-    cov_Ip = _box(I * p[..., None], radius) - mI * mp[..., None]
-    # 3x3 covariance per pixel, symmetric: entries (0,0) (0,1) (0,2) (1,1) (1,2) (2,2)
-    idx = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
-    prods = np.stack([I[..., i] * I[..., j] for i, j in idx], axis=-1)
-    mprods = np.concatenate([_box(np.ascontiguousarray(prods[..., :3]), radius),
-                             _box(np.ascontiguousarray(prods[..., 3:]), radius)], axis=-1)
-    s = [mprods[..., k] - mI[..., i] * mI[..., j] for k, (i, j) in enumerate(idx)]
+    cov_Ip = _box(I * p[..., None], radius)
+    cov_Ip -= mI * mp[..., None]
+    # the symmetric 3x3 covariance per pixel as two 3-channel images, entries (00, 01, 02) and (11, 12, 22)
+    lo, hi = [1, 1, 2], [1, 2, 2]
+    s_a = _box(I * I[..., :1], radius)
+    s_a -= mI * mI[..., :1]
+    s_b = _box(I[..., lo] * I[..., hi], radius)
+    s_b -= mI[..., lo] * mI[..., hi]
     # float64: with near-grey guides the covariance is nearly singular and float32 cancels badly
-    s00, s01, s02, s11, s12, s22 = (x.astype(np.float64) for x in s)
-    s00 = s00 + eps
-    s11 = s11 + eps
-    s22 = s22 + eps
+    # (channel planes, contiguous; every operation in place where a temporary would only be copied)
+    s00, s01, s02 = np.ascontiguousarray(s_a.transpose(2, 0, 1), dtype=np.float64)
+    s11, s12, s22 = np.ascontiguousarray(s_b.transpose(2, 0, 1), dtype=np.float64)
+    s00 += eps
+    s11 += eps
+    s22 += eps
+
+    def minus(x, y):
+        x -= y
+        return x
+
     # inverse through the adjugate
-    i00 = s11 * s22 - s12 * s12
-    i01 = s02 * s12 - s01 * s22
-    i02 = s01 * s12 - s02 * s11
-    i11 = s00 * s22 - s02 * s02
-    i12 = s01 * s02 - s00 * s12
-    i22 = s00 * s11 - s01 * s01
-    det = s00 * i00 + s01 * i01 + s02 * i02
-    c0, c1, c2 = (cov_Ip[..., k].astype(np.float64) for k in range(3))
-    a0 = (i00 * c0 + i01 * c1 + i02 * c2) / det
-    a1 = (i01 * c0 + i11 * c1 + i12 * c2) / det
-    a2 = (i02 * c0 + i12 * c1 + i22 * c2) / det
-    a = np.stack([a0, a1, a2], axis=-1).astype(np.float32, copy=False)
+    i00 = minus(s11 * s22, s12 * s12)
+    i01 = minus(s02 * s12, s01 * s22)
+    i02 = minus(s01 * s12, s02 * s11)
+    i11 = minus(s00 * s22, s02 * s02)
+    i12 = minus(s01 * s02, s00 * s12)
+    i22 = minus(s00 * s11, s01 * s01)
+    det = s00 * i00
+    det += s01 * i01
+    det += s02 * i02
+    c0, c1, c2 = np.ascontiguousarray(cov_Ip.transpose(2, 0, 1), dtype=np.float64)
+    a = np.empty(mI.shape, np.float32)
+    for k, (x0, x1, x2) in enumerate(((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))):
+        num = x0 * c0
+        num += x1 * c1
+        num += x2 * c2
+        num /= det
+        a[..., k] = num
     b = mp - np.einsum("hwc,hwc->hw", a, mI)
     return _box(a, radius), _box(b.astype(np.float32), radius)
 

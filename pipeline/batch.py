@@ -147,7 +147,7 @@ def _process_one(photo: str, furniture: str, out: str, options: RunOptions, key:
         seconds=round(time.perf_counter() - t0, 3),
         timings=res.timings_s,
     )
-    write_thumbnails(Path(photo), outp)
+    write_thumbnails(Path(photo), outp, photo_rgb=res.photo_rgb, composite_rgb=res.composite)
     write_bytes_atomic(outp / DONE_NAME, json.dumps({"key": key, "outcome": outcome.row(), "photo_path": os.path.abspath(photo)}, sort_keys=True).encode())
     return outcome
 
@@ -169,27 +169,34 @@ def _worker_init() -> None:
 THUMB_W = 320
 
 
-def _thumb(src: Path, dst: Path) -> None:
+def _thumb(src: Path, dst: Path, rgb=None) -> None:
+    """``dst``: a JPEG of ``THUMB_W`` pixels' width of the picture ``rgb``, or of the file ``src`` when None."""
     import cv2
 
     from pipeline.imageio import encode_image, read_photo, write_bytes_atomic
 
-    try:
-        rgb = read_photo(src).rgb
-    except Exception:
-        return
+    if rgb is None:
+        try:
+            rgb = read_photo(src).rgb
+        except Exception:
+            return
     h, w = rgb.shape[:2]
     s = THUMB_W / w
     small = cv2.resize(rgb, (THUMB_W, max(1, int(round(h * s)))), interpolation=cv2.INTER_AREA)
     write_bytes_atomic(dst, encode_image(small, ".jpg", jpeg_quality=85))
 
 
-def write_thumbnails(photo: Path, out: Path) -> None:
-    """The contact sheet's thumbnails of one photo's run: ``out/.thumbs/{photo,composite,plan}.jpg``."""
+def write_thumbnails(photo: Path, out: Path, *, photo_rgb=None, composite_rgb=None) -> None:
+    """The contact sheet's thumbnails of one photo's run: ``out/.thumbs/{photo,composite,plan}.jpg``.
+
+    ``photo_rgb`` and ``composite_rgb``, when given, are the pictures the run
+    held in memory (the same pixels as the photo file and ``composite.png``),
+    which spares decoding them again.
+    """
     thumbs = out / ".thumbs"
     thumbs.mkdir(exist_ok=True)
-    _thumb(photo, thumbs / "photo.jpg")
-    _thumb(out / "composite.png", thumbs / "composite.jpg")
+    _thumb(photo, thumbs / "photo.jpg", photo_rgb)
+    _thumb(out / "composite.png", thumbs / "composite.jpg", composite_rgb)
     _thumb(out / "plan.png", thumbs / "plan.jpg")
 
 

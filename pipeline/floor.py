@@ -37,8 +37,10 @@ into a :class:`~pipeline.scene.Floor`:
 from __future__ import annotations
 
 import math
+import os
 
 import cv2
+import numba
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
@@ -183,14 +185,36 @@ def _sample(mask: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _march_finds_floor(floor_any: np.ndarray, valid: np.ndarray, start: np.ndarray, dirs: np.ndarray,
                        step_px: float, n_steps: int) -> np.ndarray:
-    """From each start (N, 2) walk along dirs (N, 2): True where floor comes back after non-floor."""
-    t = (np.arange(1, n_steps + 1) * step_px)[None, :, None]
-    pts = start[:, None, :] + t * dirs[:, None, :]
-    inside, fl = _sample(floor_any, pts)
-    _, ok = _sample(valid, pts)
-    live = np.cumprod(inside & ok, axis=1).astype(bool)  # stop at the image frame or the cut
-    nonfloor_seen = np.cumsum(~fl & live, axis=1) > 0
-    return np.any(fl & live & nonfloor_seen, axis=1)
+    """From each start (N, 2) walk along dirs (N, 2): True where floor comes back after non-floor.
+
+    The walk samples the nearest pixel at ``start + k * step_px * dir`` for
+    ``k = 1 .. n_steps`` and stops at the image frame or where ``valid`` is
+    False (the cut); each ray stops as soon as its answer is known.
+    """
+    return _march_kernel(np.ascontiguousarray(floor_any, dtype=np.bool_), np.ascontiguousarray(valid, dtype=np.bool_),
+                         np.ascontiguousarray(start, dtype=np.float64), np.ascontiguousarray(dirs, dtype=np.float64),
+                         float(step_px), int(n_steps))
+
+
+@numba.njit(cache=True)
+def _march_kernel(floor_any, valid, start, dirs, step_px, n_steps):
+    H, W = floor_any.shape
+    out = np.zeros(start.shape[0], np.bool_)
+    for i in range(start.shape[0]):
+        nonfloor_seen = False
+        for k in range(1, n_steps + 1):
+            t = k * step_px
+            # the same float64 arithmetic and half-to-even rounding as numpy's start + t * dir, np.round
+            ui = np.int64(np.rint(start[i, 0] + t * dirs[i, 0]))
+            vi = np.int64(np.rint(start[i, 1] + t * dirs[i, 1]))
+            if ui < 0 or ui >= W or vi < 0 or vi >= H or not valid[vi, ui]:
+                break  # off the image, or past the cut
+            if not floor_any[vi, ui]:
+                nonfloor_seen = True
+            elif nonfloor_seen:
+                out[i] = True
+                break
+    return out
 
 
 def _occluder_flags(ring_uv: np.ndarray, floor_any: np.ndarray, valid: np.ndarray, toward_horizon: np.ndarray) -> np.ndarray:
@@ -443,6 +467,46 @@ def fit_floor_polygon(
     return Floor(polygon=poly, edge_types=types, segmenter=segmenter)
 
 
+_SEGMENTERS: dict = {}
+
+
+def _file_stamp(path) -> tuple:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return (str(path), None)
+    return (os.path.realpath(path), st.st_mtime_ns, st.st_size)
+
+
+def _cached_segmenter(get_segmenter, name: str, kw: dict):
+    """``get_segmenter(name, **kw)``, built once per process for the same model card and model file.
+
+    Building the ONNX segmenter loads the model into a new onnxruntime
+    session (tens of milliseconds, more on a busy machine); a batch worker
+    runs many photos with one. The key holds the card's and the model
+    file's path, modification time and size, so a retrained model is loaded
+    again. Segmenting keeps no state between photos (onnxruntime sessions
+    may be shared).
+    """
+    from models.onnx import DEFAULT_CARD, load_card
+
+    card = kw.get("card", DEFAULT_CARD)
+    stamps: tuple = ()
+    if name in ("onnx", "auto"):
+        try:
+            model = load_card(card).model_path
+        except Exception:  # a bad card: let the segmenter itself say what is wrong
+            return get_segmenter(name, **kw)
+        stamps = (_file_stamp(card), _file_stamp(model))
+    key = (name, stamps)
+    seg = _SEGMENTERS.get(key)
+    if seg is None:
+        seg = get_segmenter(name, **kw)
+        _SEGMENTERS.clear()  # one at a time: a process rarely switches models
+        _SEGMENTERS[key] = seg
+    return seg
+
+
 def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, segmenter: str = "auto",
                   model_card=None):
     """Segment the floor of a photo with the named segmenter and the board's priors.
@@ -484,7 +548,7 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
 
         load_card(model_card)  # a card the user names must exist and be valid (auto falls back only for the model file)
         kw["card"] = model_card
-    seg = get_segmenter(segmenter, **kw)
+    seg = _cached_segmenter(get_segmenter, segmenter, kw)
     priors = None
     if camera is not None:
         from pipeline.run import floor_priors

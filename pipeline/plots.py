@@ -171,14 +171,17 @@ def draw_overlay(
     mask: np.ndarray | None = None,
 ) -> np.ndarray:
     """The photo with the floor mask tinted, floor polygon, board corners and horizon drawn on it."""
-    img = photo_rgb.copy()
-    h, w = img.shape[:2]
+    photo = np.ascontiguousarray(photo_rgb)
+    h, w = photo.shape[:2]
     lw = max(1, int(round(max(w, h) / 600)))
     if mask is not None:
-        green = np.empty_like(img)
+        green = np.empty_like(photo)
         green[:] = (60, 200, 90)
-        tint = cv2.addWeighted(img, 0.55, green, 0.45, 0.0)
-        np.copyto(img, tint, where=mask.astype(bool)[..., None])
+        # the whole photo tinted, then the photo copied back off the floor (cv2.copyTo: one pass, no temporaries)
+        img = cv2.addWeighted(photo, 0.55, green, 0.45, 0.0)
+        cv2.copyTo(photo, np.logical_not(np.asarray(mask, bool)).view(np.uint8), img)
+    else:
+        img = photo.copy()
     if floor is not None:
         rings = [(floor.polygon.exterior, floor.edge_types)] + [(r, None) for r in floor.polygon.interiors]
         for ring, types in rings:

@@ -1303,6 +1303,108 @@ def board_mesh(cols: int, rows: int, square_m: float, margin_squares: float = 1.
                            process=False)
 
 
+_BOARD_LIGHT = Lighting(key_intensity=0.0, ambient=1.0)
+"""The board's light: flat ambient, so the squares render at their printed black and white."""
+
+
+def _board_gray(camera: Camera, board, *, ssaa: int, renderer: Renderer | None = None) -> np.ndarray:
+    """Grey render (colour mean times coverage, (H, W) float32) of the virtual board, 0 off the board.
+
+    The same pixels as ``render_objects(..., split=False)`` of :func:`board_mesh` under ``_BOARD_LIGHT``
+    (bit for bit: the same pinhole crop is rendered, and the lens warp runs on the same remap tables),
+    but only the window of output pixels the board can reach is computed; the rest of the frame is a
+    zero page the measurement never reads. At 12 Mpx that is a few hundred thousand pixels instead of
+    twelve million.
+    """
+    pyrender = _pyrender()
+    r = renderer if renderer is not None else get_renderer()
+    w, h = camera.size_wh
+    obj = RenderObject(board_mesh(board.cols, board.rows, board.square_m), np.eye(4))
+    verts = np.asarray(obj.mesh.vertices, dtype=np.float64) @ obj.floor_from_object[:3, :3].T + obj.floor_from_object[:3, 3]
+    dist = _distortion_maps(camera)
+    left, top, cw, ch = (0, 0, w, h) if dist is None else dist[2]
+    x0c, y0c, x1c, y1c = _canvas_crop(camera, [verts], left, top, cw, ch)
+    crop_w, crop_h = x1c - x0c, y1c - y0c
+    gray = np.zeros((h, w), np.float32)
+    if crop_w <= 0 or crop_h <= 0:
+        return gray
+    light = _BOARD_LIGHT
+    scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 0.0],
+                           ambient_light=list(light.ambient * np.asarray(light.ambient_rgb, float)))
+    _scene_add(scene, intrinsics_camera(camera.K, scale=ssaa, offset_px=(left - x0c, top - y0c)),
+               pose=gl_camera_pose(camera.cam_from_floor))
+    _scene_add(scene, pyrender.DirectionalLight(color=np.asarray(light.key_rgb, float), intensity=light.key_intensity),
+               pose=_key_light_pose(light.key_dir_floor))
+    _scene_add(scene, _pyrender_mesh(pyrender, obj), pose=obj.floor_from_object)
+    # flat shading: under an ambient light of 1 and no key light the lit shader's output is the print's own
+    # black and white, which the flat shader writes at half the cost (the tests hold the two equal)
+    col, _ = r.render_raw(scene, (crop_w * ssaa, crop_h * ssaa), pyrender.RenderFlags.RGBA | pyrender.RenderFlags.FLAT,
+                          msaa=4)
+    col = np.ascontiguousarray(col)
+    a_c = downsample_box(col[..., 3], ssaa) * np.float32(1 / 255)
+    pm_c = downsample_box(col[..., :3], ssaa) * np.float32(1 / 255)
+    del col
+    if dist is None:  # the canvas is the image: the crop is the window
+        win = (slice(y0c, y1c), slice(x0c, x1c))
+        color, alpha = _unpremultiply(pm_c, a_c), a_c
+    else:
+        win = _warp_window(dist, x0c, y0c, crop_w, crop_h, (w, h))
+        if win is None:
+            return gray
+        mx, my = dist[0][win] - np.float32(x0c), dist[1][win] - np.float32(y0c)
+        pm_d = cv2.remap(pm_c, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        alpha = cv2.remap(a_c, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        color = _unpremultiply(pm_d, alpha)
+    np.clip(color, 0, 1, out=color)
+    np.clip(alpha, 0, 1, out=alpha)
+    gray[win] = (color.mean(-1) * alpha).astype(np.float32)
+    return gray
+
+
+def _warp_window(dist, x0c: int, y0c: int, crop_w: int, crop_h: int, size_wh) -> tuple[slice, slice] | None:
+    """The output rows and columns whose lens remap can read the pinhole crop ``(x0c, y0c, crop_w, crop_h)``.
+
+    A bilinear lookup at ``(mx, my)`` reads the crop only when ``-1 < mx < crop_w`` and ``-1 < my < crop_h``
+    (the border is 0); a pixel outside the window returned stays 0 in the warp. The tables are scanned
+    in a band around the crop's corners seen through the lens (every 8th pixel), widened to the whole
+    frame when the window reaches the band's edge; None when no pixel reads the crop.
+    """
+    map_x, map_y = dist[0], dist[1]
+    w, h = size_wh
+    lo_x, hi_x = np.float32(x0c - 2), np.float32(x0c + crop_w + 1)
+    lo_y, hi_y = np.float32(y0c - 2), np.float32(y0c + crop_h + 1)
+
+    def scan(rs: slice, cs: slice):
+        mx, my = map_x[rs, cs], map_y[rs, cs]
+        hit = (mx > lo_x) & (mx < hi_x) & (my > lo_y) & (my < hi_y)
+        rows, cols = np.flatnonzero(hit.any(1)), np.flatnonzero(hit.any(0))
+        if not len(rows):
+            return None
+        return (rs.start + rows[0], rs.start + rows[-1] + 1, cs.start + cols[0], cs.start + cols[-1] + 1)
+
+    # a coarse look (every 8th pixel, the crop widened by 64 canvas pixels) finds the band
+    sub_x, sub_y = map_x[::8, ::8], map_y[::8, ::8]
+    near = ((sub_x > lo_x - 64) & (sub_x < hi_x + 64) & (sub_y > lo_y - 64) & (sub_y < hi_y + 64))
+    rows, cols = np.flatnonzero(near.any(1)), np.flatnonzero(near.any(0))
+    box = None
+    if len(rows):
+        band = (slice(max(0, 8 * rows[0] - 16), min(h, 8 * rows[-1] + 24)),
+                slice(max(0, 8 * cols[0] - 16), min(w, 8 * cols[-1] + 24)))
+        box = scan(*band)
+        if box is not None:
+            r0, r1, c0, c1 = box
+            touches = ((r0 == band[0].start and r0 > 0) or (r1 == band[0].stop and r1 < h)
+                       or (c0 == band[1].start and c0 > 0) or (c1 == band[1].stop and c1 < w))
+            if touches:
+                box = None
+    if box is None:  # the band missed some of it (or found nothing): the whole frame, exactly
+        box = scan(slice(0, h), slice(0, w))
+        if box is None:
+            return None
+    r0, r1, c0, c1 = box
+    return slice(int(r0), int(r1)), slice(int(c0), int(c1))
+
+
 def board_alignment_px(camera: Camera, board, *, ssaa: int | None = None, renderer: Renderer | None = None,
                        return_errors: bool = False):
     """How well a virtual copy of the board, rendered with ``camera``, lines up with the detected corners.
@@ -1347,10 +1449,7 @@ def board_alignment_px(camera: Camera, board, *, ssaa: int | None = None, render
         )
     if ssaa is None:
         ssaa = 2 if w * h <= 4_000_000 else 1
-    rr = render_objects(camera, [RenderObject(board_mesh(board.cols, board.rows, board.square_m), np.eye(4))],
-                        light=Lighting(key_intensity=0.0, ambient=1.0), shadows=False, contact_strength=0.0,
-                        ssaa=ssaa, split=False, renderer=renderer)  # a measurement: always full-resolution colour
-    gray = (rr.color.mean(-1) * rr.alpha).astype(np.float32)
+    gray = _board_gray(camera, board, ssaa=ssaa, renderer=renderer)
     # the smallest projected square edge bounds the search window
     g = start.reshape(board.rows, board.cols, 2)
     edge = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min() if board.rows > 1 else np.inf,

@@ -15,6 +15,7 @@ import dataclasses
 import json
 import logging
 import math
+import os
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -90,6 +91,8 @@ class RunResult:
     timings_s: dict
     composite: np.ndarray = field(repr=False)
     warnings: tuple[str, ...] = ()
+    photo_rgb: np.ndarray | None = field(default=None, repr=False)
+    """The photo as the run read it (EXIF orientation applied)."""
 
     def summary(self) -> dict:
         r = self.scene.report
@@ -318,7 +321,7 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
         except BoardAlignmentError as e:
             log.warning("board alignment not measured: %s", e)
             extra["board_alignment_px"] = None
-    return composite(rgb, rr, mask), extra
+    return composite(rgb, rr, mask, camera=camera), extra
 
 
 # --- the whole run ---------------------------------------------------------------
@@ -412,7 +415,7 @@ def run_photo(
                                 variants=[c for _, _, c in variants], image_format=options.format)
     for msg in warnings:
         log.warning(msg)
-    return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings))
+    return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings), photo_rgb=rgb)
 
 
 def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict,
@@ -426,7 +429,7 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
     ``composite-K`` in the chosen format.
     """
     from pipeline.export import scene_glb_bytes
-    from pipeline.imageio import encode_image, write_bytes_atomic
+    from pipeline.imageio import encode_image, encode_mask, write_bytes_atomic
     from pipeline.plots import draw_overlay, draw_plan
     from pipeline.scene import write_scene
 
@@ -440,18 +443,19 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
     for stale in out.glob(".*.tmp"):  # left by a run killed while writing (write_bytes_atomic's temporaries)
         stale.unlink(missing_ok=True)
     ext = "." + image_format
-    blobs = {
-        "composite.png": encode_image(comp),
-        "plan.png": encode_image(draw_plan(scene.floor, scene.placements, board=scene.board, camera=scene.camera)),
-        "overlay.png": encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask)),
-        "mask.png": encode_image(mask.astype(np.uint8) * 255),
-        "scene.glb": scene_glb_bytes(scene),
+    jobs = {
+        "composite.png": lambda: encode_image(comp),
+        "plan.png": lambda: encode_image(draw_plan(scene.floor, scene.placements, board=scene.board, camera=scene.camera)),
+        "overlay.png": lambda: encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask)),
+        "mask.png": lambda: encode_mask(np.asarray(mask, bool)),
+        "scene.glb": lambda: scene_glb_bytes(scene),
     }
     if image_format == "jpg":
-        blobs["composite.jpg"] = encode_image(comp, ".jpg", jpeg_quality=92)
+        jobs["composite.jpg"] = lambda: encode_image(comp, ".jpg", jpeg_quality=92)
     if variants:
         for k, c in enumerate([comp, *variants], start=1):
-            blobs[f"composite-{k}{ext}"] = encode_image(c, ext, jpeg_quality=92)
+            jobs[f"composite-{k}{ext}"] = lambda c=c: encode_image(c, ext, jpeg_quality=92)
+    blobs = _in_threads(jobs, first=("overlay.png", "composite.png"))
     try:
         for name, data in blobs.items():
             write_bytes_atomic(out / name, data)
@@ -468,3 +472,24 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
             raise
         raise ArlayoutError(f"{out}: writing the outputs failed ({e.strerror}); free some space or choose another --out") from e
     return out
+
+
+def _in_threads(jobs: dict, *, first=()) -> dict:
+    """Run the callables of ``jobs`` (name: callable returning bytes) in threads; their results by name, in ``jobs``'s order.
+
+    PNG and JPEG encoding release the GIL, so the pictures of one run are
+    encoded on every core at once. Each result depends only on its own
+    inputs, so the bytes are the same as in a sequential run. The names in
+    ``first`` (the slowest jobs) start first. Once every job has ended, the
+    exception of the first failed job (in ``jobs``'s order) is raised here.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    order = [n for n in first if n in jobs] + [n for n in jobs if n not in first]
+    n_threads = max(1, min(len(jobs), os.cpu_count() or 1, 4))
+    if n_threads == 1:
+        return {name: job() for name, job in jobs.items()}
+    with ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="arlayout-write") as pool:
+        futures = {name: pool.submit(jobs[name]) for name in order}
+    return {name: futures[name].result() for name in jobs}
+

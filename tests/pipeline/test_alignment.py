@@ -10,8 +10,10 @@ import pytest
 
 from pipeline.meshes import KNOWN_CLASSES, SMALL_OBJECT_CLASSES, furniture_mesh
 from pipeline.render import (
+    _BOARD_LIGHT,
     BoardAlignmentError,
     RenderObject,
+    _board_gray,
     _distortion_maps,
     board_alignment_px,
     board_mesh,
@@ -35,6 +37,32 @@ def test_virtual_board_lands_on_ideal_corners(dist):
     cam = make_camera((640, 480), dist=dist, eye=(0.6, -1.0, 0.8), target=(0.15, 0.1, 0.0))
     rms, err = board_alignment_px(cam, _ideal_board(cam), return_errors=True)
     assert rms < 0.2 and np.abs(err).max() < 0.35
+
+
+@pytest.mark.parametrize("ssaa", [1, 2])
+@pytest.mark.parametrize("dist", [None, DIST], ids=["pinhole", "distorted"])
+def test_the_windowed_board_render_equals_the_full_frame_render(dist, ssaa):
+    # the measurement renders only the window around the board; every pixel must be what a full-frame
+    # render of the same board gives (zero outside the window), so the measured corners cannot change
+    cam = make_camera((800, 600), dist=dist, eye=(0.9, -1.2, 0.9), target=(0.1, 0.1, 0.0))
+    board = _ideal_board(cam)
+    rr = render_objects(cam, [RenderObject(board_mesh(board.cols, board.rows, board.square_m), np.eye(4))],
+                        light=_BOARD_LIGHT, shadows=False, contact_strength=0.0, ssaa=ssaa, split=False)
+    full = (rr.color.mean(-1) * rr.alpha).astype(np.float32)
+    win = _board_gray(cam, board, ssaa=ssaa)
+    assert full.any() and 0 < np.count_nonzero(win) < 0.5 * win.size
+    np.testing.assert_array_equal(win, full)
+
+
+def test_a_board_partly_off_the_frame_is_windowed_like_the_full_frame():
+    cam = make_camera((320, 240), dist=DIST, eye=(0.1, -0.25, 0.3), target=(0.2, 0.2, 0.0))
+    board = _ideal_board(cam)
+    rr = render_objects(cam, [RenderObject(board_mesh(board.cols, board.rows, board.square_m), np.eye(4))],
+                        light=_BOARD_LIGHT, shadows=False, contact_strength=0.0, ssaa=2, split=False)
+    full = (rr.color.mean(-1) * rr.alpha).astype(np.float32)
+    # the board's print runs off at least one edge of the frame
+    assert full[0].any() or full[-1].any() or full[:, 0].any() or full[:, -1].any()
+    np.testing.assert_array_equal(_board_gray(cam, board, ssaa=2), full)
 
 
 def test_a_misplaced_camera_shows_as_misalignment():

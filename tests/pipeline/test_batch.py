@@ -95,6 +95,46 @@ def test_outputs_summary_and_index(batch_run):
     assert 'class="failed"' in page and "room03/.thumbs/composite.jpg" in page
 
 
+def test_thumbnails_from_the_run_in_memory_equal_those_from_its_files(batch_run, tmp_path):
+    from pipeline.batch import write_thumbnails
+    from pipeline.imageio import read_photo
+
+    res, out, _ = batch_run
+    folder = out / "room01"
+    photo = Path(json.loads((folder / DONE_NAME).read_text())["photo_path"])
+    work = tmp_path / "room01"
+    work.mkdir()
+    for name in ("composite.png", "plan.png"):
+        shutil.copy(folder / name, work / name)
+    write_thumbnails(photo, work)  # decoded again from the files
+    for kind in ("photo", "composite", "plan"):
+        assert (work / ".thumbs" / f"{kind}.jpg").read_bytes() == (folder / ".thumbs" / f"{kind}.jpg").read_bytes(), kind
+    write_thumbnails(photo, work, photo_rgb=read_photo(photo).rgb, composite_rgb=read_photo(folder / "composite.png").rgb)
+    for kind in ("photo", "composite"):
+        assert (work / ".thumbs" / f"{kind}.jpg").read_bytes() == (folder / ".thumbs" / f"{kind}.jpg").read_bytes(), kind
+
+
+def test_one_onnx_session_serves_every_photo_of_a_worker_until_the_model_changes(tmp_path):
+    import pipeline.floor as floor_mod
+    from models.onnx import DEFAULT_CARD, load_card
+    from pipeline.floor import segment_floor
+
+    card = tmp_path / "floor.yaml"
+    shutil.copy(DEFAULT_CARD, card)
+    shutil.copy(load_card(DEFAULT_CARD).model_path, tmp_path / load_card(DEFAULT_CARD).model_path.name)
+    rgb = np.random.default_rng(0).integers(0, 255, (96, 128, 3), dtype=np.uint8)
+    segment_floor(rgb, segmenter="onnx", model_card=card)
+    (first,) = floor_mod._SEGMENTERS.values()
+    segment_floor(rgb, segmenter="onnx", model_card=card)
+    assert list(floor_mod._SEGMENTERS.values()) == [first]  # the same segmenter, session and all
+    model = load_card(card).model_path
+    st = model.stat()
+    os.utime(model, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))  # a retrained model
+    segment_floor(rgb, segmenter="onnx", model_card=card)
+    (second,) = floor_mod._SEGMENTERS.values()
+    assert second is not first and second.card.model_path == model
+
+
 def test_rerun_skips_what_is_done(batch_run, photo_folder):
     res, out, _ = batch_run
     d, lst = photo_folder

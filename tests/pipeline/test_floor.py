@@ -282,3 +282,33 @@ def test_real_photo_of_a_board_on_a_lab_floor():
     assert set(floor.edge_types) == {"image_border"}
     r = np.linalg.norm(np.asarray(floor.polygon.exterior.coords) - cam.center_floor_m[:2], axis=1)
     assert r.max() == pytest.approx(cut_radius_m(cam, 12.0, 3.0), abs=0.02)  # within simplify_m
+
+
+def test_the_march_kernel_answers_like_the_array_formulation():
+    # the occluder test's ray march (a numba loop that stops each ray early) against the plain array
+    # formulation it replaced: every sample on every ray, the answer read off cumulative masks
+    from pipeline.floor import _march_finds_floor, _sample
+
+    def by_arrays(floor_any, valid, start, dirs, step_px, n_steps):
+        t = (np.arange(1, n_steps + 1) * step_px)[None, :, None]
+        pts = start[:, None, :] + t * dirs[:, None, :]
+        inside, fl = _sample(floor_any, pts)
+        _, ok = _sample(valid, pts)
+        live = np.cumprod(inside & ok, axis=1).astype(bool)
+        nonfloor_seen = np.cumsum(~fl & live, axis=1) > 0
+        return np.any(fl & live & nonfloor_seen, axis=1)
+
+    rng = np.random.default_rng(0)
+    found = 0
+    for _ in range(20):
+        H, W = (int(v) for v in rng.integers(20, 160, 2))
+        floor_any = rng.random((H, W)) > rng.random()
+        valid = rng.random((H, W)) > 0.1
+        start = rng.uniform(-5, max(H, W) + 5, (200, 2))
+        dirs = rng.normal(size=(200, 2))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        step, n = float(rng.uniform(0.3, 3.0)), int(rng.integers(1, 150))
+        want = by_arrays(floor_any, valid, start, dirs, step, n)
+        np.testing.assert_array_equal(_march_finds_floor(floor_any, valid, start, dirs, step, n), want)
+        found += int(want.sum())
+    assert found > 0  # some rays do find floor again

@@ -94,3 +94,41 @@ def test_write_outputs_writes_glb_variants_and_jpg(room, tmp_path):
     assert {p.id for p in placements} <= set(glb.graph.nodes_geometry)
     with pytest.raises(ArlayoutError, match="unknown image format 'tif'"):
         write_outputs(tmp_path, scene, photo.image, comp, photo.floor_mask, {}, image_format="tif")
+
+
+def test_pictures_encoded_in_threads_are_the_sequential_bytes_and_the_mask_is_one_bit(room, tmp_path):
+    from pipeline.imageio import encode_image, encode_mask
+    from pipeline.plots import draw_overlay
+
+    photo, cam, placements, board, comp, extra = room
+    floor = Floor(photo.floor_polygon_m, ("wall",) * (len(photo.floor_polygon_m.exterior.coords) - 1), "truth")
+    scene = Scene(photo={"name": "synthetic.png"}, camera=cam, board=board, floor=floor, placements=tuple(placements),
+                  report=dict(extra))
+    out = write_outputs(tmp_path, scene, photo.image, comp, photo.floor_mask, {"render": 1.0})
+    assert (out / "composite.png").read_bytes() == encode_image(comp)
+    overlay = draw_overlay(photo.image, cam, board=board, floor=floor, mask=photo.floor_mask)
+    assert (out / "overlay.png").read_bytes() == encode_image(overlay)
+    png = (out / "mask.png").read_bytes()
+    assert png == encode_mask(photo.floor_mask)
+    assert png[24] == 1 and png[25] == 0  # IHDR: bit depth 1, greyscale
+    back = cv2.imread(str(out / "mask.png"), cv2.IMREAD_GRAYSCALE)
+    assert np.array_equal(back, np.where(photo.floor_mask, 255, 0).astype(np.uint8))
+    with pytest.raises(ValueError, match="must be a \\(H, W\\) bool array"):
+        encode_mask(photo.floor_mask.astype(np.uint8))
+
+
+def test_a_failing_picture_job_leaves_no_outputs(room, tmp_path, monkeypatch):
+    import pipeline.plots
+
+    photo, cam, placements, board, comp, extra = room
+    floor = Floor(photo.floor_polygon_m, ("wall",) * (len(photo.floor_polygon_m.exterior.coords) - 1), "truth")
+    scene = Scene(photo={"name": "synthetic.png"}, camera=cam, board=board, floor=floor, placements=tuple(placements),
+                  report=dict(extra))
+
+    def broken_plan(*a, **k):
+        raise RuntimeError("plan drawing broke")
+
+    monkeypatch.setattr(pipeline.plots, "draw_plan", broken_plan)
+    with pytest.raises(RuntimeError, match="plan drawing broke"):
+        write_outputs(tmp_path / "out", scene, photo.image, comp, photo.floor_mask, {})
+    assert not any((tmp_path / "out").iterdir())  # the other pictures, encoded in threads, were never written
