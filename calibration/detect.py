@@ -398,9 +398,26 @@ def _stretched_copy(gray: np.ndarray, s: float, stretch_v: float) -> tuple[np.nd
     return big, (ws / w, hs / h)
 
 
+def _board_window(corners_full: np.ndarray, s, spec, shape_hw) -> tuple[int, int, int, int]:
+    """Bounding window ``(x0, y0, x1, y1)`` on a search copy of scale ``s`` around a found board, white margin included.
+
+    The board's outer squares and two more squares of margin on each side
+    (what the classic detector needs around the pattern to close its quads).
+    """
+    s_xy = np.asarray(s, dtype=np.float64).reshape(-1)
+    grid = (np.asarray(corners_full, np.float64).reshape(spec.rows, spec.cols, 2) + 0.5) * s_xy - 0.5
+    quad = _board_quad_px(grid, 3.0)
+    h, w = shape_hw
+    x0, y0 = np.floor(quad.min(axis=0)).astype(int)
+    x1, y1 = np.ceil(quad.max(axis=0)).astype(int) + 1
+    return max(0, int(x0)), max(0, int(y0)), min(w, int(x1)), min(h, int(y1))
+
+
 def _run_detectors(small, s, spec, deadline, detectors, *, mode="quick"):
     """Run the detectors on ``small`` (corners returned at full resolution via scale ``s``).
 
+    When SB finds the board, the classic detector searches only the window of
+    that board (:func:`_board_window`), and the whole copy if it fails there.
     ``mode`` is ``"quick"`` (plain SB and the fast classic search; when only
     the classic one finds the board, exhaustive SB as well, so that both can
     be compared), ``"stretched"`` (plain SB and fast classic only: exhaustive SB
@@ -416,7 +433,14 @@ def _run_detectors(small, s, spec, deadline, detectors, *, mode="quick"):
         if ok:
             found.append(("sb", _to_full(c, s)))
     if classic and mode != "thorough":
-        ok, c = cv2.findChessboardCorners(small, pattern, flags=_CLASSIC_FLAGS)
+        ok, c = False, None
+        if found:  # SB found the board: the classic detector looks at that board's window only (same board, less image)
+            x0, y0, x1, y1 = _board_window(found[0][1], s, spec, small.shape)
+            ok, c = cv2.findChessboardCorners(small[y0:y1, x0:x1], pattern, flags=_CLASSIC_FLAGS)
+            if ok:
+                c = np.asarray(c, np.float64).reshape(-1, 2) + (x0, y0)
+        if not ok:
+            ok, c = cv2.findChessboardCorners(small, pattern, flags=_CLASSIC_FLAGS)
         if ok:
             found.append(("classic", _to_full(c, s)))
     sb_exhaustive = mode == "thorough" or (mode == "quick" and found and found[0][0] == "classic")

@@ -285,6 +285,16 @@ def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> 
     return {"collisions": collisions, "out_of_floor": out, "in_forbidden": forb}
 
 
+SSAA_MAX_PIXELS = 1_300_000
+"""Frames up to this size (1280x960 and smaller) are rendered at 2x supersampling on top of 4x MSAA.
+
+Larger frames get 4x MSAA alone (and above 4 Mpx the split path of
+``render_objects``): their pixels are small enough that the edges look the
+same, and 2x supersampling of a 2 Mpx frame costs about as much as the rest
+of the run's rendering and compositing together.
+"""
+
+
 def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, *, board: Board | None = None,
                  light_override: dict | None = None):
     """Render the placements with the photo's camera (lens distortion included) and composite them with shadows.
@@ -306,7 +316,7 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
     from pipeline.render import BoardAlignmentError, board_alignment_px, objects_from_placements, render_objects
 
     w, h = camera.size_wh
-    ssaa = 2 if w * h <= 4_000_000 else 1
+    ssaa = 2 if w * h <= SSAA_MAX_PIXELS else 1
     light = estimate_lighting(rgb, mask, camera, override=light_override)
     objects = objects_from_placements(placements)
     rr = render_objects(camera, objects, light=light, ssaa=ssaa)
