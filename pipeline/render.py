@@ -1066,16 +1066,9 @@ def render_objects(
         elif dist is not None:
             if pm_c is None:
                 pm_c = c_c * a_c[..., None]  # warp the crop with the lens: premultiplied colour, so edges stay alpha-correct
-            mx, my = dist[0] - np.float32(x0c), dist[1] - np.float32(y0c)
-
-            def warp(a, interp=cv2.INTER_LINEAR):
-                return cv2.remap(np.ascontiguousarray(a, dtype=np.float32), mx, my, interp,
-                                 borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
-
-            pm_d = warp(pm_c)
-            alpha = warp(a_c)
-            color = _unpremultiply(pm_d, alpha)
-            depth = warp(d_c, cv2.INTER_NEAREST)
+            warped = _lens_warp(dist, x0c, y0c, crop_w, crop_h, (w, h), pm_c, a_c, d_c)
+            if warped is not None:
+                win, color[win], alpha[win], depth[win] = warped
 
     shadow = None
     if shadows and shadow_method == "pyrender":
@@ -1348,17 +1341,42 @@ def _board_gray(camera: Camera, board, *, ssaa: int, renderer: Renderer | None =
         win = (slice(y0c, y1c), slice(x0c, x1c))
         color, alpha = _unpremultiply(pm_c, a_c), a_c
     else:
-        win = _warp_window(dist, x0c, y0c, crop_w, crop_h, (w, h))
-        if win is None:
+        warped = _lens_warp(dist, x0c, y0c, crop_w, crop_h, (w, h), pm_c, a_c)
+        if warped is None:
             return gray
-        mx, my = dist[0][win] - np.float32(x0c), dist[1][win] - np.float32(y0c)
-        pm_d = cv2.remap(pm_c, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
-        alpha = cv2.remap(a_c, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
-        color = _unpremultiply(pm_d, alpha)
+        win, color, alpha, _ = warped
     np.clip(color, 0, 1, out=color)
     np.clip(alpha, 0, 1, out=alpha)
     gray[win] = (color.mean(-1) * alpha).astype(np.float32)
     return gray
+
+
+def _lens_warp(dist, x0c: int, y0c: int, crop_w: int, crop_h: int, size_wh, pm_c, a_c, d_c=None):
+    """Warp a pinhole crop (premultiplied colour, coverage, optional depth) through the lens into the image.
+
+    Only the output window that can read the crop (:func:`_warp_window`) is
+    remapped; every pixel outside it would read the remap's zero border, so
+    pasting the window into zero frames gives the whole-frame warp bit for bit.
+
+    Returns
+    -------
+    (window, color, alpha, depth) or None
+        ``window`` a (rows, cols) pair of slices; straight colour (h, w, 3),
+        coverage (h, w) and depth (h, w, nearest-neighbour; None without
+        ``d_c``) of that window, float32. None when no output pixel sees the crop.
+    """
+    win = _warp_window(dist, x0c, y0c, crop_w, crop_h, size_wh)
+    if win is None:
+        return None
+    mx, my = dist[0][win] - np.float32(x0c), dist[1][win] - np.float32(y0c)
+
+    def warp(a, interp=cv2.INTER_LINEAR):
+        return cv2.remap(np.ascontiguousarray(a, dtype=np.float32), mx, my, interp,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+
+    alpha = warp(a_c)
+    color = _unpremultiply(warp(pm_c), alpha)
+    return win, color, alpha, (None if d_c is None else warp(d_c, cv2.INTER_NEAREST))
 
 
 def _warp_window(dist, x0c: int, y0c: int, crop_w: int, crop_h: int, size_wh) -> tuple[slice, slice] | None:
