@@ -478,6 +478,25 @@ def _file_stamp(path) -> tuple:
     return (os.path.realpath(path), st.st_mtime_ns, st.st_size)
 
 
+_CARD_MODELS: dict = {}
+
+
+def _card_model_path(card):
+    """The model file a card names, the card read once per process while its file stays the same.
+
+    Raises what :func:`models.onnx.load_card` raises for a bad or missing card.
+    """
+    from models.onnx import load_card
+
+    stamp = _file_stamp(card)
+    path = _CARD_MODELS.get(stamp)
+    if path is None:
+        path = load_card(card).model_path
+        _CARD_MODELS.clear()
+        _CARD_MODELS[stamp] = path
+    return path
+
+
 def _cached_segmenter(get_segmenter, name: str, kw: dict):
     """``get_segmenter(name, **kw)``, built once per process for the same model card and model file.
 
@@ -488,13 +507,13 @@ def _cached_segmenter(get_segmenter, name: str, kw: dict):
     again. Segmenting keeps no state between photos (onnxruntime sessions
     may be shared).
     """
-    from models.onnx import DEFAULT_CARD, load_card
+    from models.onnx import DEFAULT_CARD
 
     card = kw.get("card", DEFAULT_CARD)
     stamps: tuple = ()
     if name in ("onnx", "auto"):
         try:
-            model = load_card(card).model_path
+            model = _card_model_path(card)
         except Exception:  # a bad card: let the segmenter itself say what is wrong
             return get_segmenter(name, **kw)
         stamps = (_file_stamp(card), _file_stamp(model))
@@ -544,9 +563,7 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
                 f"a model card ({model_card}) only applies to the onnx and auto segmenters, not {segmenter!r}; "
                 "drop --segmenter-model or pass --segmenter onnx"
             )
-        from models.onnx import load_card
-
-        load_card(model_card)  # a card the user names must exist and be valid (auto falls back only for the model file)
+        _card_model_path(model_card)  # a card the user names must exist and be valid (auto falls back only for the model file)
         kw["card"] = model_card
     seg = _cached_segmenter(get_segmenter, segmenter, kw)
     priors = None
