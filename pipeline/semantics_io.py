@@ -13,6 +13,7 @@ same layout::
 
 from __future__ import annotations
 
+import copy
 import os
 from pathlib import Path
 
@@ -30,7 +31,26 @@ class SemanticsFileError(ArlayoutError):
     """A semantics YAML that cannot be read or does not validate; the message names the file."""
 
 
+_PARSED: dict = {}
+"""Parsed files by (real path, modification time, size): every photo of a batch reads the shipped database."""
+
+
 def _read(path: Path) -> dict:
+    """The mapping in a semantics YAML (a fresh copy each call: callers merge into it)."""
+    try:
+        st = path.stat()
+        key = (os.path.realpath(path), st.st_mtime_ns, st.st_size)
+    except OSError:
+        key = None
+    if key is not None and key in _PARSED:
+        return copy.deepcopy(_PARSED[key])
+    data = _parse(path)
+    if key is not None:
+        _PARSED[key] = copy.deepcopy(data)
+    return data
+
+
+def _parse(path: Path) -> dict:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
