@@ -642,11 +642,12 @@ def _check_single_board(small, s, gray, spec, corners, name, deadline, stretch_v
             searched.add((tx, ty))
             im = img if (tx, ty) == (fx, fy) else masked if ty == 1.0 else _stretch(masked, 1.0, ty)[0]
             scale = (s * im.shape[1] / w, s * im.shape[0] / h)
-            others = [
-                c for _, c in _run_detectors(im, scale, spec, max(deadline, time.perf_counter() + 1.0), DETECTORS,
-                                             mode="stretched")
-                if _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))
-            ]
+            budget = max(deadline, time.perf_counter() + 1.0)
+            if tx == 1.0:
+                cands = _run_detectors(im, scale, spec, budget, DETECTORS, mode="stretched")
+            else:  # the enlarged copy: only its windows where the gate says yes (a whole tiled floor takes seconds)
+                cands = _detect_in_windows(im, scale, spec, budget, (w, h), _GATE_MIN_SQUARE_PX * tx)
+            others = [c for _, c in cands if _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))]
             if others:
                 break
         if others:
@@ -660,6 +661,38 @@ def _check_single_board(small, s, gray, spec, corners, name, deadline, stretch_v
         "(remove or cover the others) and take the photo again",
         centres,
     )
+
+
+def _detect_in_windows(img, scale, spec, deadline, window_wh, square_px):
+    """Run the detectors on the windows of ``img`` where ``cv2.checkChessboard`` says a board may be.
+
+    The windows are at least ``window_wh`` (the plain search copy's size) and
+    twice the size of a board of squares of ``square_px`` with four squares of
+    margin, at half-window steps, so any such board lies wholly inside one of
+    them (a second board of larger squares passes the gate on the plain copy).
+    Detectors on a few windows cost a fraction of a search of the whole
+    enlarged copy, which a tiled floor makes slow; and a tiled floor's quads,
+    spread over the whole copy, pass the gate there when no window holds a
+    board. Corners come back at full resolution, as from :func:`_run_detectors`.
+    """
+    H, W = img.shape
+    side = 2.0 * (max(spec.cols, spec.rows) + 1 + 4) * square_px
+    tw, th = min(W, max(int(window_wh[0]), int(side))), min(H, max(int(window_wh[1]), int(side)))
+    if (tw, th) == (W, H):
+        return _run_detectors(img, scale, spec, deadline, DETECTORS, mode="stretched") \
+            if cv2.checkChessboard(img, spec.pattern_size) else []
+    xs = sorted({*range(0, W - tw + 1, max(1, tw // 2)), W - tw})
+    ys = sorted({*range(0, H - th + 1, max(1, th // 2)), H - th})
+    fired = [(x, y) for y in ys for x in xs if cv2.checkChessboard(img[y:y + th, x:x + tw], spec.pattern_size)]
+    sxy = np.asarray(scale, dtype=np.float64).reshape(-1)
+    for k, (x, y) in enumerate(fired):
+        if k > 0 and time.perf_counter() > deadline:
+            break
+        found = _run_detectors(np.ascontiguousarray(img[y:y + th, x:x + tw]), scale, spec, deadline, DETECTORS,
+                               mode="stretched")
+        if found:
+            return [(d, c + np.array([x, y], np.float64) / sxy) for d, c in found]
+    return []
 
 
 def _check_white_border(small, s, gray, spec, name):

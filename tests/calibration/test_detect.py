@@ -1,3 +1,5 @@
+import time
+
 import cv2
 import numpy as np
 import pytest
@@ -254,6 +256,39 @@ def test_two_boards_of_small_squares_in_view():
     d = np.linalg.norm(np.array(e.value.centres_px)[:, None] - np.array(truth)[None], axis=2)
     assert min(d[0, 0] + d[1, 1], d[0, 1] + d[1, 0]) < 2.0
     assert detect_corners(one, spec).corners_px.shape == (54, 2)
+
+
+def test_second_board_search_on_an_enlarged_copy_looks_only_where_the_gate_says_yes(monkeypatch):
+    # an enlarged 2560x1920 search copy with one board of 30-40 px squares in its top-right corner: the detectors
+    # run on the windows (1280x1120 here) that pass cv2.checkChessboard, never on the whole copy, and find that board
+    import calibration.detect as det
+
+    spec = BoardSpec(9, 6, 0.03)
+    K2 = np.array([[2200.0, 0, 1279.5], [0, 2200.0, 959.5], [0, 0, 1]])
+    T = look_at([-0.55, -1.2, 0.9], [-0.35, 0.0, 0])
+    big = render_board(9, 6, 0.03, K2, T, (2560, 1920), supersample=2)
+    truth = project(K2, T, spec.object_points())
+    assert truth[:, 0].min() > 1280 and truth[:, 1].max() < 960  # wholly in the top-right window
+    shapes = []
+    run = det._run_detectors
+
+    def recording(img, *a, **k):
+        shapes.append(img.shape)
+        return run(img, *a, **k)
+
+    monkeypatch.setattr(det, "_run_detectors", recording)
+    # scale 2 to "full resolution": corners come back in the halved frame, the window's offset included
+    found = det._detect_in_windows(big, 2.0, spec, time.perf_counter() + 5.0, (1280, 960), 2 * det._GATE_MIN_SQUARE_PX)
+    assert found and shapes and all(sh == (1120, 1280) for sh in shapes)
+    c = found[0][1].reshape(-1, 2)
+    # the detectors' raw corners (before sub-pixel refinement): each true corner has one within 1.5 px
+    c_big = (c + 0.5) * 2 - 0.5
+    assert np.linalg.norm(c_big[:, None] - truth[None], axis=2).min(axis=0).max() < 1.5
+    # a copy with no board anywhere: nothing found and no detector run
+    shapes.clear()
+    assert det._detect_in_windows(np.full((1920, 2560), 128, np.uint8), 2.0, spec, time.perf_counter() + 5.0,
+                                  (1280, 960), 2 * det._GATE_MIN_SQUARE_PX) == []
+    assert shapes == []
 
 
 def test_small_board_cut_off_by_the_image_edge_is_not_a_smaller_board():
