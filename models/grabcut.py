@@ -261,44 +261,50 @@ def guided_filter_coefficients(guide: np.ndarray, src: np.ndarray, radius: int, 
     p = np.asarray(src, dtype=np.float32)
     mI = _box(I, radius)
     mp = _box(p, radius)
-    cov_Ip = _box(I * p[..., None], radius)
-    cov_Ip -= mI * mp[..., None]
-    # the symmetric 3x3 covariance per pixel as two 3-channel images, entries (00, 01, 02) and (11, 12, 22)
-    lo, hi = [1, 1, 2], [1, 2, 2]
-    s_a = _box(I * I[..., :1], radius)
-    s_a -= mI * mI[..., :1]
-    s_b = _box(I[..., lo] * I[..., hi], radius)
-    s_b -= mI[..., lo] * mI[..., hi]
-    # float64: with near-grey guides the covariance is nearly singular and float32 cancels badly
-    # (channel planes, contiguous; every operation in place where a temporary would only be copied)
-    s00, s01, s02 = np.ascontiguousarray(s_a.transpose(2, 0, 1), dtype=np.float64)
-    s11, s12, s22 = np.ascontiguousarray(s_b.transpose(2, 0, 1), dtype=np.float64)
-    s00 += eps
-    s11 += eps
-    s22 += eps
+    a = np.zeros(mI.shape, np.float32)
+    # where ``src`` is constant over the whole window (most of a label map: deep inside the floor or outside it)
+    # the covariance of guide and source is 0 and so is ``a``; the 3x3 solve runs only on the other pixels
+    k = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    live = np.flatnonzero(cv2.dilate(p, k, borderType=cv2.BORDER_REFLECT) != cv2.erode(p, k, borderType=cv2.BORDER_REFLECT))
+    if live.size:
+        cov_Ip = _box(I * p[..., None], radius)
+        cov_Ip -= mI * mp[..., None]
+        # the symmetric 3x3 covariance per pixel as two 3-channel images, entries (00, 01, 02) and (11, 12, 22)
+        lo, hi = [1, 1, 2], [1, 2, 2]
+        s_a = _box(I * I[..., :1], radius)
+        s_a -= mI * mI[..., :1]
+        s_b = _box(I[..., lo] * I[..., hi], radius)
+        s_b -= mI[..., lo] * mI[..., hi]
+        # float64: with near-grey guides the covariance is nearly singular and float32 cancels badly
+        # (channel rows of the live pixels, contiguous; every operation in place where a temporary would only be copied)
+        s00, s01, s02 = s_a.reshape(-1, 3)[live].T.astype(np.float64)
+        s11, s12, s22 = s_b.reshape(-1, 3)[live].T.astype(np.float64)
+        s00 += eps
+        s11 += eps
+        s22 += eps
 
-    def minus(x, y):
-        x -= y
-        return x
+        def minus(x, y):
+            x -= y
+            return x
 
-    # inverse through the adjugate
-    i00 = minus(s11 * s22, s12 * s12)
-    i01 = minus(s02 * s12, s01 * s22)
-    i02 = minus(s01 * s12, s02 * s11)
-    i11 = minus(s00 * s22, s02 * s02)
-    i12 = minus(s01 * s02, s00 * s12)
-    i22 = minus(s00 * s11, s01 * s01)
-    det = s00 * i00
-    det += s01 * i01
-    det += s02 * i02
-    c0, c1, c2 = np.ascontiguousarray(cov_Ip.transpose(2, 0, 1), dtype=np.float64)
-    a = np.empty(mI.shape, np.float32)
-    for k, (x0, x1, x2) in enumerate(((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))):
-        num = x0 * c0
-        num += x1 * c1
-        num += x2 * c2
-        num /= det
-        a[..., k] = num
+        # inverse through the adjugate
+        i00 = minus(s11 * s22, s12 * s12)
+        i01 = minus(s02 * s12, s01 * s22)
+        i02 = minus(s01 * s12, s02 * s11)
+        i11 = minus(s00 * s22, s02 * s02)
+        i12 = minus(s01 * s02, s00 * s12)
+        i22 = minus(s00 * s11, s01 * s01)
+        det = s00 * i00
+        det += s01 * i01
+        det += s02 * i02
+        c0, c1, c2 = cov_Ip.reshape(-1, 3)[live].T.astype(np.float64)
+        a_live = a.reshape(-1, 3)
+        for j, (x0, x1, x2) in enumerate(((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))):
+            num = x0 * c0
+            num += x1 * c1
+            num += x2 * c2
+            num /= det
+            a_live[live, j] = num
     b = mp - np.einsum("hwc,hwc->hw", a, mI)
     return _box(a, radius), _box(b.astype(np.float32), radius)
 

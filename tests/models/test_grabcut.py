@@ -152,6 +152,21 @@ def test_guided_filter_matches_opencv():
     assert np.abs(ours - ref)[6:-6, 6:-6].max() < 1e-4
 
 
+def test_guided_filter_on_a_label_map_with_flat_parts_matches_opencv():
+    # a label map is flat over most windows (deep floor, deep background), where the 3x3 solve is skipped
+    rng = np.random.default_rng(5)
+    guide = rng.random((90, 120, 3)).astype(np.float32)
+    src = np.zeros((90, 120), np.float32)
+    src[50:] = 1.0
+    src[60:70, 20:35] = 0.0
+    src[10:14, 90:100] = 0.4
+    ours = guided_filter(guide, src, 3, 1e-2)
+    ref = cv2.ximgproc.guidedFilter(guide, src, 3, 1e-2)
+    assert np.abs(ours - ref)[6:-6, 6:-6].max() < 1e-4
+    # flat far from any edge: exactly the source there
+    assert np.all(ours[20:40, 10:80] == 0.0) and np.all(np.abs(ours[75:85, 60:110] - 1.0) < 1e-6)
+
+
 def test_guided_filter_on_a_grey_guide_is_the_grey_filter():
     # three equal channels: the colour filter must equal the grey one with eps / 3 (OpenCV's colour
     # filter loses precision on this singular covariance, ours does not)
