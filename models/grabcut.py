@@ -602,9 +602,10 @@ class GrabCutSegmenter:
             bgd = np.zeros((1, 65), np.float64)
             fgd = np.zeros((1, 65), np.float64)
             # the board's black and white would teach the floor model those colours (and a white wall
-            # would become floor): GrabCut sees the board painted over with the floor around it
-            board_small = (labels == cv2.GC_FGD).astype(np.uint8)
-            gc_image = cv2.inpaint(small, board_small, 3, cv2.INPAINT_TELEA) if n_sure_fg else small
+            # would become floor): GrabCut sees the board painted over with the floor around it (the board
+            # only: the rest of the sure floor keeps its own colours, which are what the floor model should learn)
+            board_small = _fill_polys((h, w), sp.sure_floor_px if sp is not None else ()).astype(np.uint8)
+            gc_image = cv2.inpaint(small, board_small, 3, cv2.INPAINT_TELEA) if board_small.any() else small
             # GrabCut's k-means draws from OpenCV's global RNG: seed it so the same photo gives the same mask
             cv2.setRNGSeed(0x5EED)
             cv2.grabCut(gc_image, labels, None, bgd, fgd, cfg.iterations, cv2.GC_INIT_WITH_MASK)
