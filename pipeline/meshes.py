@@ -552,6 +552,8 @@ semi-transparent rectangles in a render)."""
 
 
 def _separate(parts):
+    """Shrink each part as :data:`PART_SEPARATION` says, in place (the builders' parts are new meshes every call;
+    a copy per part cost more than building them: trimesh converts the face colours on every copy)."""
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         return parts
@@ -565,7 +567,6 @@ def _separate(parts):
         e = np.minimum(unit * (1 + k % 16), 0.1 * ext)
         scale = np.where(ext > 0, (ext - 2 * e) / np.where(ext > 0, ext, 1.0), 1.0)
         c = (lo + hi) / 2
-        p = p.copy()
         p.vertices = (p.vertices - c) * scale + c
         out.append(p)
     return out
