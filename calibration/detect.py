@@ -63,6 +63,9 @@ _STRETCH_V = (2.0, 3.0)
 #: enlarged by ``_GATE_UPSCALE``.
 _GATE_MIN_SQUARE_PX = 20.0
 _GATE_UPSCALE = 2.0
+#: ``cv2.cornerSubPix``'s window stays this many pixels short of the nearest neighbouring corner
+#: (edge-on boards: otherwise the window holds a neighbour and the corners run together)
+_REFINE_CLEAR_PX = 4.0
 #: A partial grid of the size search whose corners a homography misses by more
 #: than this many squares (RMS) is a lattice of unrelated corners, not a board.
 _MAX_PART_RESIDUAL_SQUARES = 0.1
@@ -298,6 +301,23 @@ def _is_checker_grid(gray: np.ndarray, grid: np.ndarray) -> bool:
     return bool(agree >= 0.9)
 
 
+def _is_convex_grid(grid: np.ndarray) -> bool:
+    """True when every cell of the corner grid (rows, cols, 2) is a convex quad turning the same way.
+
+    A board's image, however foreshortened or distorted, keeps its cells
+    convex and of one orientation; a lattice whose rows cross or whose
+    corners are assigned out of order (SB can return one on a strongly
+    foreshortened board) folds some cells over.
+    """
+    a, b, c, d = grid[:-1, :-1], grid[:-1, 1:], grid[1:, 1:], grid[1:, :-1]
+
+    def turn(p, q, r):
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+    t = np.stack([turn(a, b, c), turn(b, c, d), turn(c, d, a), turn(d, a, b)])
+    return bool(np.all(t > 0) or np.all(t < 0))
+
+
 def _pattern_continues(gray: np.ndarray, grid: np.ndarray, *, with_edges: bool = False):
     """How many extra rings of squares alternate like a checker beyond each side of ``grid``.
 
@@ -350,9 +370,22 @@ def _pattern_continues(gray: np.ndarray, grid: np.ndarray, *, with_edges: bool =
     return (tuple(sides), tuple(off_image)) if with_edges else tuple(sides)
 
 
+def _neighbour_chebyshev_px(grid: np.ndarray) -> float:
+    """A small-side estimate (5th percentile) of the Chebyshev distance between neighbouring corners, diagonals included.
+
+    ``cv2.cornerSubPix``'s window is an axis-aligned square: a neighbour
+    whose offset is under its half-size in both axes lies inside it. On a
+    board seen edge-on, squares become flat diamonds whose diagonal
+    neighbours are much closer in this sense than the square's side.
+    """
+    steps = (grid[:, 1:] - grid[:, :-1], grid[1:] - grid[:-1], grid[1:, 1:] - grid[:-1, :-1], grid[1:, :-1] - grid[:-1, 1:])
+    return float(np.percentile(np.concatenate([np.abs(d).max(axis=-1).ravel() for d in steps]), 5))
+
+
 def _refine(gray: np.ndarray, corners_px: np.ndarray, spec: BoardSpec) -> np.ndarray:
     grid = corners_px.reshape(spec.rows, spec.cols, 2)
-    half = int(np.clip(round(0.4 * _square_px(grid)), 2, 25))
+    # 0.4 of a square, and the nearest neighbour (in the window's own, axis-aligned sense) kept clear of the window
+    half = int(np.clip(round(min(0.4 * _square_px(grid), _neighbour_chebyshev_px(grid) - _REFINE_CLEAR_PX)), 2, 25))
     pts = corners_px.astype(np.float32).reshape(-1, 1, 2).copy()
     crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 40, 0.001)
     ref = cv2.cornerSubPix(gray, pts, (half, half), (-1, -1), crit).reshape(-1, 2).astype(np.float64)
@@ -481,8 +514,10 @@ def detect_corners(
     classic detector with histogram normalisation on a copy of at most
     800 px; when the photo is larger than the copy, SB at twice its size. Corners
     are refined with ``cv2.cornerSubPix`` (half-window 0.4 of the smallest
-    square side in pixels, 2 to 25 px) and ordered by the rule in the module
-    docstring; the detector whose corners a homography fits best wins.
+    square side in pixels, 2 to 25 px, and short of the nearest neighbouring
+    corner by ``_REFINE_CLEAR_PX`` on an edge-on board) and ordered by the rule in the module
+    docstring; the detector whose corners a homography fits best wins. A
+    candidate grid with a folded cell (not a board's image) is no detection.
 
     Parameters
     ----------
@@ -530,7 +565,8 @@ def detect_corners(
     small, s = _resize(gray, max_side_px)
 
     def valid(cands):
-        return [f for f in cands if _is_checker_grid(gray, f[1].reshape(spec.rows, spec.cols, 2))]
+        return [f for f in cands if _is_convex_grid(f[1].reshape(spec.rows, spec.cols, 2))
+                and _is_checker_grid(gray, f[1].reshape(spec.rows, spec.cols, 2))]
 
     # tries in order of cost; each runs only while nothing has been found and time is left
     tries = [("quick", lambda: (small, s), 1.0)]

@@ -200,8 +200,8 @@ def test_camera_height_error_follows_the_focal_error(results):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 3 asks for the camera height within 1 % on every render; measured: median 0.26 %, p95 1.4 %, "
-    "max 4.2 %, 7 of 48 over 1 % (A4 to A2 boards 3.1 to 4.6 m away). The height scales with the focal "
+    "issue 3 asks for the camera height within 1 % on every render; measured: median 0.27 %, p95 1.8 %, "
+    "max 4.2 %, 8 of 50 over 1 % (A4 to A1 boards 3.1 to 4.7 m away). The height scales with the focal "
     "estimate (its error follows the focal error, max 4.1 %), so only a better single-view focal length closes it"))
 def test_camera_height_within_1_percent_on_every_render(results):
     he = np.abs([r["height_err"] for r in results])
@@ -212,3 +212,17 @@ def test_focal_uncertainty_covers_the_error(results):
     z = np.array([r["focal_z"] for r in results])
     # the stated one-sigma focal_std_px is honest: errors beyond two of it are rare
     assert np.mean(z < 2.0) >= 0.9, sorted(z)[-5:]
+
+
+def test_edge_on_far_board_at_8_megapixels_is_found_at_its_size(monkeypatch):
+    # render 34's shot (an A1 board 4.7 m away, seen at 13 degrees down with a 79-degree lens) taken at 3264x2448:
+    # its squares are flat diamonds whose diagonal neighbours lie 8 px apart; a sub-pixel window of 0.4 of the
+    # square (7 px) held them, the corners ran together and the board was refused as WrongBoardSize
+    import sys
+
+    mod = sys.modules[__name__]
+    monkeypatch.setattr(mod, "SIZE_WH", (3264, 2448))
+    monkeypatch.setattr(mod, "MIN_SQUARE_PX", 0.005 * 3264)
+    (row,) = calibrate_renders([34])
+    assert row["source"] == "board" and row["square_m"] == 0.06
+    assert abs(row["focal_err"]) < 0.03 and row["normal_err_deg"] < 1.0
