@@ -1087,16 +1087,17 @@ def curve_values(pos, yaw, g, kind, par, mem, tol, gap):
 
 
 @numba.njit(cache=True)
-def project_curve(pos, yaw, inv_mass, g, kind, par, mem, tol, gap, k):
+def project_curve(pos, yaw, inv_mass, g, kind, par, mem, tol, gap, k, measure=True):
     """Project a curve group's constraints (see :func:`curve_values`), members in parametric order.
 
     The curve point of each member is a ghost rigidly attached to the group
     particle: its correction moves the group by the group's inverse mass
     (0 gives the paper's infinite-mass curve point). The ordering
     constraint moves consecutive members apart along their tangents.
-    Returns ``curve_values`` before the move.
+    Returns ``curve_values`` before the move (``(0, 0)`` without ``measure``,
+    which the solver loop passes: it measures once per iteration elsewhere).
     """
-    sq, mx = curve_values(pos, yaw, g, kind, par, mem, tol, gap)
+    sq, mx = curve_values(pos, yaw, g, kind, par, mem, tol, gap) if measure else (0.0, 0.0)
     wg = inv_mass[g]
     for a in range(mem.shape[0]):
         q = mem[a]

@@ -45,7 +45,7 @@ from .constraints import (
     T_SYMMETRY,
     schedule_arrays,
 )
-from .geometry import merge_walls, rect_corners, region_arrays, wall_normals
+from .geometry import merge_walls, region_arrays, wall_normals
 from .sa import run_sa, sa_units
 from .pbd import COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, run_pbd
 
@@ -531,7 +531,15 @@ def footprints(pos_m: np.ndarray, yaw_rad: np.ndarray, size_m: np.ndarray) -> li
     if len(pos) == 0:
         return []
     half = 0.5 * np.asarray(size_m, dtype=np.float64).reshape(len(pos), -1)[:, :2]
-    return [shapely.geometry.Polygon(rect_corners(pos[i], float(yaw[i]), half[i])) for i in range(len(pos))]
+    # rect_corners for all rows at once (same operations, same floats), one vectorised shapely call
+    c = np.array([math.cos(float(a)) for a in yaw])[:, None]
+    s = np.array([math.sin(float(a)) for a in yaw])[:, None]
+    lx = np.array([-1.0, 1.0, 1.0, -1.0])[None, :] * half[:, :1]
+    ly = np.array([-1.0, -1.0, 1.0, 1.0])[None, :] * half[:, 1:2]
+    corners = np.empty((len(pos), 4, 2))
+    corners[:, :, 0] = pos[:, :1] + c * lx - s * ly
+    corners[:, :, 1] = pos[:, 1:2] + s * lx + c * ly
+    return list(shapely.polygons(corners))
 
 
 def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> dict:
@@ -582,9 +590,21 @@ def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> d
             area = polys[i].intersection(polys[j]).area
             if area > AREA_TOL_M2:
                 overlaps.append((i, j, float(area)))
-    outside = np.array([p.difference(container).area for p in polys]) if n else np.zeros(0)
-    forb = shapely.ops.unary_union(list(forbidden)) if len(forbidden) else None
-    fa = np.array([p.intersection(forb).area if forb is not None else 0.0 for p in polys]) if n else np.zeros(0)
+    arr = np.empty(n, dtype=object)
+    arr[:] = polys
+    outside = np.zeros(n)
+    if n:
+        # a footprint in the container's interior has nothing outside: overlay only the others
+        # (a prepared copy: the caller's polygon is left as it is)
+        inside = shapely.contains_properly(_prepared(container), arr)
+        if not inside.all():
+            outside[~inside] = shapely.area(shapely.difference(arr[~inside], container))
+    fa = np.zeros(n)
+    if n and len(forbidden):
+        forb = shapely.ops.unary_union(list(forbidden))
+        touch = shapely.intersects(_prepared(forb), arr)
+        if touch.any():
+            fa[touch] = shapely.area(shapely.intersection(arr[touch], forb))
     viol = np.zeros(n, dtype=np.int64)
     for i, j, _ in overlaps:
         viol[i] += 1
@@ -592,6 +612,13 @@ def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> d
     viol += outside > AREA_TOL_M2
     viol += fa > AREA_TOL_M2
     return {"overlaps": overlaps, "outside_m2": outside, "forbidden_m2": fa, "violations": viol}
+
+
+def _prepared(geom):
+    """A prepared copy of ``geom`` (fast repeated predicates)."""
+    g = shapely.from_wkb(shapely.to_wkb(geom))
+    shapely.prepare(g)
+    return g
 
 
 def _as_region(container, forbidden):
@@ -692,6 +719,15 @@ def _expand_constraints(constraints, items, groups):
     return out
 
 
+def _union(polys):
+    """Union of polygons; furniture footprints are mostly pairwise disjoint, which GEOS's
+    disjoint-subset union (shapely >= 2.1) exploits: 0.2 ms instead of 6 ms for 200 chairs."""
+    polys = list(polys)
+    if hasattr(shapely, "disjoint_subset_union_all"):
+        return shapely.disjoint_subset_union_all(polys)
+    return shapely.ops.unary_union(polys)
+
+
 def navigability(region, polys, erode_m: float = 0.2) -> float:
     """Share of the free floor (region minus footprints), eroded by ``erode_m``, in its largest piece.
 
@@ -717,7 +753,7 @@ def navigability(region, polys, erode_m: float = 0.2) -> float:
     >>> round(navigability(room, [shapely.geometry.box(1.9, 0, 2.1, 2)]), 6)  # a wall across: two halves
     0.5
     """
-    free = region.difference(shapely.ops.unary_union(list(polys))) if len(polys) else region
+    free = region.difference(_union(polys)) if len(polys) else region
     walk = free.buffer(-float(erode_m), join_style="mitre") if erode_m > 0 else free
     parts = [g for g in getattr(walk, "geoms", [walk]) if g.area > 0]
     tot = sum(g.area for g in parts)
@@ -808,13 +844,11 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng):
         if len(k) == 0:
             a0, run = 0, 720
         else:
-            okr = np.roll(ok, -int(k[0]) - 1)
-            best, a0, cur = 0, 0, 0
-            for t, v in enumerate(okr):
-                cur = cur + 1 if v else 0
-                if cur > best:
-                    best, a0 = cur, t - cur + 1
-            a0, run = (a0 + int(k[0]) + 1) % 720, best
+            okr = np.roll(ok, -int(k[0]) - 1)  # ends with a False: no run wraps around
+            edges = np.diff(np.concatenate([[0], okr.astype(np.int8), [0]]))
+            starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+            longest = int(np.argmax(ends - starts))  # the first of the longest runs
+            a0, run = (int(starts[longest]) + int(k[0]) + 1) % 720, int(ends[longest] - starts[longest])
         step = run / len(ms)
         phase = rng.uniform(0.0, 1.0)
         for t, m in enumerate(ms):
@@ -847,7 +881,10 @@ def solve_layout(
     stiffness: dict | None = None,
     constraints: Sequence = (),
     groups: Sequence = (),
-    rel_tol: float = 1e-3,
+    rel_tol: float = 1e-2,
+    abs_tol: float = 1e-4,
+    energy_every: int = 2,
+    polish_iters: int = 0,
     wall_merge_m: float = 0.05,
     collision: str = "obb",
     batch: bool = False,
@@ -882,10 +919,28 @@ def solve_layout(
     max_iters, patience : int
         Iteration cap per solve; stop when the best energy has not improved
         for ``patience`` iterations (the paper's 50).
-    rel_tol : float
-        Relative energy decrease that counts as an improvement: the solve
-        ends when the best energy has not dropped by this fraction (0.1 %)
-        within ``patience`` iterations.
+    rel_tol, abs_tol : float
+        What counts as an improvement: the solve ends when the best energy
+        has not dropped by more than ``rel_tol`` (1 %) of its value
+        ``patience`` iterations earlier plus ``abs_tol`` (1e-4, the scale of
+        ``stop_residual``) within those ``patience`` iterations (a creep of
+        under 1 % per 50 iterations is a plateau: the decreasing stiffnesses
+        make the energy fall roughly as 1/l late in a solve, never flat);
+        0 and 0 count any decrease (the paper's rule as written).
+    energy_every : int
+        PBD evaluates the energy, and considers the state for the best
+        layout, before every ``energy_every``-th iteration (2: every other
+        one, which saves about a fifth of the time at the same energies; 1:
+        every iteration, as Algorithm 1 is written).
+    polish_iters : int
+        When a PBD solve ends without a state that meets the hard
+        constraints, up to this many more sweeps from its best state with
+        the stiffness schedules at their limits (decreasing ones 0,
+        increasing ones 1: only the hard constraints act) before the exact
+        check, which often clears a violation of millimetres and saves a
+        restart. 0 (default) keeps the restart, which usually ends at a
+        lower energy: on tp-picnic 20 halves the time but raises the median
+        energy from 0.0005 to 0.12.
     wall_merge_m : float
         Consecutive wall segments that lie within this distance of one
         straight line are joined into one wall (see
@@ -981,6 +1036,12 @@ def solve_layout(
         raise LayoutInputError(f"`stop_residual` must be a finite number >= 0 (metres), got {stop_residual}")
     if not (math.isfinite(rel_tol) and 0 <= rel_tol < 1):
         raise LayoutInputError(f"`rel_tol` must be in [0, 1), got {rel_tol}")
+    if isinstance(energy_every, bool) or not isinstance(energy_every, (int, np.integer)) or energy_every < 1:
+        raise LayoutInputError(f"`energy_every` must be an integer >= 1 (iterations), got {energy_every!r}")
+    if isinstance(polish_iters, bool) or not isinstance(polish_iters, (int, np.integer)) or polish_iters < 0:
+        raise LayoutInputError(f"`polish_iters` must be an integer >= 0 (iterations), got {polish_iters!r}")
+    if not (math.isfinite(abs_tol) and abs_tol >= 0):
+        raise LayoutInputError(f"`abs_tol` must be a finite number >= 0 (energy units), got {abs_tol}")
     if not (math.isfinite(wall_merge_m) and wall_merge_m >= 0):
         raise LayoutInputError(f"`wall_merge_m` must be a finite number >= 0, got {wall_merge_m}")
     if not (math.isfinite(margin_m) and margin_m >= 0):
@@ -1247,6 +1308,28 @@ def solve_layout(
         dropped_reason[ids[i]] = (f"total footprint {area[ground].sum():.2f} m^2 exceeds the free floor "
                                   f"area {free_area:.2f} m^2")
 
+    # the final report re-checks and re-evaluates the layout the loop accepted: both are memoised
+    # (same active set -> same problem; same poses -> same exact check)
+    built: dict = {}
+    checked: dict = {}
+
+    def build_memo(act):
+        key = act.tobytes()
+        if key not in built:
+            built.clear()  # the final report asks for the last active set
+            built[key] = build(act)
+        return built[key]
+
+    def check_memo(item_idx, p, y, zb, keep=None):
+        """check_layout, memoised; entries other than ``keep`` (a key) and this one are forgotten."""
+        p, y, zb = np.ascontiguousarray(p), np.ascontiguousarray(y), np.ascontiguousarray(zb)
+        key = (np.asarray(item_idx, dtype=np.int64).tobytes(), p.tobytes(), y.tobytes(), zb.tobytes())
+        if key not in checked:
+            for k in [k for k in checked if k != keep]:
+                del checked[k]
+            checked[key] = check_layout(p, y, size[item_idx], container, fpolys, z_m=zb)
+        return checked[key], key
+
     pos0, yaw0, z0 = fresh_poses()
     total_iters = 0
     solves = 0
@@ -1259,11 +1342,12 @@ def solve_layout(
     while True:
         if not active.any():
             break
-        P, part, _ = build(active)
+        P, part, _ = build_memo(active)
         if solver == "pbd":
             bp, by, bz, e_run, it_count = run_pbd(
                 np.ascontiguousarray(pos0[part]), np.ascontiguousarray(yaw0[part]), np.ascontiguousarray(z0[part]),
-                P, int(max_iters), int(patience), float(rel_tol), float(stop_residual),
+                P, int(max_iters), int(patience), float(rel_tol), float(stop_residual), float(abs_tol),
+                int(energy_every), int(polish_iters),
             )
         else:
             units, sub_ptr, sub_mem = sa_units(P)
@@ -1279,13 +1363,13 @@ def solve_layout(
         total_iters += int(it_count)
         solves += 1
         ni = int(P.solid.sum())
-        chk = check_layout(bp[:ni], by[:ni], size[part[:ni]], container, fpolys,
-                           z_m=bz[:ni] - 0.5 * height[part[:ni]])
+        chk, chk_key = check_memo(part[:ni], bp[:ni], by[:ni], bz[:ni] - 0.5 * height[part[:ni]],
+                                  keep=None if best_ok is None else best_ok[5])
         viol = chk["violations"]
         if collide == COLLIDE_OFF:  # overlaps are allowed (the paper's Theater-2); only the floor counts
             viol = ((chk["outside_m2"] > AREA_TOL_M2) + (chk["forbidden_m2"] > AREA_TOL_M2)).astype(np.int64)
         if not viol.any() and (best_ok is None or e_run < best_ok[0]):
-            best_ok = (e_run, bp, by, bz, part)
+            best_ok = (e_run, bp, by, bz, part, chk_key)
         if best_ok is not None:
             if starts_left > 0:  # more independent starts, keep the lowest energy
                 starts_left -= 1
@@ -1335,10 +1419,10 @@ def solve_layout(
     energy = 0.0
     residuals = {t: {"rms": 0.0, "count": 0, "max": 0.0, "violated": 0} for t in CONSTRAINT_TYPES}
     z_base = zc[:n] - 0.5 * height
-    chk = check_layout(pos[idx], yaw[idx], size[idx], container, fpolys, z_m=z_base[idx])
+    chk, _ = check_memo(idx, pos[idx], yaw[idx], z_base[idx])
     nav = 1.0
     if len(idx):
-        P, part, counts = build(placed)
+        P, part, counts = build_memo(placed)
         e, sq, mx, cnt = evaluate(np.ascontiguousarray(pos[part]), np.ascontiguousarray(yaw[part]),
                                   np.ascontiguousarray(zc[part]), P)
         energy = float(e)

@@ -18,12 +18,14 @@ the corrections of all pairs are summed per object and applied averaged,
 scaled by 1.2 (Macklin et al.), as the paper's batch mode.
 
 The energy of eq. (1), ``E = sqrt(sum_j gamma_j C_j^2)``, is evaluated on
-the state before each iteration; the best state seen is returned (one that
-meets the hard constraints beats any that does not, then lower energy
-wins), and the loop ends when the best has not improved (by a relative
-``rel_tol``) for ``patience`` iterations, or the energy is below 1e-9, or
-the hard constraints hold and every residual is below ``stop_residual``,
-or after ``max_iters`` iterations.
+the state before each iteration (or every ``energy_every``-th: the
+evaluation costs about as much as the projections); the best state
+evaluated is returned (one that meets the hard constraints beats any that
+does not, then lower energy wins), and the loop ends when the best has not improved for ``patience``
+iterations (the paper's rule; "improved" means by more than ``rel_tol``
+of the best energy ``patience`` iterations earlier plus ``abs_tol``), or
+the energy is below 1e-9, or the hard constraints hold and every residual
+is below ``stop_residual``, or after ``max_iters`` iterations.
 
 One broad phase (uniform grid, sorted by cell) runs per iteration, on the
 state before it; the energy and the pair projections share its pairs.
@@ -40,6 +42,8 @@ from collections import namedtuple
 
 from .constraints import (
     CONSTRAINT_TYPES,
+    MODE_DECREASE,
+    MODE_INCREASE,
     T_GROUP,
     T_HEAT,
     T_LANE,
@@ -343,6 +347,11 @@ def _add(sq, mx, cnt, t, c):
 
 
 @numba.njit(cache=True)
+def _asks_clearance(clear, i):
+    return clear[i, 0] > 0.0 or clear[i, 1] > 0.0 or clear[i, 2] > 0.0 or clear[i, 3] > 0.0
+
+
+@numba.njit(cache=True)
 def _vertical_overlap(z, height, i, j):
     return abs(z[i] - z[j]) < 0.5 * (height[i] + height[j]) - 1e-9
 
@@ -390,6 +399,8 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
             c, nx_, ny_ = collision_value(pos, yaw, half, i, j, 0.0)
             if c > 0.0:
                 _add(sq, mx, cnt, T_COLLISION, c)
+        if not (_asks_clearance(P.clear, i) or _asks_clearance(P.clear, j)):
+            continue  # no clearance box on either: nothing to measure
         for a in range(2):
             jj = j if a == 0 else i
             ii = i if a == 0 else j
@@ -526,12 +537,24 @@ def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
 
 
 @numba.njit(cache=True)
-def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs):
+def _has_clearance(clear):
+    """(n,) bool: the object asks for clearance on at least one face."""
+    n = clear.shape[0]
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        out[i] = _asks_clearance(clear, i)
+    return out
+
+
+@numba.njit(cache=True)
+def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear=None):
     """One iteration of constraint projections (Algorithm 1, lines 6-9), in place.
 
     ``pairs`` (p, 2) int64 are the broad phase's candidates for the pair
     constraints (built once per iteration, before the standing projections,
-    with a skin so that what those move is still covered).
+    with a skin so that what those move is still covered). ``has_clear``
+    (n,) bool, which objects ask for clearance, is computed from ``P`` when
+    not given (:func:`run_pbd` computes it once per solve).
 
     Order: wall distance and orientation, pairwise distance, orientation,
     traffic lanes, heat point / symmetry / balance, stacking, curve groups,
@@ -591,11 +614,12 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs):
         a0 = P.cg_ptr[q]
         a1 = P.cg_ptr[q + 1]
         project_curve(pos, yaw, P.inv_mass, P.cg_group[q], P.cg_kind[q], P.cg_par[q], P.cg_mem[a0:a1],
-                      P.cg_tol[q], P.cg_gap[q], kk[T_GROUP])
-    has_clear = np.empty(n, dtype=np.bool_)
-    for i in range(n):
-        has_clear[i] = P.clear[i, 0] > 0.0 or P.clear[i, 1] > 0.0 or P.clear[i, 2] > 0.0 or P.clear[i, 3] > 0.0
-    _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_clear)
+                      P.cg_tol[q], P.cg_gap[q], kk[T_GROUP], False)
+    if has_clear is None:
+        hc = _has_clearance(P.clear)
+    else:
+        hc = has_clear
+    _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, hc)
     for t in range(n):
         i = t if forward else n - 1 - t
         if P.solid[i]:
@@ -608,7 +632,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs):
 
 
 @numba.njit(cache=True)
-def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0):
+def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs_tol=0.0, energy_every=1,
+            polish=0):
     """Iterate Algorithm 1 from ``(pos, yaw, z)``; return the best state seen.
 
     Parameters
@@ -621,13 +646,29 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0):
         Initial heights of the centres (copied).
     P : Problem
     max_iters, patience : int
-    rel_tol : float
-        Relative decrease of the best energy that counts as an improvement.
+    rel_tol, abs_tol : float
+        The loop ends once the best energy (and the best energy of any
+        state, feasible or not) is not lower than ``(1 - rel_tol)`` times
+        itself ``patience`` iterations earlier minus ``abs_tol``, with the
+        same feasibility then and now: the paper's "not improved for
+        ``patience`` iterations", with the window's start as reference
+        (a slow creep of a fraction of a percent per window is a plateau).
+        0 and 0: any decrease counts.
     stop_residual : float
         Also stop once the hard constraints hold (no collision, all on the
         floor, clearances free) and no constraint's absolute value exceeds
         this (metres or radians; for the quadratic heat point, symmetry and
         balance, the distance behind it); 0 turns this test off.
+    energy_every : int
+        Evaluate the energy (and consider the state for the best) before
+        every ``energy_every``-th iteration only (1: every iteration, as
+        Algorithm 1; 2 halves the cost of the energy, which is about as
+        much as the projections'); the plateau test still counts iterations.
+    polish : int
+        When no state met the hard constraints, up to this many extra sweeps
+        from the best state with every schedule at its limit (decreasing
+        stiffnesses 0, increasing 1), stopping at the first state that
+        meets them; they count in ``iterations``.
 
     Returns
     -------
@@ -649,10 +690,14 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0):
     best_yaw = yaw.copy()
     best_z = z.copy()
     best_e = np.inf
-    best_l = 0
     iters = 0
     best_feasible = False
     any_e = np.inf
+    # the best (feasibility, energy) and the best energy of any state after each iteration,
+    # for the plateau test against the window's start
+    hist_f = np.zeros(max_iters + 2, dtype=np.bool_)
+    hist_e = np.zeros(max_iters + 2)
+    hist_any = np.zeros(max_iters + 2)
     kk = np.empty(N_TYPES)
     # one broad phase per iteration, shared by the energy and the projections; the skin
     # covers what the standing projections move before the pair projections run
@@ -661,48 +706,72 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0):
     for i in range(n):
         if broad[i] > 0.0:
             broad[i] += 0.25 * r90
+    has_clear = _has_clearance(P.clear)
     # without collisions and clearances no pair constraint exists: no broad phase at all
-    need_pairs = P.collide != COLLIDE_OFF
-    for i in range(n):
-        if P.clear[i, 0] > 0.0 or P.clear[i, 1] > 0.0 or P.clear[i, 2] > 0.0 or P.clear[i, 3] > 0.0:
-            need_pairs = True
+    need_pairs = P.collide != COLLIDE_OFF or has_clear.any()
     no_pairs = np.zeros((0, 2), dtype=np.int64)
     for l in range(1, max_iters + 2):
         pairs = grid_pairs(pos, broad, r90 + 0.25 * r90) if need_pairs else no_pairs
-        e, sq, mx, cnt = evaluate_pairs(pos, yaw, z, P, pairs)
-        # a state that meets the hard constraints (no overlap, on the floor)
-        # beats any that does not; among equals the lower energy wins. The
-        # search goes on while either the best feasible or the best overall
-        # energy improves.
-        feasible = sq[T_COLLISION] + sq[T_CONTAINMENT] <= 1e-18
-        stored = False
-        if e < any_e * (1.0 - rel_tol) - 1e-12:
-            any_e = e
-            best_l = l
-        if best_e == np.inf or (feasible and not best_feasible) or (
-            feasible == best_feasible and e < best_e * (1.0 - rel_tol) - 1e-12
-        ):
-            stored = True
-            best_e = e
-            best_l = l
-            best_feasible = feasible
-            best_pos[:, :] = pos
-            best_yaw[:] = yaw
-            best_z[:] = z
-        if e <= 1e-9 or l - best_l >= patience or l > max_iters:
-            break
-        if stored and feasible and stop_residual > 0.0 and mx[T_ACCESSIBILITY] <= 1e-9:
-            worst = 0.0
-            for t in range(N_TYPES):
-                if P.weights[t] > 0.0:
-                    v = mx[t]
-                    if t == T_HEAT or t == T_SYMMETRY or t == T_BALANCE:
-                        v = math.sqrt(2.0 * v)  # C = |e|^2 / 2 (eq. 9): compare the distance |e|
-                    worst = max(worst, v)
-            if worst <= stop_residual:
+        if (l - 1) % energy_every == 0 or l > max_iters:
+            e, sq, mx, cnt = evaluate_pairs(pos, yaw, z, P, pairs)
+            # a state that meets the hard constraints (no overlap, on the floor)
+            # beats any that does not; among equals the lower energy wins. The
+            # search goes on while either the best feasible or the best overall
+            # energy improves.
+            feasible = sq[T_COLLISION] + sq[T_CONTAINMENT] <= 1e-18
+            stored = False
+            if e < any_e:
+                any_e = e
+            if best_e == np.inf or (feasible and not best_feasible) or (feasible == best_feasible and e < best_e):
+                stored = True
+                best_e = e
+                best_feasible = feasible
+                best_pos[:, :] = pos
+                best_yaw[:] = yaw
+                best_z[:] = z
+            if e <= 1e-9 or l > max_iters:
+                break
+            if stored and feasible and stop_residual > 0.0 and mx[T_ACCESSIBILITY] <= 1e-9:
+                worst = 0.0
+                for t in range(N_TYPES):
+                    if P.weights[t] > 0.0:
+                        v = mx[t]
+                        if t == T_HEAT or t == T_SYMMETRY or t == T_BALANCE:
+                            v = math.sqrt(2.0 * v)  # C = |e|^2 / 2 (eq. 9): compare the distance |e|
+                        worst = max(worst, v)
+                if worst <= stop_residual:
+                    break
+        hist_f[l] = best_feasible
+        hist_e[l] = best_e
+        hist_any[l] = any_e
+        if l > patience:
+            w = l - patience
+            if (hist_f[w] == best_feasible and best_e >= hist_e[w] * (1.0 - rel_tol) - abs_tol
+                    and any_e >= hist_any[w] * (1.0 - rel_tol) - abs_tol):
                 break
         iters = l
         for t in range(N_TYPES):
             kk[t] = stiffness(P.k0[t], P.m_rate[t], l, P.mode[t])
-        project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs)
+        project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear)
+    if polish > 0 and not best_feasible:
+        # the schedules' limit from the best state: decreasing stiffnesses at 0, increasing at 1
+        pos[:, :] = best_pos
+        yaw[:] = best_yaw
+        z[:] = best_z
+        for t in range(N_TYPES):
+            kk[t] = 0.0 if P.mode[t] == MODE_DECREASE else (1.0 if P.mode[t] == MODE_INCREASE else P.k0[t])
+        for q in range(polish + 1):
+            pairs = grid_pairs(pos, broad, r90 + 0.25 * r90) if need_pairs else no_pairs
+            e, sq, mx, cnt = evaluate_pairs(pos, yaw, z, P, pairs)
+            feasible = sq[T_COLLISION] + sq[T_CONTAINMENT] <= 1e-18
+            if (feasible and not best_feasible) or (feasible == best_feasible and e < best_e):
+                best_e = e
+                best_feasible = feasible
+                best_pos[:, :] = pos
+                best_yaw[:] = yaw
+                best_z[:] = z
+            if feasible or q == polish:
+                break
+            iters += 1
+            project_all_pairs(pos, yaw, z, P, kk, iters, wall_of, dp, dcnt, pairs, has_clear)
     return best_pos, best_yaw, best_z, best_e, iters
