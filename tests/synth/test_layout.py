@@ -336,13 +336,19 @@ def scenes(draw):
     n = draw(st.integers(1, 8))
     items = []
     area = 0.0
+    # objects against a wall go to their nearest one: easy only while their widths fill at most half of
+    # the longest wall (a 7 m room with one 2.7 m wall cannot take four 0.7-1.1 m wide cabinets along it)
+    longest = max((float(np.linalg.norm(s[1] - s[0])) for s in walls), default=0.0)
+    along = 0.0
     for i in range(n):
         ow = draw(st.floats(0.2, 1.2))
         od = draw(st.floats(0.2, 1.2))
         if area + ow * od > 0.25 * poly.area or max(ow, od) > 0.4 * min(w, h):
             continue
         area += ow * od
-        items.append(LayoutItem(f"o{i}", "box", (ow, od, 0.5), against_wall=draw(st.booleans())))
+        against = draw(st.booleans()) and along + ow <= 0.5 * longest
+        along += ow if against else 0.0
+        items.append(LayoutItem(f"o{i}", "box", (ow, od, 0.5), against_wall=against))
     return poly, walls, items, draw(st.integers(0, 2**31 - 1))
 
 
