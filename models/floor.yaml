@@ -103,59 +103,59 @@ metrics:
   first_stage_synthetic_heldout_iou_mean_model_only: 0.787
   bench_segment:
     command: python bench/segment.py --n 100 --size 640x480
-    measured_utc: '2026-12-13T23:27:00Z'
+    measured_utc: '2026-12-14T01:11:57Z'
     synthetic_render_size_wh:
     - 640
     - 480
     synthetic priors | onnx:
       iou_mean: 0.8992
       n: 100
-      ms_per_image: 10
+      ms_per_image: 9.2
     synthetic no priors | onnx:
       iou_mean: 0.903
       n: 100
-      ms_per_image: 10
+      ms_per_image: 8.6
     synthetic priors | grabcut:
       iou_mean: 0.7929
       n: 100
-      ms_per_image: 327
+      ms_per_image: 250.8
     synthetic no priors | grabcut:
       iou_mean: 0.6968
       n: 100
-      ms_per_image: 1053
+      ms_per_image: 864.1
     synthetic priors | auto:
-      iou_mean: 0.9055
+      iou_mean: 0.9067
       n: 100
-      ms_per_image: 313
+      ms_per_image: 202.8
     synthetic no priors | auto:
-      iou_mean: 0.8585
+      iou_mean: 0.8593
       n: 100
-      ms_per_image: 487
+      ms_per_image: 355.3
     hypersim (no board) | onnx:
       iou_mean: 0.1417
       n: 1
-      ms_per_image: 50
+      ms_per_image: 23.0
     hypersim (no board) | grabcut:
       iou_mean: 0.1869
       n: 1
-      ms_per_image: 2109
+      ms_per_image: 1677.0
     hypersim (no board) | auto:
-      iou_mean: 0.1434
+      iou_mean: 0.1437
       n: 1
-      ms_per_image: 1701
+      ms_per_image: 1367.1
     no-floor | onnx:
-      floor_fraction_max: 0.533
+      floor_fraction_max: 0.5326
       n: 4
     no-floor | grabcut:
-      floor_fraction_max: 0.513
+      floor_fraction_max: 0.5129
       n: 4
     no-floor | auto:
-      floor_fraction_max: 0.607
+      floor_fraction_max: 0.6052
       n: 4
     stage-12MP (auto, priors) | auto:
       iou_mean: 0.9947
       n: 1
-      ms_per_image: 845
+      ms_per_image: 460.0
 limitations: 'Trained on 2400 synthetic renders (plus 221 pictures with no floor)
   for 20925 CPU steps in two stages on a shared 2-core machine: below the issue''s
   targets. bench/segment.py: held-out synthetic IoU (100 renders, 640x480) onnx 0.90,
