@@ -683,7 +683,8 @@ def _check_single_board(small, s, gray, spec, corners, name, deadline, stretch_v
                 cands = _run_detectors(im, scale, spec, budget, DETECTORS, mode="stretched")
             else:  # the enlarged copy: only its windows where the gate says yes (a whole tiled floor takes seconds)
                 cands = _detect_in_windows(im, scale, spec, budget, (w, h), _GATE_MIN_SQUARE_PX * tx)
-            others = [c for _, c in cands if _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))]
+            others = [c for _, c in cands if _is_convex_grid(c.reshape(spec.rows, spec.cols, 2))
+                      and _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))]
             if others:
                 break
         if others:
