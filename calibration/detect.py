@@ -703,6 +703,8 @@ def _check_single_board(small, s, gray, spec, corners, name, deadline, stretch_v
 def _detect_in_windows(img, scale, spec, deadline, window_wh, square_px):
     """Run the detectors on the windows of ``img`` where ``cv2.checkChessboard`` says a board may be.
 
+    The caller has passed the whole of ``img`` through that gate.
+
     The windows are at least ``window_wh`` (the plain search copy's size) and
     twice the size of a board of squares of ``square_px`` with four squares of
     margin, at half-window steps, so any such board lies wholly inside one of
@@ -715,9 +717,8 @@ def _detect_in_windows(img, scale, spec, deadline, window_wh, square_px):
     H, W = img.shape
     side = 2.0 * (max(spec.cols, spec.rows) + 1 + 4) * square_px
     tw, th = min(W, max(int(window_wh[0]), int(side))), min(H, max(int(window_wh[1]), int(side)))
-    if (tw, th) == (W, H):
-        return _run_detectors(img, scale, spec, deadline, DETECTORS, mode="stretched") \
-            if cv2.checkChessboard(img, spec.pattern_size) else []
+    if (tw, th) == (W, H):  # one window, the whole copy, which the caller's gate has passed
+        return _run_detectors(img, scale, spec, deadline, DETECTORS, mode="stretched")
     xs = sorted({*range(0, W - tw + 1, max(1, tw // 2)), W - tw})
     ys = sorted({*range(0, H - th + 1, max(1, th // 2)), H - th})
     fired = [(x, y) for y in ys for x in xs if cv2.checkChessboard(img[y:y + th, x:x + tw], spec.pattern_size)]

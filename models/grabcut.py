@@ -298,13 +298,13 @@ def guided_filter_coefficients(guide: np.ndarray, src: np.ndarray, radius: int, 
         det += s01 * i01
         det += s02 * i02
         c0, c1, c2 = cov_Ip.reshape(-1, 3)[live].T.astype(np.float64)
-        a_live = a.reshape(-1, 3)
+        a_flat = a.reshape(-1, 3)  # a view: writes land in a
         for j, (x0, x1, x2) in enumerate(((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))):
             num = x0 * c0
             num += x1 * c1
             num += x2 * c2
             num /= det
-            a_live[live, j] = num
+            a_flat[live, j] = num
     b = mp - np.einsum("hwc,hwc->hw", a, mI)
     return _box(a, radius), _box(b.astype(np.float32), radius)
 
