@@ -24,7 +24,16 @@ import shapely
 import shapely.geometry
 from shapely.geometry.polygon import orient
 
+#: Grid (metres) of the snap-rounded overlay that unites the container edges' Minkowski sums and
+#: subtracts them. GEOS's floating-point overlay of these sums (overlapping neighbours whose shared
+#: corners differ by ulps) is not robust: on 10 of 5,000 random convex containers with a far box
+#: beside them it dropped a permitted region (up to 1.8 m^2) or kept one where nothing fits. Snap
+#: rounding to a nanometre is robust (0 of 5,000), moves areas by about perimeter x 1e-9 m, and
+#: costs about twice the floating overlay (bench/caps.py).
+OVERLAY_GRID_M = 1e-9
+
 __all__ = [
+    "OVERLAY_GRID_M",
     "convex_xy",
     "lowest_first",
     "minkowski_sum_convex",
@@ -209,7 +218,7 @@ def minkowski_difference(container, b_xy):
     shifted = shapely.transform(container, lambda xy: xy - b[0])
     edges = _ring_edges(container)
     sums = minkowski_sums_convex(edges, -b)
-    return shifted.difference(shapely.union_all(sums))
+    return shifted.difference(shapely.union_all(sums, grid_size=OVERLAY_GRID_M), grid_size=OVERLAY_GRID_M)
 
 
 def _is_convex_ring(ring: np.ndarray) -> bool:

@@ -126,6 +126,17 @@ def test_difference_matches_brute_force_on_simple_containers(seed):
     np.testing.assert_array_equal(got[keep], truth[keep])
 
 
+#: Draws on which GEOS's floating-point overlay of the edge sums went wrong (10 of seeds 0-4999 and the
+#: one this test first failed on): a permitted region dropped (1000001: all 0.6 m^2) or one kept where
+#: nothing fits (2209: 0.26 m^2). The general path now snaps to OVERLAY_GRID_M.
+FLOATING_OVERLAY_FAILED = (22, 872, 983, 2209, 2250, 2853, 3859, 4774, 4814, 4846, 1000001)
+
+
+@pytest.mark.parametrize("seed", FLOATING_OVERLAY_FAILED)
+def test_general_method_where_the_floating_overlay_failed(seed):
+    test_convex_container_fast_path_matches_general_method.hypothesis.inner_test(seed)
+
+
 @settings(max_examples=40, deadline=None)
 @given(SEEDS)
 def test_convex_container_fast_path_matches_general_method(seed):
@@ -135,7 +146,8 @@ def test_convex_container_fast_path_matches_general_method(seed):
     fast = minkowski_difference(a, b)
     # the same container with a tiny notch is no longer convex and takes the general path
     general = minkowski_difference(a.union(shapely.box(10, 10, 11, 11)), b).intersection(shapely.box(-5, -5, 5, 5))
-    assert fast.symmetric_difference(general).area < 1e-9
+    # the general path snaps to a 1 nm grid (OVERLAY_GRID_M): areas differ by about perimeter x 1 nm
+    assert fast.symmetric_difference(general).area < 1e-7
     t = rng.uniform(-3, 3, (N_SAMPLES, 2))
     truth = brute_inside(a, b, t)
     got = shapely.contains_xy(fast, t[:, 0], t[:, 1]) if not fast.is_empty else np.zeros(len(t), bool)
