@@ -30,12 +30,13 @@ KEYS = ("scene", "objects", "paper_pbd_s", "paper_sa_s", "pbd_s", "sa_s", "pbd_e
         "out_of_floor", "navigability")
 
 
-def _solve(scene, solver, seed, sa_iters):
+def _solve(scene, solver, seed, sa_iters, **extra):
     from synth import solve_layout
 
     t = time.perf_counter()
     r = solve_layout(scene.items, scene.container, scene.walls_m, constraints=scene.constraints, groups=scene.groups,
-                     seed=seed, starts=1, on_failure="report", solver=solver, sa_iters=sa_iters, **scene.options)
+                     seed=seed, starts=1, on_failure="report", solver=solver, sa_iters=sa_iters, **scene.options,
+                     **extra)
     return time.perf_counter() - t, r
 
 
@@ -56,13 +57,13 @@ def warm_up() -> dict:
     return out
 
 
-def run(keys, runs, sa_iters) -> list[dict]:
+def run(keys, runs, sa_iters, pbd_extra=None) -> list[dict]:
     from synth.scenes import build_scene
 
     rows = []
     for key in keys:
         scene = build_scene(key)
-        pbd = [_solve(scene, "pbd", seed, sa_iters) for seed in range(runs)]
+        pbd = [_solve(scene, "pbd", seed, sa_iters, **(pbd_extra or {})) for seed in range(runs)]
         sa = [_solve(scene, "sa", seed, sa_iters) for seed in range(runs)]
         med = statistics.median
         row = {
@@ -108,6 +109,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sa-iters", type=int, default=20000, help="SA-MCMC step cap (default 20000)")
     ap.add_argument("--scenes", nargs="*", help="scene keys (default: all of synth.scenes.SCENES)")
     ap.add_argument("--cold", action="store_true", help="compile numba kernels from scratch (fresh cache folder)")
+    ap.add_argument("--no-distance-chains", action="store_true",
+                    help="PBD projects chains of distances link by link (the solver's behaviour before chains)")
     args = ap.parse_args(argv)
     if args.cold:
         os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="arlayout-numba-")
@@ -119,7 +122,8 @@ def main(argv=None) -> int:
 
     keys = args.scenes or list(SCENES)
     print(HEADER)
-    rows = run(keys, max(1, args.runs), args.sa_iters)
+    rows = run(keys, max(1, args.runs), args.sa_iters,
+               pbd_extra={"distance_chains": False} if args.no_distance_chains else None)
     print("* collisions disabled in this scene, as in the paper (counted, not enforced)")
     if args.json:
         args.json.write_text(json.dumps({"rows": [{k: r[k] for k in KEYS} for r in rows]}["rows"], indent=1))

@@ -33,6 +33,7 @@ import numpy as np
 from .geometry import point_rect_push_s, rect_gap_s, region_signed_distance_s, sat_mtv_s
 
 __all__ = [
+    "project_distance_chain",
     "CONSTRAINT_TYPES",
     "ENERGY_WEIGHTS",
     "STIFFNESS",
@@ -609,6 +610,65 @@ def project_distance(pos, inv_mass, i, j, lo, hi, anchor_j, k):
         return c
     _correct_pair(pos, i, j, wi, wj, k * c / (wi + wj), ux, uy)
     return c
+
+
+@numba.njit(cache=True)
+def project_distance_chain(pos, inv_mass, nodes, lim, k):
+    """Project a chain of centre distances at once: ``lim[a]`` bounds ``|p[nodes[a+1]] - p[nodes[a]]|``.
+
+    The links' constraints share their inner nodes, so one at a time
+    (:func:`project_distance`) a correction crosses a chain of ``m`` links
+    in about ``m`` sweeps and its slowest mode settles in about ``m**2``.
+    Here the violated links are linearised together: ``J W J^T lam = -C``
+    with ``J`` their gradients (eq. 5) and ``W`` the inverse masses, a
+    tridiagonal system solved exactly (Thomas), and every node moves by
+    ``k W J^T lam`` (the global projection of position-based dynamics; one
+    link alone gives eq. 6). Links inside their range are left out of the
+    system (``lam = 0``). Returns False, having moved nothing, when the
+    system is singular (then the caller projects the links one by one).
+    """
+    m = nodes.shape[0] - 1
+    ux = np.empty(m)
+    uy = np.empty(m)
+    c = np.zeros(m)
+    act = np.zeros(m, dtype=np.bool_)
+    for a in range(m):
+        # distance_value's convention: u from the first node to the second is grad_{p_second} C
+        c[a], ux[a], uy[a] = distance_value(pos, nodes[a + 1], nodes[a], lim[a, 0], lim[a, 1])
+        act[a] = c[a] != 0.0 and inv_mass[nodes[a]] + inv_mass[nodes[a + 1]] > 0.0
+    # forward sweep of the Thomas algorithm on the active rows (inactive rows: lam = 0)
+    cp = np.zeros(m)
+    rp = np.zeros(m)
+    for a in range(m):
+        if not act[a]:
+            continue
+        d = inv_mass[nodes[a]] + inv_mass[nodes[a + 1]]
+        r = -c[a]
+        if a > 0 and act[a - 1]:
+            lo_off = -inv_mass[nodes[a]] * (ux[a - 1] * ux[a] + uy[a - 1] * uy[a])
+            d -= lo_off * cp[a - 1]
+            r -= lo_off * rp[a - 1]
+        if d <= 1e-12:
+            return False
+        up = 0.0
+        if a + 1 < m and act[a + 1]:
+            up = -inv_mass[nodes[a + 1]] * (ux[a] * ux[a + 1] + uy[a] * uy[a + 1])
+        cp[a] = up / d
+        rp[a] = r / d
+    lam = np.zeros(m)
+    for a in range(m - 1, -1, -1):
+        if act[a]:
+            lam[a] = rp[a] - (cp[a] * lam[a + 1] if a + 1 < m else 0.0)
+    for a in range(m):
+        if act[a]:
+            s = k * lam[a]
+            i0 = nodes[a]
+            i1 = nodes[a + 1]
+            pos[i1, 0] += s * inv_mass[i1] * ux[a]
+            pos[i1, 1] += s * inv_mass[i1] * uy[a]
+            pos[i0, 0] -= s * inv_mass[i0] * ux[a]
+            pos[i0, 1] -= s * inv_mass[i0] * uy[a]
+    return True
 
 
 # --- pairwise orientation: object i faces object j (eq. 16) -------------------

@@ -48,6 +48,7 @@ from .constraints import (
 from .geometry import merge_walls, region_arrays, wall_normals
 from .sa import run_sa, sa_units
 from .pbd import COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, run_pbd
+from .pbd import distance_chains as find_distance_chains
 
 __all__ = [
     "LayoutInputError",
@@ -898,6 +899,7 @@ def solve_layout(
     sa_tol: float = 1e-3,
     stop_residual: float = 1e-4,
     warm_start: bool = True,
+    distance_chains: bool = True,
 ) -> LayoutResult:
     """Lay ``items`` out on ``container`` with position-based dynamics.
 
@@ -974,6 +976,11 @@ def solve_layout(
     batch : bool
         Project collisions as a batch (Jacobi, averaged, x1.2) instead of
         sequentially (Gauss-Seidel).
+    distance_chains : bool
+        Project every chain of centre distances (a path such as chairs
+        spaced one after another) as one linearised system per sweep
+        (:func:`~synth.constraints.project_distance_chain`) instead of link
+        by link; the energy and its constraints are the same either way.
     simplify_m : float
         Simplify the free floor for the solver to this tolerance (after
         shrinking it by as much, so the simplified floor lies inside);
@@ -1189,14 +1196,23 @@ def solve_layout(
         cg_rows = [[local[mm] for mm in g.members if mm in local] for g in cg]
         radius = bounding_radius(np.ascontiguousarray(half), pad(clear, (4,)), float(margin_m))
         radius[len(idx):] = 0.0
+        dist_idx = np.array([(local[c.a], local[c.b]) for c in dist], dtype=np.int64).reshape(-1, 2)
+        dist_lim = np.array([(c.min_m, c.max_m) for c in dist], dtype=np.float64).reshape(-1, 2)
+        dist_anchor = np.array([c.anchor_b for c in dist], dtype=bool)
+        dist_mode = np.array([int(c.between == "footprints") for c in dist], dtype=np.int64)
+        if distance_chains:
+            chained, ch_ptr, ch_mem, ch_rows = find_distance_chains(dist_idx, dist_anchor, dist_mode)
+        else:
+            chained, ch_ptr, ch_mem, ch_rows = (np.zeros(len(dist), bool), np.zeros(1, np.int64),
+                                                np.zeros(0, np.int64), np.zeros(0, np.int64))
         P = Problem(
             half=half, height=hgt, inv_mass=inv, z_inv=z_inv, solid=solid, clear=pad(clear, (4,)),
             against=pad(against & (len(walls) > 0), (), bool), parallel=pad(parallel, (), bool),
             wall_gap=pad(wall_gap, (2,)), segs=segs, reflex=reflex, walls=walls4, wall_n=wall_n,
-            dist_idx=np.array([(local[c.a], local[c.b]) for c in dist], dtype=np.int64).reshape(-1, 2),
-            dist_lim=np.array([(c.min_m, c.max_m) for c in dist], dtype=np.float64).reshape(-1, 2),
-            dist_anchor=np.array([c.anchor_b for c in dist], dtype=bool),
-            dist_mode=np.array([int(c.between == "footprints") for c in dist], dtype=np.int64),
+            dist_idx=dist_idx, dist_lim=dist_lim, dist_anchor=dist_anchor, dist_mode=dist_mode,
+            dist_chained=chained, chain_ptr=ch_ptr, chain_mem=ch_mem,
+            chain_lim=np.where((ch_rows >= 0)[:, None], dist_lim[np.maximum(ch_rows, 0)] if len(dist) else 0.0,
+                               0.0).reshape(-1, 2),
             face_idx=np.array([(local[c.a], local[c.b]) for c in face], dtype=np.int64).reshape(-1, 2),
             lane_idx=np.array([r[:2] for r in lane_rows], dtype=np.int64).reshape(-1, 2),
             lane_par=np.array([r[2:5] for r in lane_rows], dtype=np.float64).reshape(-1, 3),

@@ -71,6 +71,7 @@ from .constraints import (
     project_collision,
     project_containment,
     project_distance,
+    project_distance_chain,
     project_facing,
     project_wall,
     project_wall_collision,
@@ -92,7 +93,7 @@ from .constraints import (
     project_curve,
 )
 
-__all__ = ["candidate_pairs", "grid_pairs", "typical_radius", "evaluate", "evaluate_pairs", "project_all_pairs",
+__all__ = ["distance_chains", "candidate_pairs", "grid_pairs", "typical_radius", "evaluate", "evaluate_pairs", "project_all_pairs",
            "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
            "COLLIDE_OBB", "COLLIDE_SPHERE", "COLLIDE_OFF"]
 
@@ -298,6 +299,10 @@ PROBLEM_FIELDS = (
     ("dist_lim", "(d, 2) float64: (lo, hi)"),
     ("dist_anchor", "(d,) bool: j does not move (focal point)"),
     ("dist_mode", "(d,) int64: 0 between centres, 1 between footprints"),
+    ("dist_chained", "(d,) bool: projected with its chain (chain_*), not on its own"),
+    ("chain_ptr", "(K + 1,) int64: CSR offsets into chain_mem of each chain of centre distances"),
+    ("chain_mem", "(k,) int64: each chain's particles in order"),
+    ("chain_lim", "(k, 2) float64: (lo, hi) of the link from each particle to the next (a chain's last row unused)"),
     ("face_idx", "(f, 2) int64: i faces j"),
     ("lane_idx", "(L, 2) int64: object i keeps out of the lane from particle j"),
     ("lane_par", "(L, 3) float64: lane vector (x, y) in j's frame, lane half width"),
@@ -331,6 +336,59 @@ PROBLEM_FIELDS = (
     ("jacobi", "bool: batch (Jacobi, x1.2) collision projection instead of Gauss-Seidel"),
     ("margin", "float: gap the projections aim for"),
 )
+
+def distance_chains(dist_idx, dist_anchor, dist_mode):
+    """Chains among the centre distances, for :func:`~synth.constraints.project_distance_chain`.
+
+    A chain is a connected set of at least two centre-distance constraints
+    (neither end anchored) forming a simple path: every particle in at most
+    two of them, no cycle, no pair constrained twice. Branched or cyclic
+    sets stay with the one-at-a-time projection.
+
+    Returns the Problem fields ``(dist_chained, chain_ptr, chain_mem, chain_rows)``
+    with ``chain_rows`` the distance row of each link (-1 closing each chain),
+    aligned with ``chain_mem``.
+    """
+    d = dist_idx.shape[0]
+    ok = [q for q in range(d) if dist_mode[q] == 0 and not dist_anchor[q] and dist_idx[q, 0] != dist_idx[q, 1]]
+    adj: dict = {}
+    for q in ok:
+        i, j = int(dist_idx[q, 0]), int(dist_idx[q, 1])
+        adj.setdefault(i, []).append((j, q))
+        adj.setdefault(j, []).append((i, q))
+    chained = np.zeros(d, dtype=bool)
+    ptr, mem, rows = [0], [], []
+    seen = set()
+    for start in sorted(adj):
+        if start in seen:
+            continue
+        comp, stack = {start}, [start]
+        while stack:
+            for v, _ in adj[stack.pop()]:
+                if v not in comp:
+                    comp.add(v)
+                    stack.append(v)
+        seen |= comp
+        edges = {q for v in comp for _, q in adj[v]}
+        ends = [v for v in comp if len(adj[v]) == 1]
+        pairs = {tuple(sorted((int(dist_idx[q, 0]), int(dist_idx[q, 1])))) for q in edges}
+        if len(edges) < 2 or len(edges) != len(comp) - 1 or len(pairs) != len(edges) or len(ends) != 2 \
+                or any(len(adj[v]) > 2 for v in comp):
+            continue
+        v, prev = min(ends), -1
+        while True:
+            mem.append(v)
+            nxt = [(u, q) for u, q in adj[v] if u != prev]
+            if not nxt:
+                rows.append(-1)
+                break
+            u, q = nxt[0]
+            rows.append(q)
+            chained[q] = True
+            prev, v = v, u
+        ptr.append(len(mem))
+    return chained, np.array(ptr, dtype=np.int64), np.array(mem, dtype=np.int64), np.array(rows, dtype=np.int64)
+
 
 Problem = namedtuple("Problem", [f for f, _ in PROBLEM_FIELDS])
 Problem.__doc__ = "The layout problem as flat arrays; fields: " + "; ".join(f"``{a}`` {b}" for a, b in PROBLEM_FIELDS)
@@ -556,7 +614,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     (n,) bool, which objects ask for clearance, is computed from ``P`` when
     not given (:func:`run_pbd` computes it once per solve).
 
-    Order: wall distance and orientation, pairwise distance, orientation,
+    Order: wall distance and orientation, pairwise distance (each chain of
+    centre distances as one system, see :func:`distance_chains`), orientation,
     traffic lanes, heat point / symmetry / balance, stacking, curve groups,
     then the regenerated pair constraints (accessibility, collision), the
     layout boundaries and finally rigid groups. Odd iterations sweep each
@@ -583,6 +642,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     nd = P.dist_idx.shape[0]
     for t in range(nd):
         q = t if forward else nd - 1 - t
+        if P.dist_chained[q]:
+            continue
         i = P.dist_idx[q, 0]
         j = P.dist_idx[q, 1]
         if P.dist_mode[q] == 1:
@@ -591,6 +652,16 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
         else:
             project_distance(pos, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q],
                              kk[T_DISTANCE])
+    nch = P.chain_ptr.shape[0] - 1
+    for t in range(nch):
+        q = t if forward else nch - 1 - t
+        a0 = P.chain_ptr[q]
+        a1 = P.chain_ptr[q + 1]
+        if not project_distance_chain(pos, P.inv_mass, P.chain_mem[a0:a1], P.chain_lim[a0:a1 - 1], kk[T_DISTANCE]):
+            for b in range(a1 - 1 - a0):  # a singular system: the links one by one, in the sweep's order
+                a = a0 + b if forward else a1 - 2 - b
+                project_distance(pos, P.inv_mass, P.chain_mem[a + 1], P.chain_mem[a], P.chain_lim[a, 0],
+                                 P.chain_lim[a, 1], False, kk[T_DISTANCE])
     nf = P.face_idx.shape[0]
     for t in range(nf):
         q = t if forward else nf - 1 - t

@@ -28,10 +28,12 @@ def _tug_of_war():
 
 
 def _solve(max_iters, patience, rel_tol, abs_tol, energy_every=1):
+    # the two distances form a chain a-m-b; projected link by link (not as one system, which settles
+    # the box on the line between the pins within a few sweeps) the energy creeps, as these tests need
     items, cons = _tug_of_war()
     return solve_layout(items, ROOM, WALLS, constraints=cons, seed=3, starts=1, restarts=0, stop_residual=0.0,
                         max_iters=max_iters, patience=patience, rel_tol=rel_tol, abs_tol=abs_tol,
-                        energy_every=energy_every, on_failure="report")
+                        energy_every=energy_every, on_failure="report", distance_chains=False)
 
 
 @pytest.mark.parametrize("rel_tol,abs_tol", [(1e-2, 0.0), (0.0, 1e-4), (1e-3, 1e-5)])

@@ -1,0 +1,133 @@
+"""Chains of centre distances projected as one linearised system (issue 5's Theater-2 rows)."""
+
+import numpy as np
+import pytest
+import shapely.geometry
+
+from synth import Distance, LayoutItem, solve_layout
+from synth.constraints import project_distance, project_distance_chain
+from synth.pbd import distance_chains
+
+
+def _chain(rng, m, lo, hi):
+    pos = rng.uniform(-2, 2, (m + 1, 2))
+    w = rng.uniform(0.2, 2.0, m + 1)
+    lim = np.column_stack([np.full(m, lo), np.full(m, hi)])
+    return pos, w, np.arange(m + 1, dtype=np.int64), lim
+
+
+def _lengths(pos, nodes):
+    return np.linalg.norm(pos[nodes[1:]] - pos[nodes[:-1]], axis=1)
+
+
+def test_one_link_is_the_pairwise_projection():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        pos, w, nodes, lim = _chain(rng, 1, 0.6, 0.9)
+        a, b = pos.copy(), pos.copy()
+        k = rng.uniform(0.2, 1.0)
+        assert project_distance_chain(a, w, nodes, lim, k)
+        project_distance(b, w, 1, 0, lim[0, 0], lim[0, 1], False, k)
+        np.testing.assert_allclose(a, b, atol=1e-13)
+
+
+def test_a_straight_chain_is_solved_in_one_projection():
+    # along a line the constraints are linear in the motion along it: the linearised system is exact
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        m = int(rng.integers(2, 30))
+        x = np.cumsum(rng.uniform(0.1, 2.0, m + 1))
+        pos = np.column_stack([x, np.zeros(m + 1)])
+        w = rng.uniform(0.2, 2.0, m + 1)
+        nodes = np.arange(m + 1, dtype=np.int64)
+        lim = np.full((m, 2), 0.6)
+        before = (pos / w[:, None]).sum(0)
+        assert project_distance_chain(pos, w, nodes, lim, 1.0)
+        np.testing.assert_allclose(_lengths(pos, nodes), 0.6, atol=1e-12)
+        # internal corrections: the mass-weighted centre stays where it was
+        np.testing.assert_allclose((pos / w[:, None]).sum(0), before, atol=1e-9)
+
+
+def test_a_bent_chain_converges_in_a_few_projections_where_link_by_link_needs_many():
+    rng = np.random.default_rng(2)
+    m = 20
+    pos0, w, nodes, lim = _chain(rng, m, 0.6, 0.6)
+    chain, single = pos0.copy(), pos0.copy()
+    n_chain = n_single = None
+    for sweep in range(1, 2001):
+        if n_chain is None:
+            project_distance_chain(chain, w, nodes, lim, 1.0)
+            if np.abs(_lengths(chain, nodes) - 0.6).max() < 1e-6:
+                n_chain = sweep
+        if n_single is None:
+            for a in range(m):
+                project_distance(single, w, a + 1, a, 0.6, 0.6, False, 1.0)
+            if np.abs(_lengths(single, nodes) - 0.6).max() < 1e-6:
+                n_single = sweep
+    assert n_chain is not None and n_chain <= 10, n_chain
+    assert n_single is None or n_single > 5 * n_chain, (n_single, n_chain)
+
+
+def test_links_inside_their_range_and_pinned_particles_do_not_move():
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [1.5, 0.0], [4.0, 0.0], [4.1, 0.3]])
+    w = np.array([1.0, 1.0, 1.0, 0.0, 1.0])
+    nodes = np.arange(5, dtype=np.int64)
+    lim = np.array([[0.5, 2.0], [0.4, 0.6], [1.0, 1.5], [0.2, 0.5]])  # links 0, 1 and 3 hold; link 2 is too long
+    out = pos.copy()
+    assert project_distance_chain(out, w, nodes, lim, 1.0)
+    np.testing.assert_array_equal(out[[0, 1, 3, 4]], pos[[0, 1, 3, 4]])  # node 3 is pinned
+    assert np.linalg.norm(out[3] - out[2]) == pytest.approx(1.5, abs=1e-12)
+
+
+def test_a_singular_chain_is_refused_untouched():
+    # a free particle between two pinned ones on a line: two links, one degree of freedom along them
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    out = pos.copy()
+    assert not project_distance_chain(out, np.array([0.0, 1.0, 0.0]), np.arange(3, dtype=np.int64),
+                                      np.full((2, 2), 0.6), 1.0)
+    np.testing.assert_array_equal(out, pos)
+
+
+def test_a_chain_with_nothing_to_correct_is_left_alone():
+    pos = np.array([[0.0, 0.0], [3.0, 0.0], [3.5, 0.0]])
+    out = pos.copy()
+    assert project_distance_chain(out, np.zeros(3), np.arange(3, dtype=np.int64), np.full((2, 2), 1.0), 1.0)
+    np.testing.assert_array_equal(out, pos)
+
+
+def _idx(pairs):
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+def test_only_simple_paths_of_free_centre_distances_become_chains():
+    # 0-1-2-3 a path; 4-5-6-4 a cycle; 7-8, 7-9, 7-10 a star; 11-12 a lone link; 13-14-15 with an anchored link;
+    # 16-17-18 with a footprint gap; 19-20 twice
+    idx = _idx([(0, 1), (2, 1), (2, 3), (4, 5), (5, 6), (6, 4), (7, 8), (7, 9), (7, 10), (11, 12), (13, 14),
+                (14, 15), (16, 17), (17, 18), (19, 20), (20, 19), (21, 22), (22, 23)])
+    anchor = np.zeros(len(idx), bool)
+    anchor[11] = True
+    mode = np.zeros(len(idx), np.int64)
+    mode[13] = 1
+    chained, ptr, mem, rows = distance_chains(idx, anchor, mode)
+    chains = [list(mem[a:b]) for a, b in zip(ptr[:-1], ptr[1:])]
+    assert chains == [[0, 1, 2, 3], [21, 22, 23]]
+    assert list(np.flatnonzero(chained)) == [0, 1, 2, 16, 17]
+    assert list(rows) == [0, 1, 2, -1, 16, 17, -1]
+
+
+def test_a_rope_of_chairs_settles_in_fewer_sweeps_and_to_a_lower_energy_with_chains():
+    # 20 chairs 0.6 m apart between two pinned ones 11.4 m apart: the one layout is a straight row
+    room = shapely.geometry.box(0, 0, 16, 8)
+    walls = np.array([[[0, 0], [16, 0]], [[16, 0], [16, 8]], [[16, 8], [0, 8]], [[0, 8], [0, 0]]], dtype=float)
+    ids = [f"c{i}" for i in range(20)]
+    pins = {"c0": (2.0, 4.0, 0.0), "c19": (13.4, 4.0, 0.0)}
+    items = [LayoutItem(i, "chair", (0.5, 0.5, 0.9), pinned=pins.get(i)) for i in ids]
+    cons = [Distance(a, b, 0.6, 0.6) for a, b in zip(ids, ids[1:])]
+    for seed in (0, 1):
+        runs = {chains: solve_layout(items, room, walls, constraints=cons, seed=seed, starts=1, collision="off",
+                                     on_failure="report", distance_chains=chains) for chains in (True, False)}
+        assert runs[True].energy < 0.1 * runs[False].energy, (runs[True].energy, runs[False].energy)
+        assert runs[True].iterations < runs[False].iterations, (runs[True].iterations, runs[False].iterations)
+        gaps = np.linalg.norm(np.diff(runs[True].pos_m, axis=0), axis=1)
+        np.testing.assert_allclose(gaps, 0.6, atol=1e-3)
+        assert runs[True].report["out_of_floor"] == 0
