@@ -1076,8 +1076,12 @@ def curve_point(pos, yaw, g, kind, par, qx, qy):
     start (the parametric coordinate that orders the members), ``t`` the
     unit tangent in the direction of increasing ``s``.
     """
-    c = math.cos(yaw[g])
-    s = math.sin(yaw[g])
+    return _curve_point_cs(pos, g, math.cos(yaw[g]), math.sin(yaw[g]), kind, par, qx, qy)
+
+
+@numba.njit(cache=True, inline="always")
+def _curve_point_cs(pos, g, c, s, kind, par, qx, qy):
+    """:func:`curve_point` with the cosine and sine of the group's yaw given (hoisted by the loops over members)."""
     rx = qx - pos[g, 0]
     ry = qy - pos[g, 1]
     lx = c * rx + s * ry
@@ -1108,11 +1112,13 @@ def curve_point(pos, yaw, g, kind, par, qx, qy):
             else:
                 da = 0.0
         ang = a0 + da
-        px = par[0] + r * math.cos(ang)
-        py = par[1] + r * math.sin(ang)
+        ca = math.cos(ang)
+        sa = math.sin(ang)
+        px = par[0] + r * ca
+        py = par[1] + r * sa
         length = r * span
         sv = r * da
-        tlx, tly = -math.sin(ang), math.cos(ang)
+        tlx, tly = -sa, ca
     return (pos[g, 0] + c * px - s * py, pos[g, 1] + s * px + c * py, sv,
             c * tlx - s * tly, s * tlx + c * tly, length)
 
@@ -1130,9 +1136,11 @@ def curve_values(pos, yaw, g, kind, par, mem, tol, gap):
     sq = 0.0
     mx = 0.0
     prev = 0.0
+    cg = math.cos(yaw[g])
+    sg = math.sin(yaw[g])
     for a in range(mem.shape[0]):
         q = mem[a]
-        x, y, sv, tx, ty, length = curve_point(pos, yaw, g, kind, par, pos[q, 0], pos[q, 1])
+        x, y, sv, tx, ty, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q, 0], pos[q, 1])
         d = math.sqrt((pos[q, 0] - x) ** 2 + (pos[q, 1] - y) ** 2) - tol
         if d > 0.0:
             sq += d * d
@@ -1159,9 +1167,11 @@ def project_curve(pos, yaw, inv_mass, g, kind, par, mem, tol, gap, k, measure=Tr
     """
     sq, mx = curve_values(pos, yaw, g, kind, par, mem, tol, gap) if measure else (0.0, 0.0)
     wg = inv_mass[g]
+    cg = math.cos(yaw[g])  # the projections below move positions only: the group's yaw holds
+    sg = math.sin(yaw[g])
     for a in range(mem.shape[0]):
         q = mem[a]
-        x, y, sv, tx, ty, length = curve_point(pos, yaw, g, kind, par, pos[q, 0], pos[q, 1])
+        x, y, sv, tx, ty, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q, 0], pos[q, 1])
         dx = pos[q, 0] - x
         dy = pos[q, 1] - y
         d = math.sqrt(dx * dx + dy * dy)
@@ -1176,8 +1186,8 @@ def project_curve(pos, yaw, inv_mass, g, kind, par, mem, tol, gap, k, measure=Tr
     for a in range(mem.shape[0] - 1):
         q0 = mem[a]
         q1 = mem[a + 1]
-        x0, y0, s0, tx0, ty0, length = curve_point(pos, yaw, g, kind, par, pos[q0, 0], pos[q0, 1])
-        x1, y1, s1, tx1, ty1, length = curve_point(pos, yaw, g, kind, par, pos[q1, 0], pos[q1, 1])
+        x0, y0, s0, tx0, ty0, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q0, 0], pos[q0, 1])
+        x1, y1, s1, tx1, ty1, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q1, 0], pos[q1, 1])
         o = s1 - s0 - gap
         w0 = inv_mass[q0]
         w1 = inv_mass[q1]

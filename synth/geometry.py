@@ -363,19 +363,20 @@ def wall_normals(walls_m: np.ndarray, container) -> np.ndarray:
     """
     walls = np.asarray(walls_m, dtype=np.float64).reshape(-1, 2, 2)
     out = np.zeros((len(walls), 2))
-    for k, (a, b) in enumerate(walls):
-        e = b - a
-        length = float(np.hypot(*e))
-        if length == 0.0:
-            continue
-        left = np.array([-e[1], e[0]]) / length
-        # compare how much floor lies in a strip on either side of the wall
-        depth = max(0.05, 0.25 * length)
-        strip_l = shapely.geometry.Polygon([a, b, b + depth * left, a + depth * left])
-        strip_r = shapely.geometry.Polygon([a, b, b - depth * left, a - depth * left])
-        al = container.intersection(strip_l).area
-        ar = container.intersection(strip_r).area
-        out[k] = left if al >= ar else -left
+    e = walls[:, 1] - walls[:, 0]
+    length = np.hypot(e[:, 0], e[:, 1])
+    ok = length > 0.0
+    if not ok.any():
+        return out
+    a, b, e, length = walls[ok, 0], walls[ok, 1], e[ok], length[ok]
+    left = np.stack([-e[:, 1], e[:, 0]], axis=1) / length[:, None]
+    # compare how much floor lies in a strip on either side of the wall (all strips in one GEOS call)
+    off = np.maximum(0.05, 0.25 * length)[:, None] * left
+    strips = shapely.polygons(np.concatenate([np.stack([a, b, b + off, a + off], axis=1),
+                                              np.stack([a, b, b - off, a - off], axis=1)]))
+    area = shapely.area(shapely.intersection(container, strips))
+    m = len(a)
+    out[ok] = np.where((area[:m] >= area[m:])[:, None], left, -left)
     return out
 
 
