@@ -31,6 +31,7 @@ import shapely.geometry
 from shapely.geometry.polygon import orient
 
 __all__ = [
+    "convex_overlap_areas",
     "rect_corners",
     "rect_polygon",
     "sat_mtv",
@@ -339,6 +340,62 @@ def region_signed_distance_s(qx, qy, segs):
     if _point_in_region_s(qx, qy, segs):
         return d, (qx - bx) / d, (qy - by) / d
     return -d, (bx - qx) / d, (by - qy) / d
+
+
+@numba.njit(cache=True)
+def convex_overlap_areas(corners, ij):
+    """Area of ``corners[i] ∩ corners[j]`` for each row ``(i, j)`` of ``ij (p, 2)``.
+
+    ``corners (n, 4, 2)``: convex quadrilaterals, counter-clockwise (the
+    footprints' corners). ``corners[i]`` is clipped by the four edges of
+    ``corners[j]`` (Sutherland-Hodgman) and the shoelace formula gives the
+    area; like GEOS's overlay, exact up to rounding (about 1e-15 m^2 here).
+    """
+    out = np.zeros(ij.shape[0])
+    buf_a = np.empty((16, 2))
+    buf_b = np.empty((16, 2))
+    for p in range(ij.shape[0]):
+        i = ij[p, 0]
+        j = ij[p, 1]
+        m = 4
+        for k in range(4):
+            buf_a[k, 0] = corners[i, k, 0]
+            buf_a[k, 1] = corners[i, k, 1]
+        for e in range(4):
+            ax = corners[j, e, 0]
+            ay = corners[j, e, 1]
+            ex = corners[j, (e + 1) % 4, 0] - ax
+            ey = corners[j, (e + 1) % 4, 1] - ay
+            q = 0
+            for k in range(m):
+                px = buf_a[k, 0]
+                py = buf_a[k, 1]
+                nx = buf_a[(k + 1) % m, 0]
+                ny = buf_a[(k + 1) % m, 1]
+                dp = ex * (py - ay) - ey * (px - ax)  # >= 0: on the inner (left) side
+                dn = ex * (ny - ay) - ey * (nx - ax)
+                if dp >= 0.0:
+                    buf_b[q, 0] = px
+                    buf_b[q, 1] = py
+                    q += 1
+                if (dp >= 0.0) != (dn >= 0.0):
+                    t = dp / (dp - dn)
+                    buf_b[q, 0] = px + t * (nx - px)
+                    buf_b[q, 1] = py + t * (ny - py)
+                    q += 1
+            m = q
+            if m < 3:
+                break
+            for k in range(m):
+                buf_a[k, 0] = buf_b[k, 0]
+                buf_a[k, 1] = buf_b[k, 1]
+        if m < 3:
+            continue
+        a2 = 0.0
+        for k in range(m):
+            a2 += buf_a[k, 0] * buf_a[(k + 1) % m, 1] - buf_a[(k + 1) % m, 0] * buf_a[k, 1]
+        out[p] = max(0.0, 0.5 * a2)
+    return out
 
 
 def wall_normals(walls_m: np.ndarray, container) -> np.ndarray:

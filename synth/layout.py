@@ -45,7 +45,7 @@ from .constraints import (
     T_SYMMETRY,
     schedule_arrays,
 )
-from .geometry import merge_walls, region_arrays, wall_normals
+from .geometry import convex_overlap_areas, merge_walls, region_arrays, wall_normals
 from .sa import run_sa, sa_units
 from .pbd import COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, run_pbd
 from .pbd import distance_chains as find_distance_chains
@@ -527,10 +527,16 @@ class LayoutResult:
 
 def footprints(pos_m: np.ndarray, yaw_rad: np.ndarray, size_m: np.ndarray) -> list[shapely.geometry.Polygon]:
     """Oriented footprint polygons, one per row of ``pos_m (n, 2)``, ``yaw_rad (n,)``, ``size_m (n, 2 or 3)``."""
+    corners = footprint_corners(pos_m, yaw_rad, size_m)
+    return list(shapely.polygons(corners)) if len(corners) else []
+
+
+def footprint_corners(pos_m: np.ndarray, yaw_rad: np.ndarray, size_m: np.ndarray) -> np.ndarray:
+    """Corners (n, 4, 2) of the footprints of :func:`footprints`, counter-clockwise."""
     pos = np.asarray(pos_m, dtype=np.float64).reshape(-1, 2)
     yaw = np.asarray(yaw_rad, dtype=np.float64).reshape(-1)
     if len(pos) == 0:
-        return []
+        return np.zeros((0, 4, 2))
     half = 0.5 * np.asarray(size_m, dtype=np.float64).reshape(len(pos), -1)[:, :2]
     # rect_corners for all rows at once (same operations, same floats), one vectorised shapely call
     c = np.array([math.cos(float(a)) for a in yaw])[:, None]
@@ -540,7 +546,7 @@ def footprints(pos_m: np.ndarray, yaw_rad: np.ndarray, size_m: np.ndarray) -> li
     corners = np.empty((len(pos), 4, 2))
     corners[:, :, 0] = pos[:, :1] + c * lx - s * ly
     corners[:, :, 1] = pos[:, 1:2] + s * lx + c * ly
-    return list(shapely.polygons(corners))
+    return corners
 
 
 def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> dict:
@@ -573,26 +579,32 @@ def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> d
     >>> [(i, j, round(a, 3)) for i, j, a in r["overlaps"]], r["violations"].tolist()
     ([(0, 1, 0.5)], [1, 1])
     """
-    polys = footprints(pos_m, yaw_rad, size_m)
+    corners = footprint_corners(pos_m, yaw_rad, size_m)
+    polys = list(shapely.polygons(corners)) if len(corners) else []
     n = len(polys)
     size_arr = np.asarray(size_m, dtype=np.float64).reshape(n, -1) if n else np.zeros((0, 3))
     if z_m is not None and size_arr.shape[1] < 3:
         raise LayoutInputError("`check_layout` with `z_m` needs sizes of shape (n, 3) (with heights)")
     overlaps = []
+    arr = np.empty(n, dtype=object)
+    arr[:] = polys
     if n > 1:
         tree = shapely.STRtree(polys)
         a, b = tree.query(polys, predicate="intersects")
-        for i, j in sorted(set((int(x), int(y)) for x, y in zip(a, b) if x < y)):
-            if z_m is not None:
-                zi, zj = float(z_m[i]), float(z_m[j])
-                hi_, hj_ = float(size_arr[i, 2]), float(size_arr[j, 2])
-                if min(zi + hi_, zj + hj_) - max(zi, zj) <= 1e-6:
-                    continue
-            area = polys[i].intersection(polys[j]).area
-            if area > AREA_TOL_M2:
-                overlaps.append((i, j, float(area)))
-    arr = np.empty(n, dtype=object)
-    arr[:] = polys
+        keep = a < b
+        ij = np.unique(np.stack([a[keep], b[keep]], axis=1), axis=0).reshape(-1, 2).astype(np.int64)  # sorted pairs
+        if z_m is not None and len(ij):
+            z = np.asarray(z_m, dtype=np.float64)
+            top = z + size_arr[:, 2]
+            ij = ij[np.minimum(top[ij[:, 0]], top[ij[:, 1]]) - np.maximum(z[ij[:, 0]], z[ij[:, 1]]) > 1e-6]
+        if len(ij):
+            # overlap areas of the quadrilaterals by convex clipping (rounding-exact, as GEOS's); GEOS
+            # decides the few within rounding of the tolerance
+            area = convex_overlap_areas(np.ascontiguousarray(corners), ij)
+            near = np.abs(area - AREA_TOL_M2) <= 1e-12
+            if near.any():
+                area[near] = shapely.area(shapely.intersection(arr[ij[near, 0]], arr[ij[near, 1]]))
+            overlaps = [(int(i), int(j), float(v)) for (i, j), v in zip(ij, area) if v > AREA_TOL_M2]
     outside = np.zeros(n)
     if n:
         # a footprint in the container's interior has nothing outside: overlay only the others

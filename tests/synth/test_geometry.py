@@ -191,3 +191,26 @@ def test_wall_normals_on_a_ragged_outline():
     walls = np.stack([bottom, np.concatenate([bottom[1:], [[4, 0]]])], axis=1)
     n = wall_normals(walls, room)
     assert np.all(n[:, 1] > 0.9)
+
+
+def test_convex_overlap_areas_match_geos():
+    from synth.geometry import convex_overlap_areas
+    from synth.layout import footprint_corners
+
+    rng = np.random.default_rng(7)
+    n = 300
+    pos = rng.uniform(0, 3, (n, 2))
+    pos[:40] = pos[40:80]  # identical centres
+    yaw = rng.uniform(-np.pi, np.pi, n)
+    yaw[:20] = yaw[40:60]  # ... and identical rectangles
+    size = rng.uniform(0.05, 1.5, (n, 2))
+    size[:20] = size[40:60]
+    pos[100:120] = pos[120:140] + np.column_stack([0.5 * (size[100:120, 0] + size[120:140, 0]), np.zeros(20)])
+    yaw[100:140] = 0.0  # edge to edge: touching, area 0
+    corners = footprint_corners(pos, yaw, size)
+    ij = np.array([(i, j) for i in range(n) for j in range(i + 1, n)], dtype=np.int64)
+    got = convex_overlap_areas(corners, ij)
+    polys = shapely.polygons(corners)
+    want = shapely.area(shapely.intersection(polys[ij[:, 0]], polys[ij[:, 1]]))
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert (want > 0).sum() > 1000 and (want == 0).sum() > 1000
