@@ -604,7 +604,8 @@ def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> d
             near = np.abs(area - AREA_TOL_M2) <= 1e-12
             if near.any():
                 area[near] = shapely.area(shapely.intersection(arr[ij[near, 0]], arr[ij[near, 1]]))
-            overlaps = [(int(i), int(j), float(v)) for (i, j), v in zip(ij, area) if v > AREA_TOL_M2]
+            hit = area > AREA_TOL_M2
+            overlaps = list(zip(ij[hit, 0].tolist(), ij[hit, 1].tolist(), area[hit].tolist()))
     outside = np.zeros(n)
     if n:
         # a footprint in the container's interior has nothing outside: overlay only the others
