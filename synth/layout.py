@@ -550,7 +550,7 @@ def footprint_corners(pos_m: np.ndarray, yaw_rad: np.ndarray, size_m: np.ndarray
 
 
 def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> dict:
-    """Exact check of the hard constraints with shapely.
+    """Exact check of the hard constraints (shapely, and convex clipping for footprint overlaps).
 
     Parameters
     ----------

@@ -7,7 +7,10 @@ phase) and project accessibility and collision (SAT narrow phase) on them;
 finally project containment, the constraint that must hold at the end.
 Projections are Gauss-Seidel: each sees the previous one's result; the
 order of pairs alternates between forward and backward sweeps (the paper's
-interleaving).
+interleaving). A chain of centre distances (chairs spaced one after
+another) is projected as one block: its violated links linearised together
+and solved exactly (a tridiagonal system), which a chain of ``m`` links
+projected link by link approaches only in about ``m**2`` sweeps.
 
 The problem (everything but the pose) travels as one :class:`Problem`
 namedtuple of flat arrays (numba reads its fields by name); see
@@ -93,8 +96,8 @@ from .constraints import (
     project_curve,
 )
 
-__all__ = ["distance_chains", "candidate_pairs", "grid_pairs", "typical_radius", "evaluate", "evaluate_pairs", "project_all_pairs",
-           "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
+__all__ = ["distance_chains", "candidate_pairs", "grid_pairs", "typical_radius", "evaluate", "evaluate_pairs",
+           "project_all_pairs", "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
            "COLLIDE_OBB", "COLLIDE_SPHERE", "COLLIDE_OFF"]
 
 N_TYPES = len(CONSTRAINT_TYPES)
@@ -336,6 +339,7 @@ PROBLEM_FIELDS = (
     ("jacobi", "bool: batch (Jacobi, x1.2) collision projection instead of Gauss-Seidel"),
     ("margin", "float: gap the projections aim for"),
 )
+
 
 def distance_chains(dist_idx, dist_anchor, dist_mode):
     """Chains among the centre distances, for :func:`~synth.constraints.project_distance_chain`.
