@@ -37,7 +37,6 @@ into a :class:`~pipeline.scene.Floor`:
 from __future__ import annotations
 
 import math
-import os
 
 import cv2
 import numba
@@ -47,6 +46,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 from pipeline.errors import NoFloorFound
+from pipeline.filestamp import file_stamp
 from pipeline.scene import Camera, Floor
 
 __all__ = ["fit_floor_polygon", "backproject_to_floor", "depression_sine_map", "cut_radius_m"]
@@ -470,14 +470,6 @@ def fit_floor_polygon(
 _SEGMENTERS: dict = {}
 
 
-def _file_stamp(path) -> tuple:
-    try:
-        st = os.stat(path)
-    except OSError:
-        return (str(path), None)
-    return (os.path.realpath(path), st.st_mtime_ns, st.st_size)
-
-
 _CARD_MODELS: dict = {}
 
 
@@ -488,7 +480,7 @@ def _card_model_path(card):
     """
     from models.onnx import load_card
 
-    stamp = _file_stamp(card)
+    stamp = file_stamp(card)
     path = _CARD_MODELS.get(stamp)
     if path is None:
         path = load_card(card).model_path
@@ -516,7 +508,7 @@ def _cached_segmenter(get_segmenter, name: str, kw: dict):
             model = _card_model_path(card)
         except Exception:  # a bad card: let the segmenter itself say what is wrong
             return get_segmenter(name, **kw)
-        stamps = (_file_stamp(card), _file_stamp(model))
+        stamps = (file_stamp(card), file_stamp(model))
     key = (name, stamps)
     seg = _SEGMENTERS.get(key)
     if seg is None:

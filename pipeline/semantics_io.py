@@ -20,6 +20,7 @@ from pathlib import Path
 import yaml
 
 from pipeline.errors import ArlayoutError
+from pipeline.filestamp import file_stamp
 from synth.caps.semantics import CapsError, SemanticDB, merge_semantics
 
 __all__ = ["DEFAULT_SEMANTICS", "SemanticsFileError", "load_semantics", "load_semantics_db"]
@@ -32,21 +33,18 @@ class SemanticsFileError(ArlayoutError):
 
 
 _PARSED: dict = {}
-"""Parsed files by (real path, modification time, size): every photo of a batch reads the shipped database."""
+"""Real path -> (file stamp, parsed mapping), the last version read: every photo of a batch reads the shipped database."""
 
 
 def _read(path: Path) -> dict:
     """The mapping in a semantics YAML (a fresh copy each call: callers merge into it)."""
-    try:
-        st = path.stat()
-        key = (os.path.realpath(path), st.st_mtime_ns, st.st_size)
-    except OSError:
-        key = None
-    if key is not None and key in _PARSED:
-        return copy.deepcopy(_PARSED[key])
+    stamp = file_stamp(path)
+    hit = _PARSED.get(stamp[0])
+    if stamp[1] is not None and hit is not None and hit[0] == stamp:
+        return copy.deepcopy(hit[1])
     data = _parse(path)
-    if key is not None:
-        _PARSED[key] = copy.deepcopy(data)
+    if stamp[1] is not None:
+        _PARSED[stamp[0]] = (stamp, copy.deepcopy(data))
     return data
 
 
