@@ -318,6 +318,11 @@ def _is_convex_grid(grid: np.ndarray) -> bool:
     return bool(np.all(t > 0) or np.all(t < 0))
 
 
+def _is_board_grid(gray: np.ndarray, grid: np.ndarray) -> bool:
+    """A candidate grid (rows, cols, 2) is a board's image: unfolded cells, checker colours between its corners."""
+    return _is_convex_grid(grid) and _is_checker_grid(gray, grid)
+
+
 def _pattern_continues(gray: np.ndarray, grid: np.ndarray, *, with_edges: bool = False):
     """How many extra rings of squares alternate like a checker beyond each side of ``grid``.
 
@@ -565,8 +570,7 @@ def detect_corners(
     small, s = _resize(gray, max_side_px)
 
     def valid(cands):
-        return [f for f in cands if _is_convex_grid(f[1].reshape(spec.rows, spec.cols, 2))
-                and _is_checker_grid(gray, f[1].reshape(spec.rows, spec.cols, 2))]
+        return [f for f in cands if _is_board_grid(gray, f[1].reshape(spec.rows, spec.cols, 2))]
 
     # tries in order of cost; each runs only while nothing has been found and time is left
     tries = [("quick", lambda: (small, s), 1.0)]
@@ -683,8 +687,7 @@ def _check_single_board(small, s, gray, spec, corners, name, deadline, stretch_v
                 cands = _run_detectors(im, scale, spec, budget, DETECTORS, mode="stretched")
             else:  # the enlarged copy: only its windows where the gate says yes (a whole tiled floor takes seconds)
                 cands = _detect_in_windows(im, scale, spec, budget, (w, h), _GATE_MIN_SQUARE_PX * tx)
-            others = [c for _, c in cands if _is_convex_grid(c.reshape(spec.rows, spec.cols, 2))
-                      and _is_checker_grid(gray, c.reshape(spec.rows, spec.cols, 2))]
+            others = [c for _, c in cands if _is_board_grid(gray, c.reshape(spec.rows, spec.cols, 2))]
             if others:
                 break
         if others:
