@@ -655,13 +655,12 @@ def project_distance_chain(pos, inv_mass, nodes, lim, k):
             up = -inv_mass[nodes[a + 1]] * (ux[a] * ux[a + 1] + uy[a] * uy[a + 1])
         cp[a] = up / d
         rp[a] = r / d
-    lam = np.zeros(m)
-    for a in range(m - 1, -1, -1):
-        if act[a]:
-            lam[a] = rp[a] - (cp[a] * lam[a + 1] if a + 1 < m else 0.0)
+    for a in range(m - 1, -1, -1):  # back substitution, in place: rp becomes lambda (0 on inactive rows)
+        if act[a] and a + 1 < m:
+            rp[a] -= cp[a] * rp[a + 1]
     for a in range(m):
         if act[a]:
-            s = k * lam[a]
+            s = k * rp[a]
             i0 = nodes[a]
             i1 = nodes[a + 1]
             pos[i1, 0] += s * inv_mass[i1] * ux[a]

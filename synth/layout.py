@@ -1213,19 +1213,14 @@ def solve_layout(
         dist_lim = np.array([(c.min_m, c.max_m) for c in dist], dtype=np.float64).reshape(-1, 2)
         dist_anchor = np.array([c.anchor_b for c in dist], dtype=bool)
         dist_mode = np.array([int(c.between == "footprints") for c in dist], dtype=np.int64)
-        if distance_chains:
-            chained, ch_ptr, ch_mem, ch_rows = find_distance_chains(dist_idx, dist_anchor, dist_mode)
-        else:
-            chained, ch_ptr, ch_mem, ch_rows = (np.zeros(len(dist), bool), np.zeros(1, np.int64),
-                                                np.zeros(0, np.int64), np.zeros(0, np.int64))
+        chained, ch_ptr, ch_mem, ch_lim = find_distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode,
+                                                               enabled=distance_chains)
         P = Problem(
             half=half, height=hgt, inv_mass=inv, z_inv=z_inv, solid=solid, clear=pad(clear, (4,)),
             against=pad(against & (len(walls) > 0), (), bool), parallel=pad(parallel, (), bool),
             wall_gap=pad(wall_gap, (2,)), segs=segs, reflex=reflex, walls=walls4, wall_n=wall_n,
             dist_idx=dist_idx, dist_lim=dist_lim, dist_anchor=dist_anchor, dist_mode=dist_mode,
-            dist_chained=chained, chain_ptr=ch_ptr, chain_mem=ch_mem,
-            chain_lim=np.where((ch_rows >= 0)[:, None], dist_lim[np.maximum(ch_rows, 0)] if len(dist) else 0.0,
-                               0.0).reshape(-1, 2),
+            dist_chained=chained, chain_ptr=ch_ptr, chain_mem=ch_mem, chain_lim=ch_lim,
             face_idx=np.array([(local[c.a], local[c.b]) for c in face], dtype=np.int64).reshape(-1, 2),
             lane_idx=np.array([r[:2] for r in lane_rows], dtype=np.int64).reshape(-1, 2),
             lane_par=np.array([r[2:5] for r in lane_rows], dtype=np.float64).reshape(-1, 3),

@@ -341,27 +341,26 @@ PROBLEM_FIELDS = (
 )
 
 
-def distance_chains(dist_idx, dist_anchor, dist_mode):
+def distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode, enabled=True):
     """Chains among the centre distances, for :func:`~synth.constraints.project_distance_chain`.
 
     A chain is a connected set of at least two centre-distance constraints
     (neither end anchored) forming a simple path: every particle in at most
     two of them, no cycle, no pair constrained twice. Branched or cyclic
-    sets stay with the one-at-a-time projection.
+    sets stay with the one-at-a-time projection, as everything does when
+    ``enabled`` is False.
 
-    Returns the Problem fields ``(dist_chained, chain_ptr, chain_mem, chain_rows)``
-    with ``chain_rows`` the distance row of each link (-1 closing each chain),
-    aligned with ``chain_mem``.
+    Returns the Problem fields ``(dist_chained, chain_ptr, chain_mem, chain_lim)``.
     """
     d = dist_idx.shape[0]
+    chained = np.zeros(d, dtype=bool)
+    ptr, mem, rows = [0], [], []
     ok = [q for q in range(d) if dist_mode[q] == 0 and not dist_anchor[q] and dist_idx[q, 0] != dist_idx[q, 1]]
     adj: dict = {}
-    for q in ok:
+    for q in ok if enabled else ():
         i, j = int(dist_idx[q, 0]), int(dist_idx[q, 1])
         adj.setdefault(i, []).append((j, q))
         adj.setdefault(j, []).append((i, q))
-    chained = np.zeros(d, dtype=bool)
-    ptr, mem, rows = [0], [], []
     seen = set()
     for start in sorted(adj):
         if start in seen:
@@ -384,14 +383,17 @@ def distance_chains(dist_idx, dist_anchor, dist_mode):
             mem.append(v)
             nxt = [(u, q) for u, q in adj[v] if u != prev]
             if not nxt:
-                rows.append(-1)
+                rows.append(-1)  # the chain's last particle: no link onwards
                 break
             u, q = nxt[0]
             rows.append(q)
             chained[q] = True
             prev, v = v, u
         ptr.append(len(mem))
-    return chained, np.array(ptr, dtype=np.int64), np.array(mem, dtype=np.int64), np.array(rows, dtype=np.int64)
+    rows = np.array(rows, dtype=np.int64)
+    lim = np.zeros((len(rows), 2))
+    lim[rows >= 0] = np.asarray(dist_lim, dtype=np.float64).reshape(-1, 2)[rows[rows >= 0]]
+    return chained, np.array(ptr, dtype=np.int64), np.array(mem, dtype=np.int64), lim
 
 
 Problem = namedtuple("Problem", [f for f, _ in PROBLEM_FIELDS])

@@ -108,11 +108,16 @@ def test_only_simple_paths_of_free_centre_distances_become_chains():
     anchor[11] = True
     mode = np.zeros(len(idx), np.int64)
     mode[13] = 1
-    chained, ptr, mem, rows = distance_chains(idx, anchor, mode)
+    lim = np.column_stack([np.arange(len(idx)), np.arange(len(idx)) + 0.5]).astype(float)  # row q: (q, q + 0.5)
+    chained, ptr, mem, chain_lim = distance_chains(idx, lim, anchor, mode)
     chains = [list(mem[a:b]) for a, b in zip(ptr[:-1], ptr[1:])]
     assert chains == [[0, 1, 2, 3], [21, 22, 23]]
     assert list(np.flatnonzero(chained)) == [0, 1, 2, 16, 17]
-    assert list(rows) == [0, 1, 2, -1, 16, 17, -1]
+    # each link's limits, aligned with the particle it leaves; a chain's last row is unused
+    np.testing.assert_array_equal(chain_lim[:, 0], [0, 1, 2, 0, 16, 17, 0])
+    np.testing.assert_array_equal(chain_lim[[0, 1, 2, 4, 5], 1], [0.5, 1.5, 2.5, 16.5, 17.5])
+    off = distance_chains(idx, lim, anchor, mode, enabled=False)
+    assert not off[0].any() and list(off[1]) == [0] and len(off[2]) == 0 and off[3].shape == (0, 2)
 
 
 def test_a_rope_of_chairs_settles_in_fewer_sweeps_and_to_a_lower_energy_with_chains():
