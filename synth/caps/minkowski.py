@@ -259,6 +259,15 @@ def _convex_difference(ring: np.ndarray, b: np.ndarray):
                 f = d[k] / (d[k] - d[k2])
                 out.append((poly[k][0] + f * (poly[k2][0] - poly[k][0]), poly[k][1] + f * (poly[k2][1] - poly[k][1])))
         poly = out
+    # a cut through (or next to) a vertex leaves it twice, a hair apart: GEOS reads the hair-long
+    # edge as a self-intersection, so vertices within 1e-12 m of the previous kept one are dropped
+    kept = []
+    for q in poly:
+        if not kept or abs(q[0] - kept[-1][0]) > 1e-12 or abs(q[1] - kept[-1][1]) > 1e-12:
+            kept.append(q)
+    while len(kept) > 1 and abs(kept[0][0] - kept[-1][0]) <= 1e-12 and abs(kept[0][1] - kept[-1][1]) <= 1e-12:
+        kept.pop()
+    poly = kept
     if len(poly) < 3:
         return shapely.Polygon()
     res = shapely.Polygon(poly)

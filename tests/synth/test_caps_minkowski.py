@@ -202,3 +202,31 @@ def test_convex_pieces_cover_a_non_convex_polygon():
 def test_convex_xy_rejects_degenerate_input():
     with pytest.raises(ValueError, match="must span an area"):
         convex_xy([[0, 0], [1, 1], [2, 2]])
+
+
+def test_convex_difference_is_a_valid_polygon_when_a_cut_passes_through_a_vertex():
+    # a nightstand's top and a cup's footprint (test_caps_placement's seed 35476): clipping left one
+    # vertex twice, 5e-17 m apart, and GEOS read the ring as self-intersecting
+    top = shapely.Polygon([(-0.1908814702192651, 0.7451605627829024), (-0.4745928106197274, -0.6053607718609354),
+                           (0.1908814702192651, -0.7451605627829024), (0.4745928106197274, 0.6053607718609354)])
+    cup = np.array([[0.09209598466218497, 0.09614223634336053], [-0.05585474747406493, 0.12085217078980601],
+                    [-0.09209598466218497, -0.09614223634336053], [0.05585474747406493, -0.12085217078980601]])
+    fast = minkowski_difference(top, cup)
+    assert fast.is_valid and fast.area > 0
+    general = minkowski_difference(shapely.MultiPolygon([top]), cup)  # the overlay path
+    assert fast.symmetric_difference(general).area < 1e-8  # the overlay snaps to a 1e-9 m grid
+
+
+def test_convex_differences_of_rotated_boxes_are_valid():
+    # boxes turned by nearly the same angle cut through vertices often: 33 of 20,000 such draws
+    # came out invalid before near-duplicate vertices were dropped
+    rng = np.random.default_rng(0)
+    for _ in range(5000):
+        th = rng.uniform(-np.pi, np.pi)
+        W, D = rng.uniform(0.3, 2, 2)
+        w, d = rng.uniform(0.05, 0.4, 2)
+        c = shapely.affinity.rotate(shapely.box(-W / 2, -D / 2, W / 2, D / 2), th, origin=(0, 0), use_radians=True)
+        f = shapely.affinity.rotate(shapely.box(-w / 2, -d / 2, w / 2, d / 2), th + rng.uniform(-1, 1), origin=(0, 0),
+                                    use_radians=True)
+        r = minkowski_difference(c, np.asarray(f.exterior.coords)[:-1])
+        assert r.is_valid

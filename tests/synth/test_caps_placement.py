@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pipeline.semantics_io import load_semantics_db
@@ -323,6 +323,7 @@ def test_same_seed_same_layout(db):
 
 @settings(max_examples=12, deadline=None)
 @given(st.integers(0, 2**31 - 1))
+@example(35476)  # GEOS's float overlay raised a TopologyException on this one's safe region
 def test_random_scenes_are_physically_valid(seed):
     db = load_semantics_db()
     rng = np.random.default_rng(seed)
