@@ -111,6 +111,8 @@ def main(argv=None) -> int:
     ap.add_argument("--cold", action="store_true", help="compile numba kernels from scratch (fresh cache folder)")
     ap.add_argument("--no-distance-chains", action="store_true",
                     help="PBD projects chains of distances link by link (the solver's behaviour before chains)")
+    ap.add_argument("--no-chebyshev", action="store_true",
+                    help="PBD without the Chebyshev acceleration (plain Gauss-Seidel sweeps, Algorithm 1)")
     args = ap.parse_args(argv)
     if args.cold:
         os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="arlayout-numba-")
@@ -122,8 +124,12 @@ def main(argv=None) -> int:
 
     keys = args.scenes or list(SCENES)
     print(HEADER)
-    rows = run(keys, max(1, args.runs), args.sa_iters,
-               pbd_extra={"distance_chains": False} if args.no_distance_chains else None)
+    pbd_extra = {}
+    if args.no_distance_chains:
+        pbd_extra["distance_chains"] = False
+    if args.no_chebyshev:
+        pbd_extra["chebyshev_rho"] = 0.0
+    rows = run(keys, max(1, args.runs), args.sa_iters, pbd_extra=pbd_extra or None)
     print("* collisions disabled in this scene, as in the paper (counted, not enforced)")
     if args.json:
         args.json.write_text(json.dumps({"rows": [{k: r[k] for k in KEYS} for r in rows]}["rows"], indent=1))

@@ -879,6 +879,7 @@ def _curve_of(g):
     return 1, g.curve()
 
 
+
 def solve_layout(
     items: Sequence[LayoutItem],
     container,
@@ -913,6 +914,8 @@ def solve_layout(
     stop_residual: float = 1e-4,
     warm_start: bool = True,
     distance_chains: bool = True,
+    chebyshev_rho: float = 0.95,
+    chebyshev_delay: int = 10,
 ) -> LayoutResult:
     """Lay ``items`` out on ``container`` with position-based dynamics.
 
@@ -994,6 +997,15 @@ def solve_layout(
         spaced one after another) as one linearised system per sweep
         (:func:`~synth.constraints.project_distance_chain`) instead of link
         by link; the energy and its constraints are the same either way.
+    chebyshev_rho, chebyshev_delay : float, int
+        Chebyshev semi-iterative acceleration of the PBD sweeps (Wang 2015,
+        "A Chebyshev semi-iterative approach for accelerating projective and
+        position-based dynamics"): from iteration ``chebyshev_delay`` on,
+        each sweep's result is over-relaxed against the state two sweeps
+        back with the weight of a Chebyshev recurrence for spectral radius
+        ``chebyshev_rho`` (see :func:`synth.pbd.run_pbd`). The constraints,
+        the energy and the choice of the best state are unchanged; only the
+        path there is. 0 turns it off (plain Gauss-Seidel, Algorithm 1).
     simplify_m : float
         Simplify the free floor for the solver to this tolerance (after
         shrinking it by as much, so the simplified floor lies inside);
@@ -1060,6 +1072,10 @@ def solve_layout(
         raise LayoutInputError(f"`energy_every` must be an integer >= 1 (iterations), got {energy_every!r}")
     if isinstance(polish_iters, bool) or not isinstance(polish_iters, (int, np.integer)) or polish_iters < 0:
         raise LayoutInputError(f"`polish_iters` must be an integer >= 0 (iterations), got {polish_iters!r}")
+    if not (isinstance(chebyshev_rho, (int, float, np.floating)) and 0 <= chebyshev_rho < 1):
+        raise LayoutInputError(f"`chebyshev_rho` must be a number in [0, 1) (0: off), got {chebyshev_rho!r}")
+    if isinstance(chebyshev_delay, bool) or not isinstance(chebyshev_delay, (int, np.integer)) or chebyshev_delay < 2:
+        raise LayoutInputError(f"`chebyshev_delay` must be an integer >= 2 (iterations), got {chebyshev_delay!r}")
     if not (math.isfinite(abs_tol) and abs_tol >= 0):
         raise LayoutInputError(f"`abs_tol` must be a finite number >= 0 (energy units), got {abs_tol}")
     if not (math.isfinite(wall_merge_m) and wall_merge_m >= 0):
@@ -1371,7 +1387,7 @@ def solve_layout(
             bp, by, bz, e_run, it_count = run_pbd(
                 np.ascontiguousarray(pos0[part]), np.ascontiguousarray(yaw0[part]), np.ascontiguousarray(z0[part]),
                 P, int(max_iters), int(patience), float(rel_tol), float(stop_residual), float(abs_tol),
-                int(energy_every), int(polish_iters),
+                int(energy_every), int(polish_iters), float(chebyshev_rho), int(chebyshev_delay),
             )
         else:
             units, sub_ptr, sub_mem = sa_units(P)

@@ -32,6 +32,12 @@ is below ``stop_residual``, or after ``max_iters`` iterations.
 
 One broad phase (uniform grid, sorted by cell) runs per iteration, on the
 state before it; the energy and the pair projections share its pairs.
+
+The sweeps may be accelerated (``cheby_rho``): after a warm-up each sweep's
+result is over-relaxed against the state two sweeps back, with Chebyshev
+weights (Wang 2015, as for position-based dynamics there). The late
+iterations of a solve, where the decreasing stiffnesses make every sweep a
+small step in much the same direction, are where it gains.
 """
 
 from __future__ import annotations
@@ -710,7 +716,7 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
 
 @numba.njit(cache=True)
 def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs_tol=0.0, energy_every=1,
-            polish=0):
+            polish=0, cheby_rho=0.0, cheby_delay=10):
     """Iterate Algorithm 1 from ``(pos, yaw, z)``; return the best state seen.
 
     Parameters
@@ -746,6 +752,15 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
         from the best state with every schedule at its limit (decreasing
         stiffnesses 0, increasing 1), stopping at the first state that
         meets them; they count in ``iterations``.
+    cheby_rho, cheby_delay : float, int
+        Chebyshev semi-iterative acceleration (Wang 2015): 0 (default) runs
+        the plain sweeps. Otherwise, from iteration ``cheby_delay`` on, the
+        state after each sweep ``x^`` becomes ``w (x^ - x') + x'``, where
+        ``x'`` is the state two sweeps back and ``w`` follows the recurrence
+        ``w = 2 / (2 - rho^2)`` at ``cheby_delay``, then
+        ``w <- 4 / (4 - rho^2 w)`` (rising towards ``2 / (1 + sqrt(1 - rho^2))``).
+        The energy, the best state and the stop rule see the relaxed states
+        as they see any other; the polish sweeps are never relaxed.
 
     Returns
     -------
@@ -787,6 +802,13 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
     # without collisions and clearances no pair constraint exists: no broad phase at all
     need_pairs = P.collide != COLLIDE_OFF or has_clear.any()
     no_pairs = np.zeros((0, 2), dtype=np.int64)
+    prev_pos = pos.copy()
+    prev_yaw = yaw.copy()
+    prev_z = z.copy()
+    cur_pos = pos.copy()
+    cur_yaw = yaw.copy()
+    cur_z = z.copy()
+    omega = 1.0
     for l in range(1, max_iters + 2):
         pairs = grid_pairs(pos, broad, r90 + 0.25 * r90) if need_pairs else no_pairs
         if (l - 1) % energy_every == 0 or l > max_iters:
@@ -829,7 +851,29 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
         iters = l
         for t in range(N_TYPES):
             kk[t] = stiffness(P.k0[t], P.m_rate[t], l, P.mode[t])
+        if cheby_rho > 0.0:
+            cur_pos[:, :] = pos
+            cur_yaw[:] = yaw
+            cur_z[:] = z
         project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear)
+        if cheby_rho > 0.0:
+            if l < cheby_delay:
+                omega = 1.0
+            elif l == cheby_delay:
+                omega = 2.0 / (2.0 - cheby_rho * cheby_rho)
+            else:
+                omega = 4.0 / (4.0 - cheby_rho * cheby_rho * omega)
+            if omega != 1.0:  # x <- omega (x_projected - x_{l-2}) + x_{l-2}; pinned coordinates stay
+                for i in range(n):
+                    if P.inv_mass[i] > 0.0:
+                        pos[i, 0] = omega * (pos[i, 0] - prev_pos[i, 0]) + prev_pos[i, 0]
+                        pos[i, 1] = omega * (pos[i, 1] - prev_pos[i, 1]) + prev_pos[i, 1]
+                        yaw[i] = omega * (yaw[i] - prev_yaw[i]) + prev_yaw[i]
+                    if P.z_inv[i] > 0.0:
+                        z[i] = omega * (z[i] - prev_z[i]) + prev_z[i]
+            prev_pos[:, :] = cur_pos
+            prev_yaw[:] = cur_yaw
+            prev_z[:] = cur_z
     if polish > 0 and not best_feasible:
         # the schedules' limit from the best state: decreasing stiffnesses at 0, increasing at 1
         pos[:, :] = best_pos

@@ -85,9 +85,12 @@ def test_pins_heat_focal_symmetry_lane_balance():
     m = (p["armchair-1"].pos_m[:2] + p["armchair-2"].pos_m[:2]) / 2 - tv.pos_m[:2]
     assert abs(m[0] * axis[1] - m[1] * axis[0]) < 0.05
     _, p, _ = _solve("traffic_lane")
-    lane = shapely.geometry.LineString([(1.5, 0.3), (1.5, 2.8)])
+    # the lane: 0.8 m wide along (0, 2.5) from the pinned stand, a rectangle; beyond its far end the
+    # constraint (eq. 7-8, centre to segment against half width plus the across-lane extent) lets
+    # a footprint's corner come nearer the end point than 0.4 m, outside the rectangle
+    lane = shapely.geometry.LineString([(1.5, 0.3), (1.5, 2.8)]).buffer(0.4 - 0.02, cap_style="flat")
     for k in (1, 2, 3):
-        assert lane.distance(_poly(p[f"chair-{k}"])) >= 0.4 - 0.02
+        assert not lane.intersects(_poly(p[f"chair-{k}"]))
     _, _, rep = _solve("visual_balance")
     assert rep["residuals"]["visual_balance"]["count"] == 1
 

@@ -130,7 +130,8 @@ def test_a_rope_of_chairs_settles_in_fewer_sweeps_and_to_a_lower_energy_with_cha
     cons = [Distance(a, b, 0.6, 0.6) for a, b in zip(ids, ids[1:])]
     for seed in (0, 1):
         runs = {chains: solve_layout(items, room, walls, constraints=cons, seed=seed, starts=1, collision="off",
-                                     on_failure="report", distance_chains=chains) for chains in (True, False)}
+                                     on_failure="report", distance_chains=chains, chebyshev_rho=0.0)
+                for chains in (True, False)}
         assert runs[True].energy < 0.1 * runs[False].energy, (runs[True].energy, runs[False].energy)
         assert runs[True].iterations < runs[False].iterations, (runs[True].iterations, runs[False].iterations)
         gaps = np.linalg.norm(np.diff(runs[True].pos_m, axis=0), axis=1)
@@ -141,13 +142,15 @@ def test_a_rope_of_chairs_settles_in_fewer_sweeps_and_to_a_lower_energy_with_cha
 def test_theater_2_tiers_settle_with_chains():
     # the paper's Theater-2 (arcs, no pathway): nine tiers of 20 chairs, each a chain of equal spacings;
     # link by link seeds 0 and 2 run to max_iters with energies 0.04-0.06, as one system they settle
+    # (plain sweeps: the Chebyshev weights speed up both, test_pbd_chebyshev.py)
     from synth.scenes import build_scene
 
     scene = build_scene("theater-2-arc-0")
     for seed in (0, 2):
         runs = {chains: solve_layout(scene.items, scene.container, scene.walls_m, constraints=scene.constraints,
                                      groups=scene.groups, seed=seed, starts=1, on_failure="report",
-                                     distance_chains=chains, **scene.options) for chains in (True, False)}
+                                     distance_chains=chains, chebyshev_rho=0.0, **scene.options)
+                for chains in (True, False)}
         assert runs[True].energy < 1e-3 < runs[False].energy, (runs[True].energy, runs[False].energy)
         assert runs[True].iterations < 0.25 * runs[False].iterations, (runs[True].iterations, runs[False].iterations)
         assert runs[True].report["out_of_floor"] == 0
