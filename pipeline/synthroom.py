@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 FLOOR_KINDS = ("wood", "tiles", "carpet", "concrete", "photo")
-WALL_KINDS = ("paint", "stripes", "photo")
+WALL_KINDS = ("paint", "stripes", "photo", "tiles")
 CLUTTER_KINDS = ("box", "cylinder", "table", "sofa")
 PHOTO_TEXTURES = ("brick", "grass", "gravel", "camera", "coffee", "astronaut", "chelsea", "rocket", "coins",
                   "moon", "immunohistochemistry", "hubble_deep_field", "cell", "clock", "text", "page")
@@ -100,7 +100,16 @@ class RoomSpec:
     baseboard_rgb, wall_rgb, wall_rgb2 : (float, float, float)
         Colours in [0, 1]; ``wall_rgb2`` is the second stripe colour.
     wall_kind : str
-        One of :data:`WALL_KINDS`.
+        One of :data:`WALL_KINDS`. ``"tiles"``: square tiles of ``wall_tile_m``
+        in ``wall_rgb`` with grout lines in ``wall_rgb2``, up to
+        ``wall_tile_top_m`` (paint of ``wall_rgb2`` above it, when lower than
+        the wall), as in bathrooms and kitchens.
+    wall_tile_m : float
+        Tile size for ``"tiles"``, metres.
+    wall_tile_top_m : float or None
+        Height the tiles reach (None: the whole wall).
+    wall_roughness : float
+        PBR roughness of the walls (glazed tiles are glossier than paint).
     stripe_m : float
         Stripe width for ``"stripes"``.
     floor_kind : str
@@ -157,6 +166,9 @@ class RoomSpec:
     wall_rgb: tuple = (0.9, 0.88, 0.84)
     wall_rgb2: tuple = (0.8, 0.78, 0.74)
     stripe_m: float = 0.15
+    wall_tile_m: float = 0.2
+    wall_tile_top_m: float | None = None
+    wall_roughness: float = 0.95
     floor_kind: str = "wood"
     floor_rgb: tuple = (0.55, 0.36, 0.2)
     floor_scale_m: float = 0.15
@@ -198,6 +210,8 @@ class RoomSpec:
             raise SynthError(f"`floor_kind` must be one of {FLOOR_KINDS}, got {self.floor_kind!r}")
         if self.wall_kind not in WALL_KINDS:
             raise SynthError(f"`wall_kind` must be one of {WALL_KINDS}, got {self.wall_kind!r}")
+        if self.wall_kind == "tiles" and not self.wall_tile_m > 0:
+            raise SynthError(f"`wall_tile_m` must be positive, got {self.wall_tile_m}")
         if not 0.0 <= self.vignette < 1.0:
             raise SynthError(f"`vignette` must be in [0, 1), got {self.vignette}")
         if not self.wall_height_m > 0:
@@ -435,7 +449,7 @@ def _irregular_outline(rng, W, D):
 
 def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_floor=0.2, p_photo_wall=0.2,
                         p_glossy=0.3, p_window=0.5, max_clutter=6, p_no_board=0.15,
-                        texture_max_px: int = 512) -> RoomSpec:
+                        texture_max_px: int = 512, p_tiled_wall: float = 0.0) -> RoomSpec:
     """Widen a room for segmenter training: photo textures, gloss, windows, clutter, sometimes no board.
 
     Parameters
@@ -453,6 +467,10 @@ def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_flo
         Up to this many clutter objects, clear of the board.
     p_no_board : float
         Probability that the board is not rendered.
+    p_tiled_wall : float
+        Probability of tiled walls (glossy or matt, full height or up to
+        1.0 to 2.2 m), drawn after everything else; 0 (default) draws nothing,
+        so a seed gives the room it gave before tiled walls existed.
     texture_max_px : int
         Floor texture size (training renders are small).
 
@@ -530,6 +548,14 @@ def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_flo
                 break
     kw["clutter"] = tuple(it[0] for it in items)
     kw["board_visible"] = bool(rng.random() >= p_no_board)
+    if p_tiled_wall > 0 and rng.random() < p_tiled_wall:
+        kw["wall_kind"] = "tiles"
+        kw["wall_rgb"] = _jitter(rng, [(0.95, 0.95, 0.95), (0.85, 0.88, 0.9), (0.7, 0.8, 0.85), (0.85, 0.82, 0.75),
+                                       (0.45, 0.55, 0.6), (0.3, 0.3, 0.32)][int(rng.integers(6))])
+        kw["wall_rgb2"] = _jitter(rng, [(0.9, 0.9, 0.88), (0.6, 0.6, 0.6), (0.35, 0.35, 0.35)][int(rng.integers(3))])
+        kw["wall_tile_m"] = _u(rng, (0.1, 0.4))
+        kw["wall_tile_top_m"] = None if rng.random() < 0.5 else _u(rng, (1.0, min(2.2, spec.wall_height_m)))
+        kw["wall_roughness"] = _u(rng, (0.15, 0.6))
     return replace(spec, **kw)
 
 
@@ -928,6 +954,7 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
     n = len(pts)
     H, hb = spec.wall_height_m, spec.baseboard_height_m
     wall_q, wall_n, wall_uv, bb_q, bb_n, dark, outside, window_lights = [], [], [], [], [], [], [], []
+    upper_q, upper_n = [], []  # painted wall above tiles that stop below the ceiling
     dist0 = 0.0
     for e in range(n):
         a, b = pts[e], pts[(e + 1) % n]
@@ -956,10 +983,25 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
                 bb_n.append(inward)
             if z1 - zb <= 1e-6:
                 continue
-            wall_q.append([[*p0, zb], [*p0, z1], [*p1, z1], [*p1, zb]])
-            wall_n.append(inward)
-            u0, u1 = (dist0 + s0) / spec.stripe_m / 2, (dist0 + s1) / spec.stripe_m / 2
-            wall_uv.append([[u0, zb], [u0, z1], [u1, z1], [u1, zb]])
+            cuts = [zb, z1]
+            top = spec.wall_tile_top_m
+            if spec.wall_kind == "tiles" and top is not None and zb < top < z1:
+                cuts = [zb, top, z1]
+            for za, zc in zip(cuts[:-1], cuts[1:]):
+                painted = spec.wall_kind == "tiles" and top is not None and za >= top
+                q = [[*p0, za], [*p0, zc], [*p1, zc], [*p1, za]]
+                if painted:
+                    upper_q.append(q)
+                    upper_n.append(inward)
+                    continue
+                wall_q.append(q)
+                wall_n.append(inward)
+                if spec.wall_kind == "tiles":
+                    t = spec.wall_tile_m
+                    u0, u1, v0, v1 = (dist0 + s0) / t, (dist0 + s1) / t, za / t, zc / t
+                else:
+                    u0, u1, v0, v1 = (dist0 + s0) / spec.stripe_m / 2, (dist0 + s1) / spec.stripe_m / 2, za, zc
+                wall_uv.append([[u0, v0], [u0, v1], [u1, v1], [u1, v0]])
         dist0 += L
     if spec.wall_kind == "stripes":
         tex = np.zeros((2, 64, 3), np.uint8)
@@ -971,9 +1013,19 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
         tex = cv2.resize(src, (256, max(16, int(256 * src.shape[0] / src.shape[1]))), interpolation=cv2.INTER_AREA)
         tex = np.clip(tex * np.asarray(spec.wall_rgb, np.float32) * 255 + 0.5, 0, 255).astype(np.uint8)
         walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=0.95)
+    elif spec.wall_kind == "tiles":
+        px = 64
+        g = max(2, int(round(px * rng.uniform(0.03, 0.07))))
+        tile = np.ones((px, px), np.float32) + 0.02 * _noise(rng, (px, px), 6)
+        tex = np.clip(tile[..., None] * np.asarray(spec.wall_rgb, np.float32), 0, 1)
+        tex[:g], tex[:, :g] = np.asarray(spec.wall_rgb2, np.float32), np.asarray(spec.wall_rgb2, np.float32)
+        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=(tex * 255 + 0.5).astype(np.uint8),
+                       roughness=spec.wall_roughness)
     else:
         walls = _merge(wall_q, wall_n, wall_uv, base_rgb=spec.wall_rgb, roughness=0.95)
     out = [walls]
+    if upper_q:
+        out.append(_merge(upper_q, upper_n, base_rgb=spec.wall_rgb2, roughness=0.95))
     if bb_q:
         out.append(_merge(bb_q, bb_n, base_rgb=spec.baseboard_rgb, roughness=0.7))
     # ceiling

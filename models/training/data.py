@@ -34,21 +34,32 @@ from pipeline.synthroom import (
     render_room,
 )
 
-__all__ = ["TRAIN_SEED_BASE", "HELDOUT_SEED_BASE", "render_sample", "render_sample_photo", "render_set", "load_or_render", "heldout_photos",
+__all__ = ["TRAIN_SEED_BASE", "HELDOUT_SEED_BASE", "RECIPES", "RECIPE_SEED_BASE", "render_sample", "render_sample_photo", "render_set", "load_or_render", "heldout_photos",
            "truth_priors"]
 
 TRAIN_SEED_BASE = 1_000_000
 HELDOUT_SEED_BASE = 9_000_000
+RECIPES = {
+    "v1": {},
+    "v2": {"p_tiled_wall": 0.3, "p_photo_wall": 0.3, "max_clutter": 10},
+}
+"""Data recipes: keyword arguments of :func:`~pipeline.synthroom.randomize_room_spec` on top of its defaults.
+``v1`` made the shipped model's first two stages and the held-out set; ``v2`` adds tiled walls (bathrooms,
+kitchens), more photo-textured walls and up to ten clutter objects."""
+RECIPE_SEED_BASE = {"v1": TRAIN_SEED_BASE, "v2": 1_100_000}
+"""First training seed of each recipe (the ranges never meet each other or the held-out seeds)."""
 SHAPES = ("rect", "rect", "L", "irregular")
 
 
-def render_sample_photo(seed: int, size_wh=(256, 192), *, ssaa: int = 2):
+def render_sample_photo(seed: int, size_wh=(256, 192), *, ssaa: int = 2, recipe: str = "v1"):
     """The :class:`~pipeline.synthroom.SynthPhoto` of sample ``seed`` (no degradation): see :func:`render_sample`."""
+    if recipe not in RECIPES:
+        raise ValueError(f"unknown data recipe {recipe!r}; known: {sorted(RECIPES)}")
     for attempt in range(20):
         rng = np.random.default_rng([seed, attempt])
         try:
             spec = random_room_spec(rng, shape=SHAPES[int(rng.integers(len(SHAPES)))])
-            spec = randomize_room_spec(rng, spec)
+            spec = randomize_room_spec(rng, spec, **RECIPES[recipe])
             if rng.random() < 0.8:
                 cam = random_camera(rng, size_wh, room=spec, hfov_deg=(40, 90), height_m=(0.9, 1.9),
                                     pitch_down_deg=(5, 60), roll_deg=(-10, 10), board_distance_m=(1.0, 5.0),
@@ -61,7 +72,7 @@ def render_sample_photo(seed: int, size_wh=(256, 192), *, ssaa: int = 2):
     raise SynthError(f"no renderable room for seed {seed} in 20 attempts")
 
 
-def render_sample(seed: int, size_wh=(256, 192), *, degrade: bool = False):
+def render_sample(seed: int, size_wh=(256, 192), *, degrade: bool = False, recipe: str = "v1"):
     """One randomised render and its exact floor mask.
 
     Parameters
@@ -72,45 +83,49 @@ def render_sample(seed: int, size_wh=(256, 192), *, degrade: bool = False):
         Apply :func:`~models.training.augment.augment` (without mirroring),
         seeded by ``seed``: used for held-out sets, whose photos should carry
         the same camera effects as the training inputs.
+    recipe : str
+        Key of :data:`RECIPES`.
 
     Returns
     -------
     image : ndarray of shape (H, W, 3), uint8
     mask : ndarray of shape (H, W), bool
     """
-    photo = render_sample_photo(seed, size_wh)
+    photo = render_sample_photo(seed, size_wh, recipe=recipe)
     img, mask = photo.image, photo.floor_mask
     if degrade:
         img, mask = augment(img, mask, np.random.default_rng([seed, 77]), flip=False)
     return img, mask
 
 
-def render_set(seeds, size_wh=(256, 192), *, degrade=False, progress=None):
+def render_set(seeds, size_wh=(256, 192), *, degrade=False, progress=None, recipe="v1"):
     """Render many samples; returns ``images`` (N, H, W, 3) uint8 and ``masks`` (N, H, W) bool."""
     w, h = size_wh
     images = np.zeros((len(seeds), h, w, 3), np.uint8)
     masks = np.zeros((len(seeds), h, w), bool)
     t0 = time.perf_counter()
     for i, s in enumerate(seeds):
-        images[i], masks[i] = render_sample(int(s), size_wh, degrade=degrade)
+        images[i], masks[i] = render_sample(int(s), size_wh, degrade=degrade, recipe=recipe)
         if progress is not None and (i + 1) % 100 == 0:
             progress(f"rendered {i + 1}/{len(seeds)} in {time.perf_counter() - t0:.0f} s")
     return images, masks
 
 
-def load_or_render(path, seeds, size_wh=(256, 192), *, degrade=False, progress=None):
-    """Load a cache written for exactly these seeds and size, or render it and write it (compressed npz)."""
+def load_or_render(path, seeds, size_wh=(256, 192), *, degrade=False, progress=None, recipe="v1"):
+    """Load a cache written for exactly these seeds, size and recipe, or render it and write it (compressed npz)."""
     path = Path(path)
     seeds = np.asarray(seeds, np.int64)
     if path.exists():
         with np.load(path) as z:
             if np.array_equal(z["seeds"], seeds) and tuple(z["images"].shape[1:3]) == (size_wh[1], size_wh[0]) \
-                    and bool(z["degraded"]) == bool(degrade):
+                    and bool(z["degraded"]) == bool(degrade) \
+                    and (str(z["recipe"]) if "recipe" in z.files else "v1") == recipe:
                 return z["images"], z["masks"]
-    images, masks = render_set(seeds, size_wh, degrade=degrade, progress=progress)
+    images, masks = render_set(seeds, size_wh, degrade=degrade, progress=progress, recipe=recipe)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, images=images, masks=masks, seeds=seeds, degraded=np.array(bool(degrade)))
+    np.savez_compressed(tmp, images=images, masks=masks, seeds=seeds, degraded=np.array(bool(degrade)),
+                        recipe=np.array(recipe))
     tmp.replace(path)
     return images, masks
 
@@ -152,13 +167,17 @@ def main(argv=None) -> int:
     ap.add_argument("--start", type=int, default=0, help="first sample index")
     ap.add_argument("--heldout", action="store_true", help="held-out seeds (and degraded photos)")
     ap.add_argument("--size", default="256x192", help="WxH")
+    ap.add_argument("--recipe", default="v1", choices=sorted(RECIPES), help="data recipe (training seeds only)")
     ap.add_argument("--out", required=True, help="output .npz")
     a = ap.parse_args(argv)
     w, h = (int(v) for v in a.size.split("x"))
-    base = HELDOUT_SEED_BASE if a.heldout else TRAIN_SEED_BASE
+    if a.heldout and a.recipe != "v1":
+        print("error: the held-out set is made with recipe v1 only", file=sys.stderr)
+        return 2
+    base = HELDOUT_SEED_BASE if a.heldout else RECIPE_SEED_BASE[a.recipe]
     seeds = base + a.start + np.arange(a.n)
     t0 = time.perf_counter()
-    images, masks = load_or_render(a.out, seeds, (w, h), degrade=a.heldout,
+    images, masks = load_or_render(a.out, seeds, (w, h), degrade=a.heldout, recipe=a.recipe,
                                    progress=lambda m: print(m, file=sys.stderr, flush=True))
     print(f"{a.out}: {len(images)} samples, floor fraction {masks.mean():.3f}, {time.perf_counter() - t0:.0f} s")
     return 0

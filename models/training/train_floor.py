@@ -102,6 +102,8 @@ def iou(pred: np.ndarray, truth: np.ndarray) -> float:
 
 
 WARMUP_STEPS = 20
+EXTRA_SHARD = 600
+"""Renders per cache file of an ``--extra-data`` recipe."""
 
 
 def _lr_at(step, frac, lr_max):
@@ -173,8 +175,88 @@ def negative_pool(images, masks, rng, *, n_photo=120, n_wall=280) -> np.ndarray:
     return np.stack(out) if out else np.zeros((0, h, w, 3), np.uint8)
 
 
+def init_from_onnx(model, onnx_path, images, *, batch=16) -> float:
+    """Load the weights of an exported :func:`build_model` network back into ``model``; returns the max |diff|.
+
+    The exporter folds each batch norm into the convolution before it, so
+    the file holds one weight and one bias per convolution. Each convolution
+    gets its folded weight back; its batch norm is rebuilt so that it adds
+    the folded bias and nothing else, in eval mode exactly and in training
+    mode nearly: its running mean and variance (and its scale and shift) are
+    the statistics of that convolution's outputs over ``images``, so the
+    batch statistics it normalises by in training start where they were.
+    Needs the ``onnx`` package (``pip install -e '.[train]'``).
+    """
+    import onnx
+    import onnxruntime as ort
+    from onnx import numpy_helper
+
+    torch = _torch()
+    nn = torch.nn
+    proto = onnx.load(str(onnx_path))
+    init = {t.name: numpy_helper.to_array(t) for t in proto.graph.initializer}
+    nodes = [n for n in proto.graph.node if n.op_type == "Conv"]
+    convs = [m for m in model.modules() if isinstance(m, nn.Conv2d)]
+    bn_of = {}
+    for m in model.modules():
+        if isinstance(m, nn.Sequential) and len(m) >= 2 and isinstance(m[0], nn.Conv2d) \
+                and isinstance(m[1], nn.BatchNorm2d):
+            bn_of[id(m[0])] = m[1]
+    if len(nodes) != len(convs):
+        raise ValueError(f"{onnx_path} has {len(nodes)} convolutions, the network {len(convs)}: not its export")
+    bias = {}
+    with torch.no_grad():
+        for node, conv in zip(nodes, convs):
+            w = init[node.input[1]]
+            if tuple(w.shape) != tuple(conv.weight.shape):
+                raise ValueError(f"{onnx_path}: a convolution of shape {w.shape} where the network has "
+                                 f"{tuple(conv.weight.shape)}: not its export")
+            b = init[node.input[2]] if len(node.input) > 2 else np.zeros(w.shape[0], np.float32)
+            conv.weight.copy_(torch.from_numpy(np.array(w)))
+            if conv.bias is not None:
+                conv.bias.copy_(torch.from_numpy(np.array(b)))
+                continue
+            bn = bn_of[id(conv)]
+            bn.running_mean.zero_()
+            bn.running_var.fill_(1.0 - bn.eps)
+            bn.weight.fill_(1.0)
+            bn.bias.copy_(torch.from_numpy(np.array(b)))
+            bias[id(conv)] = (bn, b)
+        # the statistics of every convolution's output (before its bias), in eval mode (exact so far)
+        stats = {id(c): [0.0, 0.0, 0] for c in convs if id(c) in bias}
+
+        def hook(mod, _inp, out):
+            s = stats[id(mod)]
+            s[0] = s[0] + out.double().sum(dim=(0, 2, 3))
+            s[1] = s[1] + (out.double() ** 2).sum(dim=(0, 2, 3))
+            s[2] += out.shape[0] * out.shape[2] * out.shape[3]
+
+        handles = [c.register_forward_hook(hook) for c in convs if id(c) in bias]
+        model.eval()
+        for i in range(0, len(images), batch):
+            model(torch.from_numpy(_to_input(images[i:i + batch])))
+        for h in handles:
+            h.remove()
+        for c in convs:
+            if id(c) not in bias:
+                continue
+            bn, b = bias[id(c)]
+            s0, s1, cnt = stats[id(c)]
+            mu = (s0 / cnt).float()
+            var = (s1 / cnt).float() - mu * mu
+            var = torch.clamp(var, min=1e-6)
+            bn.running_mean.copy_(mu)
+            bn.running_var.copy_(var)
+            bn.weight.copy_(torch.sqrt(var + bn.eps))
+            bn.bias.copy_(mu + torch.from_numpy(np.array(b)))
+        x = _to_input(images[:4])
+        ref = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"]).run(None, {"image": x})[0]
+        got = torch.sigmoid(model(torch.from_numpy(x))).numpy()
+    return float(np.abs(got - ref).max())
+
+
 def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0, threads=2, log=print,
-          p_half=0.5, checkpoint=None, stop_file=None, init=None, p_negative=0.0):
+          p_half=0.5, checkpoint=None, stop_file=None, init=None, p_negative=0.0, init_onnx=None):
     """Train a :func:`build_model` network; returns the model (eval mode) and a dict of training facts.
 
     The length is ``steps`` (the schedule runs on the step count: exactly
@@ -186,7 +268,8 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     ``checkpoint`` (a ``.pt`` path) when given; when ``stop_file`` appears
     the time budget ends there (the learning rate anneals from then on over
     a tenth of the steps done). ``init`` (a ``.pt`` path) starts from saved
-    weights instead of random ones (a continued run). A fraction
+    weights instead of random ones (a continued run); ``init_onnx`` (an exported model) does the same from
+    the weights of a shipped ``.onnx`` (:func:`init_from_onnx`). A fraction
     ``p_negative`` of the samples is replaced by a picture with no floor
     (:func:`negative_pool`) and an all-background mask.
     """
@@ -202,6 +285,9 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     if init is not None:
         model.load_state_dict(torch.load(str(init)))
         log(f"starting from the weights in {init}")
+    if init_onnx is not None:
+        d = init_from_onnx(model, init_onnx, images[rng.permutation(len(images))[:256]])
+        log(f"starting from the weights in {init_onnx} (max |probability diff| after loading {d:.2e})")
     negatives = negative_pool(images, masks, rng) if p_negative > 0 else None
     n = len(images)
     steps_per_epoch = max(1, n // batch)
@@ -273,6 +359,8 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
              "threads": threads, "seed": seed, "p_half_resolution": p_half}
     if init is not None:
         facts["init"] = str(init)
+    if init_onnx is not None:
+        facts["init_onnx"] = str(init_onnx)
     if negatives is not None:
         facts["p_negative"] = p_negative
         facts["negatives"] = {"n": int(len(negatives)), "photos": list(NEGATIVE_PHOTOS),
@@ -382,6 +470,11 @@ def main(argv=None) -> int:
     ap.add_argument("--init", default=None, metavar="CKPT.pt", help="start from these weights (continue a run)")
     ap.add_argument("--p-negative", type=float, default=0.0,
                     help="share of samples replaced by a picture with no floor (wall crops, photographs)")
+    ap.add_argument("--init-onnx", default=None, metavar="MODEL.onnx",
+                    help="start from the weights of an exported model (for example the shipped models/floor.onnx)")
+    ap.add_argument("--extra-data", action="append", default=[], metavar="RECIPE:N",
+                    help="also train on N renders of this data recipe (models.training.data.RECIPES), from its "
+                         "own seeds; repeatable")
     ap.add_argument("--export-checkpoint", default=None, metavar="CKPT.pt",
                     help="only export (and measure) the weights saved in CKPT.pt, no training")
     a = ap.parse_args(argv)
@@ -392,6 +485,7 @@ def main(argv=None) -> int:
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     cache = Path(a.cache)
     t0 = time.perf_counter()
+    extra_n = {}
     if a.smoke:
         imgs, msks = data.render_set(data.TRAIN_SEED_BASE + np.arange(a.n_train), (w, h))
         h_imgs, h_msks = data.render_set(data.HELDOUT_SEED_BASE + np.arange(a.n_heldout), (w, h), degrade=True)
@@ -401,6 +495,17 @@ def main(argv=None) -> int:
             n = min(a.shard, a.n_train - start)
             seeds = data.TRAIN_SEED_BASE + start + np.arange(n)
             parts.append(data.load_or_render(cache / f"train_{start // a.shard}.npz", seeds, (w, h), progress=log))
+        for spec in [] if a.export_checkpoint else a.extra_data:
+            recipe, _, count = spec.partition(":")
+            if recipe not in data.RECIPES or not count.isdigit():
+                print(f"error: --extra-data must be RECIPE:N with RECIPE in {sorted(data.RECIPES)}, got {spec!r}",
+                      file=sys.stderr)
+                return 2
+            extra_n[recipe] = int(count)
+            for start in range(0, int(count), EXTRA_SHARD):
+                seeds = data.RECIPE_SEED_BASE[recipe] + start + np.arange(min(EXTRA_SHARD, int(count) - start))
+                parts.append(data.load_or_render(cache / f"train_{recipe}_{start // EXTRA_SHARD}.npz", seeds, (w, h),
+                                                 progress=log, recipe=recipe))
         imgs = np.concatenate([p[0] for p in parts]) if parts else np.zeros((0, h, w, 3), np.uint8)
         msks = np.concatenate([p[1] for p in parts]) if parts else np.zeros((0, h, w), bool)
         h_imgs, h_msks = data.load_or_render(cache / "heldout.npz", data.HELDOUT_SEED_BASE + np.arange(a.n_heldout),
@@ -420,13 +525,16 @@ def main(argv=None) -> int:
                              batch=a.batch, lr=a.lr, seed=a.seed, threads=a.threads, log=log, p_half=a.p_half,
                              checkpoint=None if a.smoke else cache / "floor_checkpoint.pt",
                              stop_file=None if a.smoke else cache / "STOP", init=a.init,
-                             p_negative=a.p_negative)
+                             p_negative=a.p_negative, init_onnx=a.init_onnx)
     out = Path(a.out)
     diff = export_onnx(model, out, (w, h))
     ious = evaluate_onnx(out, h_imgs, h_msks)
     n_params = sum(int(p.numel()) for p in model.parameters())
     facts.update({"data": {"train_renders": int(len(imgs)), "heldout_renders": int(len(h_imgs)),
-                           "train_seeds": f"{data.TRAIN_SEED_BASE}..{data.TRAIN_SEED_BASE + len(imgs) - 1}",
+                           **({"extra_renders": {r: {"n": n, "first_seed": data.RECIPE_SEED_BASE[r],
+                                                     "recipe": data.RECIPES[r]} for r, n in extra_n.items()}}
+                              if not a.smoke and extra_n else {}),
+                           "train_seeds": f"{data.TRAIN_SEED_BASE}..{data.TRAIN_SEED_BASE + a.n_train - 1}",
                            "heldout_seeds": f"{data.HELDOUT_SEED_BASE}..{data.HELDOUT_SEED_BASE + len(h_imgs) - 1}",
                            "render_size_wh": [w, h], "floor_fraction": round(float(msks.mean()), 4),
                            "data_seconds": round(t_data, 1)},

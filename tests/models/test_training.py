@@ -81,3 +81,57 @@ def test_negative_pool_holds_no_floor_from_the_renders():
     assert int(pool[..., 0].max()) < 100 and int(pool[..., 2].max()) < 100   # not a trace of the magenta floor
     photos = negative_pool(imgs, masks, rng, n_photo=5, n_wall=0)
     assert photos.shape == (5, h, w, 3) and photos.std() > 10
+
+
+def test_recipes_are_known_and_their_seeds_never_meet():
+    from models.training.data import HELDOUT_SEED_BASE, RECIPE_SEED_BASE, RECIPES, render_sample
+
+    assert set(RECIPES) == set(RECIPE_SEED_BASE) and RECIPES["v1"] == {}
+    bases = sorted(RECIPE_SEED_BASE.values()) + [HELDOUT_SEED_BASE]
+    assert all(b - a >= 100_000 for a, b in zip(bases, bases[1:]))
+    with pytest.raises(ValueError, match="unknown data recipe 'v9'"):
+        render_sample(0, (64, 64), recipe="v9")
+
+
+def test_caches_remember_their_recipe(tmp_path):
+    from models.training.data import load_or_render
+
+    seeds = np.array([1_100_000, 1_100_001])
+    a = load_or_render(tmp_path / "c.npz", seeds, (64, 64), recipe="v2")
+    with np.load(tmp_path / "c.npz") as z:
+        assert str(z["recipe"]) == "v2"
+    b = load_or_render(tmp_path / "c.npz", seeds, (64, 64), recipe="v1")  # another recipe: rendered anew
+    with np.load(tmp_path / "c.npz") as z:
+        assert str(z["recipe"]) == "v1"
+    assert a[0].shape == b[0].shape == (2, 64, 64, 3)
+
+
+def test_weights_come_back_from_an_exported_model(tmp_path):
+    import torch
+    from models.training.train_floor import build_model, export_onnx, init_from_onnx
+
+    torch.manual_seed(0)
+    src = build_model()
+    with torch.no_grad():  # batch norms with statistics of their own, as after training
+        for m in src.modules():
+            if isinstance(m, torch.nn.BatchNorm2d):
+                m.running_mean.uniform_(-0.5, 0.5)
+                m.running_var.uniform_(0.5, 2.0)
+                m.weight.uniform_(0.5, 1.5)
+                m.bias.uniform_(-0.2, 0.2)
+    src.eval()
+    path = tmp_path / "m.onnx"
+    export_onnx(src, path, (64, 64))
+    images = np.random.default_rng(0).integers(0, 256, (8, 64, 64, 3), dtype=np.uint8)
+    dst = build_model()
+    assert init_from_onnx(dst, path, images) < 1e-4
+    dst.eval()
+    from models.training.train_floor import _to_input
+
+    x = torch.from_numpy(_to_input(images))
+    with torch.no_grad():
+        np.testing.assert_allclose(torch.sigmoid(dst(x)).numpy(), torch.sigmoid(src(x)).numpy(), atol=1e-4)
+        dst.train()  # batch statistics of these images are the running ones: training starts where eval is
+        np.testing.assert_allclose(torch.sigmoid(dst(x)).numpy(), torch.sigmoid(src(x)).numpy(), atol=1e-3)
+    with pytest.raises(ValueError, match="not its export"):
+        init_from_onnx(build_model(width=2), path, images)

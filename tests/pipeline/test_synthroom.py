@@ -349,6 +349,7 @@ def test_random_room_camera_stands_clear_of_clutter():
         ({"door": (0, 0.5, 0.8, 2.0), "windows": ((0, 1.0, 1.0, 0.5, 2.0),)}, "openings on wall 0 overlap"),
         ({"clutter": (("piano", 0, 0, 1, 1, 1, 0, (1, 1, 1)),)}, "clutter items are"),
         ({"clutter": (("box", 0, 0, 1, 0, 1, 0, (1, 1, 1)),)}, "clutter sizes must be positive"),
+        ({"wall_kind": "tiles", "wall_tile_m": 0.0}, "`wall_tile_m` must be positive"),
     ],
 )
 def test_bad_randomisation_fields_raise(kw, match):
@@ -363,3 +364,41 @@ def test_room_camera_error_without_free_floor():
     spec = dataclasses.replace(_rect_spec(), clutter=(item,))
     with pytest.raises(SynthError, match="no free floor for a camera"):
         random_room_camera(np.random.default_rng(0), (64, 48), spec)
+
+
+def test_tiled_walls_show_grout_lines_and_leave_the_floor_mask_alone():
+    rng = np.random.default_rng(3)
+    spec = _rect_spec()
+    cam = random_camera(rng, (320, 240), room=spec, min_square_px=0, pitch_down_deg=(5, 15))
+    paint = render_room(spec, cam, ssaa=1)
+    tiled = render_room(dataclasses.replace(spec, wall_kind="tiles", wall_rgb=(0.9, 0.9, 0.9), wall_rgb2=(0.3, 0.3, 0.3),
+                                            wall_tile_m=0.15, wall_roughness=0.3), cam, ssaa=1)
+    half = render_room(dataclasses.replace(spec, wall_kind="tiles", wall_rgb=(0.9, 0.9, 0.9),
+                                           wall_rgb2=(0.3, 0.3, 0.3), wall_tile_m=0.15, wall_tile_top_m=1.2),
+                       cam, ssaa=1)
+    np.testing.assert_array_equal(tiled.floor_mask, paint.floor_mask)
+    np.testing.assert_array_equal(half.floor_mask, paint.floor_mask)
+    wall = ~paint.floor_mask
+    edges = lambda img: cv2.Canny(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), 40, 120)[wall].mean()  # noqa: E731
+    assert edges(tiled.image) > 4 * edges(paint.image) + 1  # dark grout between light tiles
+    assert edges(paint.image) < edges(half.image) < edges(tiled.image)  # tiles below 1.2 m, paint above
+
+
+def test_tiled_walls_are_opt_in_and_leave_older_seeds_as_they_were():
+    from pipeline.synthroom import randomize_room_spec
+
+    def draw(seed, **kw):
+        rng = np.random.default_rng(seed)
+        return randomize_room_spec(rng, random_room_spec(rng), **kw)
+
+    for seed in range(20):
+        assert dataclasses.asdict(draw(seed)) == dataclasses.asdict(draw(seed, p_tiled_wall=0.0))
+        assert draw(seed).wall_kind != "tiles"
+    tiled = [draw(seed, p_tiled_wall=1.0) for seed in range(20)]
+    assert all(s.wall_kind == "tiles" and 0.1 <= s.wall_tile_m <= 0.4 for s in tiled)
+    assert {s.wall_tile_top_m is None for s in tiled} == {True, False}
+    # everything drawn before the tiles is the room the seed gave without them
+    for seed, s in enumerate(tiled):
+        base = draw(seed)
+        assert (s.clutter, s.windows, s.floor_kind, s.board_visible) == (base.clutter, base.windows, base.floor_kind,
+                                                                         base.board_visible)
