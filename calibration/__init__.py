@@ -21,6 +21,7 @@ from .errors import (
 from .intrinsics import (
     CameraIntrinsics,
     adapt_intrinsics,
+    board_intrinsics,
     focal_from_board,
     focal_from_exif,
     load_camera_file,
@@ -37,6 +38,6 @@ __all__ = [
     "NoWhiteBorder", "MultipleBoards",
     "CameraFileError", "IntrinsicsUnreliable", "PoseImplausible",
     "CameraIntrinsics", "load_camera_file", "adapt_intrinsics", "read_camera_file", "write_camera_file",
-    "focal_from_board", "focal_from_exif", "Pose", "solve_floor_pose", "max_plausible_rms_px",
+    "focal_from_board", "board_intrinsics", "focal_from_exif", "Pose", "solve_floor_pose", "max_plausible_rms_px",
     "SingleViewCalibration", "calibrate_single_view",
 ]

@@ -27,6 +27,7 @@ __all__ = [
     "read_camera_file",
     "write_camera_file",
     "focal_from_board",
+    "board_intrinsics",
     "focal_from_exif",
     "FULL_FRAME_DIAGONAL_MM",
     "EXIF_35MM_REL_STD",
@@ -41,6 +42,13 @@ _D_KEYS = ("distortion_coefficients", "distCoeffs", "dist_coeffs", "D1", "D")
 MIN_TILT_DEG = 12.0
 #: ... and a relative one-sigma focal uncertainty below this.
 MAX_REL_FOCAL_STD = 0.10
+#: A one-view fit of f with radial distortion k1 replaces the fit of f alone when its F statistic
+#: ((RSS_f - RSS_fk1) / (RSS_fk1 / (2n - 8))) exceeds this: the rows and columns of the board bend
+#: more than corner noise explains. On 50 renders without distortion the statistic stays under 14;
+#: on the Learning OpenCV 3 phone's photos it is 12 to 560 (61 and 158 on the two birdseye photos).
+RADIAL_MIN_F = 25.0
+#: ... and |k1| below this (a normalised radius of 1 is about 45 degrees off axis).
+RADIAL_MAX_ABS_K1 = 0.5
 #: Diagonal of the 36 x 24 mm frame that 35 mm equivalent focal lengths refer to.
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 #: One-sigma relative error assumed for a focal length from ``FocalLengthIn35mmFilm``:
@@ -528,3 +536,77 @@ def focal_from_board(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
             f"{100 * MAX_REL_FOCAL_STD:g} %): calibrate the camera with `arlayout calibrate` and pass --camera"
         )
     return float(f), float(std)
+
+
+def _radial_fit(obj, img, f0, cx, cy, size_wh):
+    """One view, principal point fixed at ``(cx, cy)``, square pixels: fit f and k1 from ``f0``.
+
+    Returns ``(f, f_std, k1, rss)`` (``f_std`` from the fit's covariance, the
+    pose and k1 marginalised) or None when OpenCV's solver fails.
+    """
+    K = np.array([[f0, 0, cx], [0, f0, cy], [0, 0, 1.0]])
+    flags = (cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_PRINCIPAL_POINT | cv2.CALIB_FIX_ASPECT_RATIO
+             | cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3)
+    try:
+        out = cv2.calibrateCameraExtended([obj.astype(np.float32)], [img.astype(np.float32)], tuple(size_wh), K,
+                                          np.zeros(5), flags=flags)
+    except cv2.error:
+        return None
+    _, K1, D1, rvecs, tvecs, std_in = out[:6]
+    proj, _ = cv2.projectPoints(obj, rvecs[0], tvecs[0], K1, D1)
+    rss = float(np.sum((proj.reshape(-1, 2) - img.reshape(-1, 2)) ** 2))
+    f_std = float(np.asarray(std_in).ravel()[0])
+    return float(K1[0, 0]), f_std, float(np.asarray(D1).ravel()[0]), rss
+
+
+def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int]):
+    """Focal length and, where the view shows it, radial distortion from one view of the board.
+
+    :func:`focal_from_board` first (principal point at the image centre,
+    square pixels, no distortion). Then f and the first radial coefficient
+    k1 are fitted together; that model is kept only when it explains the
+    corners significantly better (F statistic above :data:`RADIAL_MIN_F`,
+    |k1| below :data:`RADIAL_MAX_ABS_K1`): a board's straight rows bending
+    in the photo. A board small in the frame (or an undistorted lens) keeps
+    the first estimate. k1 here is an effective one-term model over the part
+    of the frame the board covers, not a lens calibration: its sign may
+    differ from a full calibration's k1 whose k2 and k3 are large. The
+    uncertainty of the second model is the largest of: its own (pose and k1
+    marginalised), the first model's, half the gap between the two.
+
+    Returns
+    -------
+    (float, float, ndarray of shape (5,), str or None)
+        ``(f_px, f_std_px, dist_coeffs, note)``; ``note`` says why k1 was
+        adopted (None when it was not).
+
+    Raises
+    ------
+    IntrinsicsUnreliable
+        As :func:`focal_from_board`.
+    """
+    f0, s0 = focal_from_board(corners_px, spec, size_wh)
+    w, h = size_wh
+    cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    img = np.ascontiguousarray(np.asarray(corners_px, dtype=np.float64).reshape(-1, 1, 2))
+    obj = np.ascontiguousarray(spec.object_points().reshape(-1, 1, 3))
+    n = img.shape[0]
+    rss0 = _pnp_sse(obj, img, f0, cx, cy)[0]
+    fit = _radial_fit(obj, img, f0, cx, cy, size_wh) if n >= 8 else None
+    none = (f0, s0, np.zeros(5), None)
+    if fit is None or not all(math.isfinite(v) for v in fit):
+        return none
+    f1, s1, k1, rss1 = fit
+    if not (rss1 > 0 and math.isfinite(rss0)):
+        return none
+    F = (rss0 - rss1) / (rss1 / max(2 * n - 8, 1))
+    if not (F > RADIAL_MIN_F and abs(k1) < RADIAL_MAX_ABS_K1 and 0.8 * f0 < f1 < 1.25 * f0):
+        return none
+    std = max(s1, s0, 0.5 * abs(f1 - f0))
+    if not std / f1 <= MAX_REL_FOCAL_STD:
+        return none
+    dist = np.zeros(5)
+    dist[0] = k1
+    note = (f"the board's rows bend (radial distortion k1 = {k1:+.3f}, F = {F:.0f}): f and k1 fitted together, "
+            f"f = {f1:.0f} px against {f0:.0f} px without distortion")
+    return f1, std, dist, note

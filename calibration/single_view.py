@@ -11,7 +11,7 @@ import numpy as np
 from .board import BoardSpec
 from .detect import detect_corners, to_gray
 from .errors import IntrinsicsUnreliable, PoseImplausible
-from .intrinsics import CameraIntrinsics, adapt_intrinsics, focal_from_board, focal_from_exif, load_camera_file
+from .intrinsics import CameraIntrinsics, adapt_intrinsics, board_intrinsics, focal_from_exif, load_camera_file
 from .pose import solve_floor_pose
 
 __all__ = ["SingleViewCalibration", "calibrate_single_view", "EXIF_BOARD_MAX_DISAGREEMENT", "BOARD_OVERRIDES_EXIF_SIGMAS"]
@@ -77,20 +77,21 @@ def calibrate_single_view(
        may keep the uncropped EXIF focal length). EXIF that does not fit the board at all (pose refused) also
        falls back to the board. Implausible EXIF values are ignored with a
        warning.
-    3. The board itself (:func:`focal_from_board`: principal point at the
-       centre, no distortion). Lens distortion and an off-centre principal
-       point bias this estimate, most when the board lies far from the image
-       centre: on the Learning OpenCV 3 birdseye photos (phone, board in the
-       lower half) it is 1754 px for IMG_0214 and 1817 px for IMG_0217
-       against the book's 1752 px; undistorting IMG_0217's corners with a
-       20-view calibration of that phone (k1 = 0.12) gives 1783 px. Fitting
-       f together with k1 from the one view was tried and is not used: it
-       lands both birdseye photos within 3 % (1731 and 1749 px) but with
-       k1 = -0.07, the wrong sign; on the 23 calibration views of that phone
-       it lowers the error against the 20-view result (median 1.6 to 1.3 %,
-       max 7.9 to 4.9 %) while stating a focal uncertainty several times too
-       small; on 50 renders without distortion it is a little worse (median
-       0.30 to 0.36 %, max 4.1 to 5.7 %).
+    3. The board itself (:func:`board_intrinsics`): the focal length with
+       the principal point at the centre and no distortion
+       (:func:`focal_from_board`), replaced by a fit of f with radial
+       distortion k1 when the board's rows visibly bend (an F test on the
+       reprojection residuals). Lens distortion biases the first estimate,
+       most when the board lies far from the image centre: on the Learning
+       OpenCV 3 birdseye photos (phone, board in the lower half) it is
+       1754 px for IMG_0214 and 1817 px for IMG_0217 (+3.7 %) against the
+       book's 1752 px; the fit with k1 (F = 61 and 158) gives 1731 and
+       1749 px (-1.2 % and -0.2 %), k1 = -0.07, an effective one-term model
+       where the book's calibration has large k2 and k3. On the 23 views
+       of that phone's calibration set it is adopted for 18, and the error
+       against their joint calibration goes from median 1.6 %, p95 5.6 %,
+       max 7.9 % to 1.6 %, 3.4 %, 4.9 %; on 50 renders without distortion
+       the test never passes (F under 14) and nothing changes.
 
     Parameters
     ----------
@@ -156,7 +157,7 @@ def calibrate_single_view(
                 )
         board_f = board_err = None
         try:
-            board_f = focal_from_board(det.corners_px, spec, (w, h))
+            board_f = board_intrinsics(det.corners_px, spec, (w, h))
         except IntrinsicsUnreliable as e:
             if exif is None:
                 raise
@@ -169,7 +170,7 @@ def calibrate_single_view(
             if board_f is None:
                 note += "; the board could not check it (its own estimate is unreliable in this view)"
             else:
-                fb, sb = board_f
+                fb, sb = board_f[:2]
                 gap = (f - fb) / fb
                 sigmas = abs(f - fb) / math.hypot(fstd, sb)
                 if abs(gap) > EXIF_BOARD_MAX_DISAGREEMENT:
@@ -201,15 +202,17 @@ def calibrate_single_view(
         if pose is None:
             if board_f is None:
                 raise board_err
-            f, fstd = board_f
+            f, fstd, dist, radial = board_f
             K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
-            dist = np.zeros(5)
             pose = solve_floor_pose(det.corners_px, spec, K, dist)
             source = "board"
+            if radial is not None:
+                warnings.append(radial)
             if exif is None:
+                lens = "no lens distortion" if radial is None else f"radial distortion k1 = {dist[0]:+.3f}"
                 warnings.append(
                     f"intrinsics estimated from the board alone: f = {f:.0f} +- {fstd:.0f} px, principal point at the "
-                    "image centre, no lens distortion; pass --camera for a calibrated camera"
+                    f"image centre, {lens}; pass --camera for a calibrated camera"
                 )
     return SingleViewCalibration(
         K=np.array(K, dtype=np.float64),

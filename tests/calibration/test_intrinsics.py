@@ -242,3 +242,39 @@ def test_focal_from_exif_bad_values():
         focal_from_exif((640, 480), focal_mm=4.0, sensor_width_mm=float("nan"))
     with pytest.raises(ValueError, match=r"`focal_35mm` = 3 mm is not a 35 mm equivalent focal length of a camera"):
         focal_from_exif((640, 480), focal_35mm=3)
+
+
+def _bent_board(k1, noise_px, seed, f_px=1750.0, size=(1200, 1600)):
+    """Corners of a 12x12 board in the lower half of a portrait frame, through a lens with radial k1."""
+    w, h = size
+    K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1.0]])
+    spec = BoardSpec(12, 12, 0.02)
+    tgt = np.array([0.11, 0.11, 0])
+    T = look_at(tgt + [0.0, -0.35, 0.42], tgt + [0.0, 0.12, 0.0])
+    obj = spec.object_points()
+    rvec = cv2.Rodrigues(T[:3, :3])[0]
+    c, _ = cv2.projectPoints(obj, rvec, T[:3, 3], K, np.array([k1, 0, 0, 0, 0.0]))
+    c = c.reshape(-1, 2) + np.random.default_rng(seed).normal(0, noise_px, (len(obj), 2))
+    return c, spec, size, f_px
+
+
+def test_board_intrinsics_fits_k1_when_the_rows_bend():
+    from calibration import board_intrinsics
+
+    for seed in range(3):
+        c, spec, size, f_true = _bent_board(-0.08, 0.1, seed)
+        f0, _ = focal_from_board(c, spec, size)
+        f, std, dist, note = board_intrinsics(c, spec, size)
+        assert note is not None and "rows bend" in note
+        assert abs(f / f_true - 1) < 0.01 < abs(f0 / f_true - 1)  # the bend biases the first estimate
+        assert dist[0] == pytest.approx(-0.08, abs=0.02) and np.all(dist[1:] == 0)
+        assert abs(f - f_true) < 3 * std and std >= 0.5 * abs(f - f0)
+
+
+def test_board_intrinsics_keeps_the_plain_estimate_for_a_straight_lens():
+    from calibration import board_intrinsics
+
+    for seed in range(5):
+        c, spec, size, _ = _bent_board(0.0, 0.1, seed)
+        f0, s0 = focal_from_board(c, spec, size)
+        assert board_intrinsics(c, spec, size) == (f0, s0, pytest.approx(np.zeros(5)), None)
