@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
-import shapely.geometry
 
-from synth import Distance, LayoutItem, solve_layout
+from synth import solve_layout
 from synth.constraints import project_distance, project_distance_chain
 from synth.pbd import distance_chains
+
+from pbd_helpers import rope_of_chairs
 
 
 def _chain(rng, m, lo, hi):
@@ -122,12 +123,7 @@ def test_only_simple_paths_of_free_centre_distances_become_chains():
 
 def test_a_rope_of_chairs_settles_in_fewer_sweeps_and_to_a_lower_energy_with_chains():
     # 20 chairs 0.6 m apart between two pinned ones 11.4 m apart: the one layout is a straight row
-    room = shapely.geometry.box(0, 0, 16, 8)
-    walls = np.array([[[0, 0], [16, 0]], [[16, 0], [16, 8]], [[16, 8], [0, 8]], [[0, 8], [0, 0]]], dtype=float)
-    ids = [f"c{i}" for i in range(20)]
-    pins = {"c0": (2.0, 4.0, 0.0), "c19": (13.4, 4.0, 0.0)}
-    items = [LayoutItem(i, "chair", (0.5, 0.5, 0.9), pinned=pins.get(i)) for i in ids]
-    cons = [Distance(a, b, 0.6, 0.6) for a, b in zip(ids, ids[1:])]
+    items, room, walls, cons = rope_of_chairs()
     for seed in (0, 1):
         runs = {chains: solve_layout(items, room, walls, constraints=cons, seed=seed, starts=1, collision="off",
                                      on_failure="report", distance_chains=chains, chebyshev_rho=0.0)

@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 import shapely.geometry
 
-from synth import Distance, LayoutInputError, LayoutItem, solve_layout
+from synth import LayoutInputError, LayoutItem, solve_layout
 from synth.scenes import build_scene
+
+from pbd_helpers import rope_of_chairs
 
 
 def _solve(scene, seed, **kw):
@@ -30,12 +32,7 @@ def test_a_rope_projected_link_by_link_gets_further_in_the_same_sweeps():
     # 20 chairs 0.6 m apart between two pins 11.4 m apart, links one by one: the slow mode of
     # Gauss-Seidel on a chain (about m^2 sweeps) is what the Chebyshev weights shorten: after 400
     # sweeps the energy is 3 to 6 times lower (seeds 0 and 1)
-    room = shapely.geometry.box(0, 0, 16, 8)
-    walls = np.array([[[0, 0], [16, 0]], [[16, 0], [16, 8]], [[16, 8], [0, 8]], [[0, 8], [0, 0]]], dtype=float)
-    ids = [f"c{i}" for i in range(20)]
-    pins = {"c0": (2.0, 4.0, 0.0), "c19": (13.4, 4.0, 0.0)}
-    items = [LayoutItem(i, "chair", (0.5, 0.5, 0.9), pinned=pins.get(i)) for i in ids]
-    cons = [Distance(a, b, 0.6, 0.6) for a, b in zip(ids, ids[1:])]
+    items, room, walls, cons = rope_of_chairs()
     for seed in (0, 1):
         runs = {rho: solve_layout(items, room, walls, constraints=cons, seed=seed, starts=1, collision="off",
                                   on_failure="report", distance_chains=False, max_iters=400, patience=400,
