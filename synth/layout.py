@@ -879,7 +879,6 @@ def _curve_of(g):
     return 1, g.curve()
 
 
-
 def solve_layout(
     items: Sequence[LayoutItem],
     container,

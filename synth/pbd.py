@@ -35,9 +35,10 @@ state before it; the energy and the pair projections share its pairs.
 
 The sweeps may be accelerated (``cheby_rho``): after a warm-up each sweep's
 result is over-relaxed against the state two sweeps back, with Chebyshev
-weights (Wang 2015, as for position-based dynamics there). The late
-iterations of a solve, where the decreasing stiffnesses make every sweep a
-small step in much the same direction, are where it gains.
+weights (Wang 2015, as for position-based dynamics there). It shortens
+the slow modes of the Gauss-Seidel sweeps (corrections that travel along
+chains of coupled constraints, crowds settling); a tail drawn out by the
+decreasing stiffnesses, whose every correction shrinks, gains little.
 """
 
 from __future__ import annotations

@@ -34,8 +34,18 @@ from pipeline.synthroom import (
     render_room,
 )
 
-__all__ = ["TRAIN_SEED_BASE", "HELDOUT_SEED_BASE", "RECIPES", "RECIPE_SEED_BASE", "render_sample", "render_sample_photo", "render_set", "load_or_render", "heldout_photos",
-           "truth_priors"]
+__all__ = [
+    "TRAIN_SEED_BASE",
+    "HELDOUT_SEED_BASE",
+    "RECIPES",
+    "RECIPE_SEED_BASE",
+    "render_sample",
+    "render_sample_photo",
+    "render_set",
+    "load_or_render",
+    "heldout_photos",
+    "truth_priors",
+]
 
 TRAIN_SEED_BASE = 1_000_000
 HELDOUT_SEED_BASE = 9_000_000
