@@ -1007,12 +1007,12 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
         tex = np.zeros((2, 64, 3), np.uint8)
         tex[:, :32] = np.round(np.asarray(spec.wall_rgb) * 255)
         tex[:, 32:] = np.round(np.asarray(spec.wall_rgb2) * 255)
-        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=0.95)
+        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=spec.wall_roughness)
     elif spec.wall_kind == "photo":
         src = _photo_texture(spec.wall_photo)
         tex = cv2.resize(src, (256, max(16, int(256 * src.shape[0] / src.shape[1]))), interpolation=cv2.INTER_AREA)
         tex = np.clip(tex * np.asarray(spec.wall_rgb, np.float32) * 255 + 0.5, 0, 255).astype(np.uint8)
-        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=0.95)
+        walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=tex, roughness=spec.wall_roughness)
     elif spec.wall_kind == "tiles":
         px = 64
         g = max(2, int(round(px * rng.uniform(0.03, 0.07))))
@@ -1022,7 +1022,7 @@ def _wall_surfaces(spec: RoomSpec, rng) -> list:
         walls = _merge(wall_q, wall_n, wall_uv, texture_rgb=(tex * 255 + 0.5).astype(np.uint8),
                        roughness=spec.wall_roughness)
     else:
-        walls = _merge(wall_q, wall_n, wall_uv, base_rgb=spec.wall_rgb, roughness=0.95)
+        walls = _merge(wall_q, wall_n, wall_uv, base_rgb=spec.wall_rgb, roughness=spec.wall_roughness)
     out = [walls]
     if upper_q:
         out.append(_merge(upper_q, upper_n, base_rgb=spec.wall_rgb2, roughness=0.95))
