@@ -45,7 +45,8 @@ MAX_REL_FOCAL_STD = 0.10
 #: A one-view fit of f with radial distortion k1 replaces the fit of f alone when its F statistic
 #: ((RSS_f - RSS_fk1) / (RSS_fk1 / (2n - 8))) exceeds this: the rows and columns of the board bend
 #: more than corner noise explains. On 50 renders without distortion the statistic stays under 14;
-#: on the Learning OpenCV 3 phone's photos it is 12 to 560 (61 and 158 on the two birdseye photos).
+#: on the Learning OpenCV 3 phone's calibration views it is 41 to 558 on 18 of 23 (0 to 22 on the
+#: others), and 61 and 158 on the two birdseye photos.
 RADIAL_MIN_F = 25.0
 #: ... and |k1| below this (a normalised radius of 1 is about 45 degrees off axis).
 RADIAL_MAX_ABS_K1 = 0.5

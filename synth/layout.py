@@ -580,14 +580,13 @@ def check_layout(pos_m, yaw_rad, size_m, container, forbidden=(), z_m=None) -> d
     ([(0, 1, 0.5)], [1, 1])
     """
     corners = footprint_corners(pos_m, yaw_rad, size_m)
-    polys = list(shapely.polygons(corners)) if len(corners) else []
+    arr = shapely.polygons(corners) if len(corners) else np.empty(0, dtype=object)
+    polys = list(arr)
     n = len(polys)
     size_arr = np.asarray(size_m, dtype=np.float64).reshape(n, -1) if n else np.zeros((0, 3))
     if z_m is not None and size_arr.shape[1] < 3:
         raise LayoutInputError("`check_layout` with `z_m` needs sizes of shape (n, 3) (with heights)")
     overlaps = []
-    arr = np.empty(n, dtype=object)
-    arr[:] = polys
     if n > 1:
         tree = shapely.STRtree(polys)
         a, b = tree.query(polys, predicate="intersects")
@@ -1071,7 +1070,8 @@ def solve_layout(
         raise LayoutInputError(f"`energy_every` must be an integer >= 1 (iterations), got {energy_every!r}")
     if isinstance(polish_iters, bool) or not isinstance(polish_iters, (int, np.integer)) or polish_iters < 0:
         raise LayoutInputError(f"`polish_iters` must be an integer >= 0 (iterations), got {polish_iters!r}")
-    if not (isinstance(chebyshev_rho, (int, float, np.floating)) and 0 <= chebyshev_rho < 1):
+    if isinstance(chebyshev_rho, bool) or not (isinstance(chebyshev_rho, (int, float, np.integer, np.floating))
+                                               and 0 <= chebyshev_rho < 1):
         raise LayoutInputError(f"`chebyshev_rho` must be a number in [0, 1) (0: off), got {chebyshev_rho!r}")
     if isinstance(chebyshev_delay, bool) or not isinstance(chebyshev_delay, (int, np.integer)) or chebyshev_delay < 2:
         raise LayoutInputError(f"`chebyshev_delay` must be an integer >= 2 (iterations), got {chebyshev_delay!r}")

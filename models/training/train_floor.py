@@ -204,7 +204,7 @@ def init_from_onnx(model, onnx_path, images, *, batch=16) -> float:
             bn_of[id(m[0])] = m[1]
     if len(nodes) != len(convs):
         raise ValueError(f"{onnx_path} has {len(nodes)} convolutions, the network {len(convs)}: not its export")
-    bias = {}
+    folded = {}  # id(conv) -> (its batch norm, the folded bias)
     with torch.no_grad():
         for node, conv in zip(nodes, convs):
             w = init[node.input[1]]
@@ -221,9 +221,9 @@ def init_from_onnx(model, onnx_path, images, *, batch=16) -> float:
             bn.running_var.fill_(1.0 - bn.eps)
             bn.weight.fill_(1.0)
             bn.bias.copy_(torch.from_numpy(np.array(b)))
-            bias[id(conv)] = (bn, b)
+            folded[id(conv)] = (bn, b)
         # the statistics of every convolution's output (before its bias), in eval mode (exact so far)
-        stats = {id(c): [0.0, 0.0, 0] for c in convs if id(c) in bias}
+        stats = {k: [0.0, 0.0, 0] for k in folded}
 
         def hook(mod, _inp, out):
             s = stats[id(mod)]
@@ -231,17 +231,14 @@ def init_from_onnx(model, onnx_path, images, *, batch=16) -> float:
             s[1] = s[1] + (out.double() ** 2).sum(dim=(0, 2, 3))
             s[2] += out.shape[0] * out.shape[2] * out.shape[3]
 
-        handles = [c.register_forward_hook(hook) for c in convs if id(c) in bias]
+        handles = [c.register_forward_hook(hook) for c in convs if id(c) in folded]
         model.eval()
         for i in range(0, len(images), batch):
             model(torch.from_numpy(_to_input(images[i:i + batch])))
         for h in handles:
             h.remove()
-        for c in convs:
-            if id(c) not in bias:
-                continue
-            bn, b = bias[id(c)]
-            s0, s1, cnt = stats[id(c)]
+        for k, (bn, b) in folded.items():
+            s0, s1, cnt = stats[k]
             mu = (s0 / cnt).float()
             var = (s1 / cnt).float() - mu * mu
             var = torch.clamp(var, min=1e-6)
@@ -268,8 +265,8 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     ``checkpoint`` (a ``.pt`` path) when given; when ``stop_file`` appears
     the time budget ends there (the learning rate anneals from then on over
     a tenth of the steps done). ``init`` (a ``.pt`` path) starts from saved
-    weights instead of random ones (a continued run); ``init_onnx`` (an exported model) does the same from
-    the weights of a shipped ``.onnx`` (:func:`init_from_onnx`). A fraction
+    weights instead of random ones (a continued run); ``init_onnx`` does the
+    same from a shipped model's ``.onnx`` (:func:`init_from_onnx`). A fraction
     ``p_negative`` of the samples is replaced by a picture with no floor
     (:func:`negative_pool`) and an all-background mask.
     """
@@ -482,10 +479,19 @@ def main(argv=None) -> int:
     if w % 32 or h % 32:
         print(f"error: --size must be multiples of 32, got {a.size}", file=sys.stderr)
         return 2
+    extra_n = {}
+    for spec in a.extra_data:  # checked before any rendering
+        recipe, _, count = spec.partition(":")
+        if recipe not in data.RECIPES or not count.isdigit():
+            print(f"error: --extra-data must be RECIPE:N with RECIPE in {sorted(data.RECIPES)}, got {spec!r}",
+                  file=sys.stderr)
+            return 2
+        extra_n[recipe] = int(count)
+    if a.smoke or a.export_checkpoint:
+        extra_n = {}
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     cache = Path(a.cache)
     t0 = time.perf_counter()
-    extra_n = {}
     if a.smoke:
         imgs, msks = data.render_set(data.TRAIN_SEED_BASE + np.arange(a.n_train), (w, h))
         h_imgs, h_msks = data.render_set(data.HELDOUT_SEED_BASE + np.arange(a.n_heldout), (w, h), degrade=True)
@@ -495,15 +501,9 @@ def main(argv=None) -> int:
             n = min(a.shard, a.n_train - start)
             seeds = data.TRAIN_SEED_BASE + start + np.arange(n)
             parts.append(data.load_or_render(cache / f"train_{start // a.shard}.npz", seeds, (w, h), progress=log))
-        for spec in [] if a.export_checkpoint else a.extra_data:
-            recipe, _, count = spec.partition(":")
-            if recipe not in data.RECIPES or not count.isdigit():
-                print(f"error: --extra-data must be RECIPE:N with RECIPE in {sorted(data.RECIPES)}, got {spec!r}",
-                      file=sys.stderr)
-                return 2
-            extra_n[recipe] = int(count)
-            for start in range(0, int(count), EXTRA_SHARD):
-                seeds = data.RECIPE_SEED_BASE[recipe] + start + np.arange(min(EXTRA_SHARD, int(count) - start))
+        for recipe, count in extra_n.items():
+            for start in range(0, count, EXTRA_SHARD):
+                seeds = data.RECIPE_SEED_BASE[recipe] + start + np.arange(min(EXTRA_SHARD, count - start))
                 parts.append(data.load_or_render(cache / f"train_{recipe}_{start // EXTRA_SHARD}.npz", seeds, (w, h),
                                                  progress=log, recipe=recipe))
         imgs = np.concatenate([p[0] for p in parts]) if parts else np.zeros((0, h, w, 3), np.uint8)
@@ -533,7 +533,7 @@ def main(argv=None) -> int:
     facts.update({"data": {"train_renders": int(len(imgs)), "heldout_renders": int(len(h_imgs)),
                            **({"extra_renders": {r: {"n": n, "first_seed": data.RECIPE_SEED_BASE[r],
                                                      "recipe": data.RECIPES[r]} for r, n in extra_n.items()}}
-                              if not a.smoke and extra_n else {}),
+                              if extra_n else {}),
                            "train_seeds": f"{data.TRAIN_SEED_BASE}..{data.TRAIN_SEED_BASE + a.n_train - 1}",
                            "heldout_seeds": f"{data.HELDOUT_SEED_BASE}..{data.HELDOUT_SEED_BASE + len(h_imgs) - 1}",
                            "render_size_wh": [w, h], "floor_fraction": round(float(msks.mean()), 4),

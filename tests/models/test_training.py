@@ -135,3 +135,12 @@ def test_weights_come_back_from_an_exported_model(tmp_path):
         np.testing.assert_allclose(torch.sigmoid(dst(x)).numpy(), torch.sigmoid(src(x)).numpy(), atol=1e-3)
     with pytest.raises(ValueError, match="not its export"):
         init_from_onnx(build_model(width=2), path, images)
+
+
+def test_a_bad_extra_data_spec_is_refused_before_any_rendering(tmp_path, capsys):
+    from models.training.train_floor import main
+
+    for bad in ("v9:100", "v2:many", "v2"):
+        assert main(["--extra-data", bad, "--cache", str(tmp_path), "--out", str(tmp_path / "x.onnx")]) == 2
+        assert "--extra-data must be RECIPE:N" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # nothing rendered or written
