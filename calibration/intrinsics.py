@@ -27,6 +27,7 @@ __all__ = [
     "read_camera_file",
     "write_camera_file",
     "focal_from_board",
+    "focal_from_board_fit",
     "board_intrinsics",
     "focal_from_exif",
     "FULL_FRAME_DIAGONAL_MM",
@@ -458,22 +459,31 @@ def _refine_focal(obj, img, cx, cy, diag):
     return 0.5 * (a + b), f0, (lo, hi)
 
 
+def _half_boards(spec: BoardSpec) -> list:
+    """The board's four halves (left, right, top, bottom) as ``(cols, rows)`` corner ranges; a side under 4 corners is not split."""
+    hc, hr = spec.cols // 2 + 1, spec.rows // 2 + 1
+    out = []
+    if spec.cols >= 4:
+        out += [((0, hc), (0, spec.rows)), ((spec.cols - hc, spec.cols), (0, spec.rows))]
+    if spec.rows >= 4:
+        out += [((0, spec.cols), (0, hr)), ((0, spec.cols), (spec.rows - hr, spec.rows))]
+    return out
+
+
+def _grid_focal(corners_px, n_cols, n_rows, square_m, cx, cy, diag):
+    """``_refine_focal`` of an ``n_cols`` x ``n_rows`` grid of corners (row-major); returns (f, f_closed_or_None)."""
+    i = np.arange(n_cols * n_rows)
+    obj = np.zeros((n_cols * n_rows, 1, 3))
+    obj[:, 0, 0], obj[:, 0, 1] = (i % n_cols) * square_m, (i // n_cols) * square_m
+    img = np.ascontiguousarray(np.asarray(corners_px, dtype=np.float64).reshape(-1, 1, 2))
+    return _refine_focal(obj, img, cx, cy, diag)[:2]
+
+
 def _half_board_spread(corners_px, spec, cx, cy, diag):
     """Sample std of the focal refined on the board's four halves (left, right, top, bottom); 0 if too small."""
     g = np.asarray(corners_px, dtype=np.float64).reshape(spec.rows, spec.cols, 2)
-    hc, hr = spec.cols // 2 + 1, spec.rows // 2 + 1
-    subs = []
-    if spec.cols >= 4:
-        subs += [g[:, :hc], g[:, -hc:]]
-    if spec.rows >= 4:
-        subs += [g[:hr], g[-hr:]]
-    fs = []
-    for sub in subs:
-        r, c = sub.shape[:2]
-        i = np.arange(r * c)
-        obj = np.zeros((r * c, 1, 3))
-        obj[:, 0, 0], obj[:, 0, 1] = (i % c) * spec.square_m, (i // c) * spec.square_m
-        fs.append(_refine_focal(obj, np.ascontiguousarray(sub.reshape(-1, 1, 2)), cx, cy, diag)[0])
+    fs = [_grid_focal(g[r0:r1, c0:c1], c1 - c0, r1 - r0, spec.square_m, cx, cy, diag)[0]
+          for (c0, c1), (r0, r1) in _half_boards(spec)]
     return float(np.std(fs, ddof=1)) if len(fs) >= 2 else 0.0
 
 
@@ -537,6 +547,46 @@ def focal_from_board(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
             f"{100 * MAX_REL_FOCAL_STD:g} %): calibrate the camera with `arlayout calibrate` and pass --camera"
         )
     return float(f), float(std)
+
+
+def focal_from_board_fit(gray: np.ndarray, corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int]):
+    """Focal length from the board's homography fitted to the photo's pixels (:mod:`calibration.photometric`).
+
+    The same model as :func:`focal_from_board` (principal point at the
+    centre, square pixels, no distortion), on the grid of
+    :func:`~calibration.photometric.fit_board_homography` instead of the
+    detected corners: on the 50 calibration renders the focal error goes
+    from median 0.30 %, max 4.1 % to median 0.07 %, max 0.5 %. The
+    one-sigma uncertainty is the larger of the spread of the estimates from
+    the board's four halves, each fitted to the pixels on its own, and half
+    the gap between the closed form and the refined value. Meant for views
+    whose corners show no lens distortion.
+
+    Returns
+    -------
+    (float, float, ndarray of shape (cols * rows, 2)) or None
+        ``(f_px, f_std_px, fitted_corners_px)``; None when the whole board
+        or one of its halves cannot be fitted.
+    """
+    from .photometric import fit_board_homography
+
+    w, h = size_wh
+    cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    diag = math.hypot(w, h)
+    fit = fit_board_homography(gray, corners_px, spec)
+    if fit is None:
+        return None
+    f, f0 = _grid_focal(fit.corners_px, spec.cols, spec.rows, spec.square_m, cx, cy, diag)
+    fs = []
+    for cols, rows in _half_boards(spec):
+        half = fit_board_homography(gray, corners_px, spec, cols=cols, rows=rows)
+        if half is None:
+            return None
+        fs.append(_grid_focal(half.corners_px, cols[1] - cols[0], rows[1] - rows[0], spec.square_m, cx, cy, diag)[0])
+    if len(fs) < 2:
+        return None
+    std = max(float(np.std(fs, ddof=1)), 0.5 * abs(f - f0) if f0 else 0.0)
+    return float(f), std, fit.corners_px
 
 
 def _radial_fit(obj, img, f0, cx, cy, size_wh):

@@ -6,21 +6,38 @@ import math
 import os
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from .board import BoardSpec
 from .detect import detect_corners, to_gray
 from .errors import IntrinsicsUnreliable, PoseImplausible
-from .intrinsics import CameraIntrinsics, adapt_intrinsics, board_intrinsics, focal_from_exif, load_camera_file
-from .pose import solve_floor_pose
+from .intrinsics import (
+    CameraIntrinsics,
+    adapt_intrinsics,
+    board_intrinsics,
+    focal_from_board_fit,
+    focal_from_exif,
+    load_camera_file,
+)
+from .pose import Pose, solve_floor_pose
 
-__all__ = ["SingleViewCalibration", "calibrate_single_view", "EXIF_BOARD_MAX_DISAGREEMENT", "BOARD_OVERRIDES_EXIF_SIGMAS"]
+__all__ = [
+    "SingleViewCalibration",
+    "calibrate_single_view",
+    "EXIF_BOARD_MAX_DISAGREEMENT",
+    "BOARD_OVERRIDES_EXIF_SIGMAS",
+    "FIT_MAX_DISAGREEMENT_SIGMAS",
+]
 
 #: EXIF and board focal estimates further apart than this (relative) are reported.
 EXIF_BOARD_MAX_DISAGREEMENT = 0.08
 #: ... and when they are also more than this many combined standard deviations apart,
 #: the board is used instead of EXIF (the photo was cropped or digitally zoomed, or the tag is wrong).
 BOARD_OVERRIDES_EXIF_SIGMAS = 3.0
+#: The focal length from the board's pixels (:func:`focal_from_board_fit`) replaces the corners' own
+#: only within this many of the corners' standard deviations of it; further off, the fit is distrusted.
+FIT_MAX_DISAGREEMENT_SIGMAS = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +108,14 @@ def calibrate_single_view(
        of that phone's calibration set it is adopted for 18, and the error
        against their joint calibration goes from median 1.6 %, p95 5.6 %,
        max 7.9 % to 1.6 %, 3.4 %, 4.9 %; on 50 renders without distortion
-       the test never passes (F under 14) and nothing changes.
+       the test never passes (F under 14). Where it does not pass, the
+       board's homography is also fitted to the photo's pixels
+       (:func:`focal_from_board_fit`), which locates the grid about ten
+       times more precisely than the corners; its focal length and pose are
+       used unless it lies more than :data:`FIT_MAX_DISAGREEMENT_SIGMAS`
+       of the corners' uncertainty from their estimate. On the 50 renders
+       the focal error goes from median 0.30 %, max 4.1 % to median 0.07 %,
+       max 0.5 %, and the camera height follows.
 
     Parameters
     ----------
@@ -162,6 +186,16 @@ def calibrate_single_view(
             if exif is None:
                 raise
             board_err = e
+        fitted = None  # corners of the board's homography fitted to its pixels, where the corners show no distortion
+        if board_f is not None and board_f[3] is None:
+            fit = focal_from_board_fit(gray, det.corners_px, spec, (w, h))
+            why = None if fit is None else _fit_disagreement(board_f[0], board_f[1], fit[0])
+            if why is not None:
+                warnings.append(why)
+                fit = None
+            if fit is not None:
+                board_f = (fit[0], fit[1], board_f[2], None)
+                fitted = fit[2]
         K = dist = pose = None
         if exif is not None:
             f, fstd, how = exif
@@ -192,7 +226,7 @@ def calibrate_single_view(
                 K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
                 dist = np.zeros(5)
                 try:
-                    pose = solve_floor_pose(det.corners_px, spec, K, dist)
+                    pose = _floor_pose(det.corners_px, fitted, spec, K, dist)
                 except PoseImplausible as e:
                     if board_f is None:
                         raise
@@ -204,15 +238,16 @@ def calibrate_single_view(
                 raise board_err
             f, fstd, dist, radial = board_f
             K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
-            pose = solve_floor_pose(det.corners_px, spec, K, dist)
+            pose = _floor_pose(det.corners_px, fitted, spec, K, dist)
             source = "board"
             if radial is not None:
                 warnings.append(radial)
             if exif is None:
                 lens = "no lens distortion" if radial is None else f"radial distortion k1 = {dist[0]:+.3f}"
+                how = "" if fitted is None else " (its homography fitted to the photo's pixels)"
                 warnings.append(
-                    f"intrinsics estimated from the board alone: f = {f:.0f} +- {fstd:.0f} px, principal point at the "
-                    f"image centre, {lens}; pass --camera for a calibrated camera"
+                    f"intrinsics estimated from the board alone{how}: f = {f:.0f} +- {fstd:.0f} px, principal point at "
+                    f"the image centre, {lens}; pass --camera for a calibrated camera"
                 )
     return SingleViewCalibration(
         K=np.array(K, dtype=np.float64),
@@ -226,3 +261,30 @@ def calibrate_single_view(
         detector=det.detector,
         warnings=tuple(warnings),
     )
+
+
+def _fit_disagreement(f_corners: float, std_corners: float, f_fit: float) -> str | None:
+    """Why the pixels' focal length ``f_fit`` is distrusted, or None when it lies within :data:`FIT_MAX_DISAGREEMENT_SIGMAS`."""
+    if abs(f_fit - f_corners) <= FIT_MAX_DISAGREEMENT_SIGMAS * std_corners:
+        return None
+    return (f"the board's pixels give f = {f_fit:.0f} px, the corners {f_corners:.0f} +- {std_corners:.0f} px: too far "
+            "apart, kept the corners' estimate (is part of the board shaded, creased or covered?)")
+
+
+def _floor_pose(corners_px: np.ndarray, fitted_px: np.ndarray | None, spec: BoardSpec, K, dist) -> Pose:
+    """The floor pose from the detected corners or, when given, from the fitted grid ``fitted_px``.
+
+    The detected corners are solved first either way, so an implausible
+    reprojection is refused as before; the RMS reported is always against
+    the detected corners (the fitted grid reprojects almost exactly by
+    construction).
+    """
+    pose = solve_floor_pose(corners_px, spec, K, dist)
+    if fitted_px is None:
+        return pose
+    fine = solve_floor_pose(fitted_px, spec, K, dist)
+    T = fine.cam_from_floor
+    rvec = cv2.Rodrigues(T[:3, :3])[0]
+    proj, _ = cv2.projectPoints(spec.object_points().reshape(-1, 1, 3), rvec, T[:3, 3], K, np.asarray(dist, np.float64))
+    d = proj.reshape(-1, 2) - np.asarray(corners_px, np.float64).reshape(-1, 2)
+    return Pose(T, float(np.sqrt(np.mean(np.sum(d * d, axis=1)))))

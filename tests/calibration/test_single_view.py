@@ -103,7 +103,8 @@ def test_implausible_exif_is_ignored_with_a_warning():
 
 
 def test_exif_disagreeing_within_the_uncertainties_is_kept_with_a_warning():
-    # a far, small board: its own estimate is too uncertain to overrule EXIF 10 % off
+    # EXIF 8.7 % off: past the 8 % that warns, but within 3 combined sigma (EXIF's own 3 % dominates: the
+    # board's pixels give f to about 0.4 %), so EXIF is kept
     w, h = 1280, 960
     f_px = 900.0
     K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1]])
@@ -111,15 +112,15 @@ def test_exif_disagreeing_within_the_uncertainties_is_kept_with_a_warning():
     T = look_at(tgt + np.array([0.3, -1.7, 1.1]), tgt)
     img = render_board(9, 6, 0.03, K, T, (w, h))
     spec = BoardSpec(9, 6, 0.03)
-    f35 = 1.1 * f_px * math.hypot(36, 24) / math.hypot(w, h)
+    f35 = 1.087 * f_px * math.hypot(36, 24) / math.hypot(w, h)
     cal = calibrate_single_view(img, spec, exif_focal_35mm=f35)
     b = calibrate_single_view(img, spec)
     f_exif = f35 * math.hypot(w, h) / math.hypot(36, 24)
     assert abs(f_exif - b.K[0, 0]) / math.hypot(b.focal_std_px, 0.03 * f_exif) < 3  # the premise
     assert cal.intrinsics_source == "exif"
-    assert any("disagrees by +10 %" in x and "within the uncertainties" in x and "used EXIF" in x for x in cal.warnings)
+    assert any("disagrees by +9 %" in x and "within the uncertainties" in x and "used EXIF" in x for x in cal.warnings)
     # twice the focal length is far outside them: the board's own estimate is used
-    cal2 = calibrate_single_view(img, spec, exif_focal_35mm=2 * f35 / 1.1)
+    cal2 = calibrate_single_view(img, spec, exif_focal_35mm=2 * f35 / 1.087)
     assert cal2.intrinsics_source == "board"
     assert cal2.K[0, 0] == pytest.approx(b.K[0, 0])
     assert any("sigma): used the board's" in x for x in cal2.warnings)

@@ -27,9 +27,8 @@ see full resolution.
 
 Targets (issue 3): focal error median under 1 % and 95th percentile under
 3 %, floor normal within 1 degree and camera height within 1 % on every
-render. The last is not met (a strict xfail states by how much); the height
-error's median and 95th percentile are held to 1 % and 3 % instead, as it
-follows the focal error. At most 2 of the 50 focal estimates may be refused
+render; the height error's median and 95th percentile are also held to 1 %
+and 3 %, as it follows the focal error. At most 2 of the 50 focal estimates may be refused
 (``IntrinsicsUnreliable``: an honest refusal, not a wrong answer); every
 board must be detected.
 """
@@ -199,11 +198,9 @@ def test_camera_height_error_follows_the_focal_error(results):
     assert np.percentile(he, 95) < 0.03, _summary(results)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 3 asks for the camera height within 1 % on every render; measured: median 0.27 %, p95 1.8 %, "
-    "max 4.2 %, 8 of 50 over 1 % (A4 to A1 boards 3.1 to 4.7 m away). The height scales with the focal "
-    "estimate (its error follows the focal error, max 4.1 %), so only a better single-view focal length closes it"))
 def test_camera_height_within_1_percent_on_every_render(results):
+    # measured: median 0.07 %, p95 0.23 %, max 0.51 % (the board's homography fitted to its pixels); it was
+    # max 4.2 % from the detected corners alone
     he = np.abs([r["height_err"] for r in results])
     assert he.max() < 0.01, _summary(results)
 
