@@ -5,7 +5,8 @@ board's first inner corner, x along the board's first row, z up, metres):
 floor polygon (rectangular, L-shaped or irregular), walls with baseboards,
 a door opening onto a darker space, windows onto a bright outside with a
 light just inside them, procedural floor and wall materials (or textures cut
-from scikit-image's bundled photographs), glossy floors, clutter (boxes,
+from scikit-image's bundled photographs), glossy floors (polished ones
+mirror the room and its ceiling lights), clutter (boxes,
 cylinders, tables, sofa-like blocks) standing on the floor and hiding it,
 lights, and the printed checkerboard lying on the floor (or no board).
 :func:`random_room_spec` and :func:`random_camera` draw them from a seeded
@@ -144,6 +145,15 @@ class RoomSpec:
     floor_roughness : float or None
         PBR roughness of the floor; None for the kind's default. Low values
         (0.1 to 0.3) give a glossy floor with specular highlights of the lights.
+    floor_reflectance : float
+        Mirror image of the room in the floor (polished stone, lacquered
+        wood, glazed tiles): its reflectance at normal incidence, rising
+        towards 1 at grazing angles (Schlick's Fresnel term) and blurred in
+        proportion to the floor's roughness. 0 (default) renders none.
+    ceiling_lights : tuple of (float, float, float, float, float)
+        ``(x_m, y_m, width_m, depth_m, yaw_rad)`` light panels on the
+        ceiling, seen in the floor's mirror image (bright rectangles, the
+        strongest reflections in a polished floor).
     windows : tuple of (int, float, float, float, float)
         ``(edge_index, offset_m, width_m, sill_m, top_m)``: openings in the
         walls onto a bright outside, each with a point light just inside it.
@@ -188,6 +198,8 @@ class RoomSpec:
     floor_photo: str = "gravel"
     wall_photo: str = "brick"
     floor_roughness: float | None = None
+    floor_reflectance: float = 0.0
+    ceiling_lights: tuple = ()
     windows: tuple = ()
     window_intensity: float = 6.0
     clutter: tuple = ()
@@ -212,6 +224,8 @@ class RoomSpec:
             raise SynthError(f"`wall_kind` must be one of {WALL_KINDS}, got {self.wall_kind!r}")
         if self.wall_kind == "tiles" and not self.wall_tile_m > 0:
             raise SynthError(f"`wall_tile_m` must be positive, got {self.wall_tile_m}")
+        if not 0.0 <= self.floor_reflectance < 1.0:
+            raise SynthError(f"`floor_reflectance` must be in [0, 1), got {self.floor_reflectance}")
         if not 0.0 <= self.vignette < 1.0:
             raise SynthError(f"`vignette` must be in [0, 1), got {self.vignette}")
         if not self.wall_height_m > 0:
@@ -250,6 +264,9 @@ class RoomSpec:
             sp = sorted(sp)
             if any(sp[i][1] > sp[i + 1][0] for i in range(len(sp) - 1)):
                 raise SynthError(f"openings on wall {e} overlap ({sp}); move the door or the windows apart")
+        for item in self.ceiling_lights:
+            if len(item) != 5 or not (item[2] > 0 and item[3] > 0):
+                raise SynthError(f"ceiling lights are (x, y, width > 0, depth > 0, yaw), got {item!r}")
         for item in self.clutter:
             if len(item) != 8 or item[0] not in CLUTTER_KINDS:
                 raise SynthError(f"clutter items are (kind in {CLUTTER_KINDS}, x, y, w, d, h, yaw, rgb), got {item!r}")
@@ -449,7 +466,8 @@ def _irregular_outline(rng, W, D):
 
 def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_floor=0.2, p_photo_wall=0.2,
                         p_glossy=0.3, p_window=0.5, max_clutter=6, p_no_board=0.15,
-                        texture_max_px: int = 512, p_tiled_wall: float = 0.0) -> RoomSpec:
+                        texture_max_px: int = 512, p_tiled_wall: float = 0.0,
+                        p_mirror_floor: float = 0.0, p_pale_floor: float = 0.0, p_dark_wall: float = 0.0) -> RoomSpec:
     """Widen a room for segmenter training: photo textures, gloss, windows, clutter, sometimes no board.
 
     Parameters
@@ -471,6 +489,18 @@ def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_flo
         Probability of tiled walls (glossy or matt, full height or up to
         1.0 to 2.2 m), drawn after everything else; 0 (default) draws nothing,
         so a seed gives the room it gave before tiled walls existed.
+    p_mirror_floor : float
+        Probability of a polished floor that mirrors the room (roughness
+        0.05 to 0.3, ``floor_reflectance`` 0.05 to 0.4), drawn after the
+        tiled walls; 0 (default) draws nothing, as for ``p_tiled_wall``.
+    p_pale_floor : float
+        Probability of a pale floor (white or light grey tiles, speckled
+        vinyl or terrazzo, grey levels 0.72 to 0.97), drawn after the
+        mirror: real floors are often as light as the walls, which the other
+        draws rarely make.
+    p_dark_wall : float
+        Probability of walls painted darker than most floors (grey levels
+        0.2 to 0.55), drawn last.
     texture_max_px : int
         Floor texture size (training renders are small).
 
@@ -556,6 +586,29 @@ def randomize_room_spec(rng: np.random.Generator, spec: RoomSpec, *, p_photo_flo
         kw["wall_tile_m"] = _u(rng, (0.1, 0.4))
         kw["wall_tile_top_m"] = None if rng.random() < 0.5 else _u(rng, (1.0, min(2.2, spec.wall_height_m)))
         kw["wall_roughness"] = _u(rng, (0.15, 0.6))
+    if p_mirror_floor > 0 and rng.random() < p_mirror_floor:
+        kw["floor_roughness"] = _u(rng, (0.05, 0.3))
+        kw["floor_reflectance"] = _u(rng, (0.05, 0.4))
+        minx, miny, maxx, maxy = poly.bounds
+        lights = []
+        for _ in range(int(rng.integers(0, 7))):
+            x, y = rng.uniform(minx, maxx), rng.uniform(miny, maxy)
+            if poly.contains(sg.Point(x, y)):
+                lights.append((float(x), float(y), _u(rng, (0.3, 1.2)), _u(rng, (0.15, 0.6)),
+                               float(rng.uniform(0, math.pi))))
+        kw["ceiling_lights"] = tuple(lights)
+    if p_pale_floor > 0 and rng.random() < p_pale_floor:
+        v = _u(rng, (0.72, 0.97))
+        tint = rng.uniform(-0.04, 0.04, 3)
+        kw["floor_rgb"] = tuple(float(c) for c in np.clip(v * (1 + tint), 0, 1))
+        if rng.random() < 0.5:
+            kw["floor_kind"], kw["floor_scale_m"] = "tiles", _u(rng, (0.25, 0.6))
+        else:
+            kw["floor_kind"], kw["floor_scale_m"] = "concrete", _u(rng, (0.05, 0.4))
+    if p_dark_wall > 0 and rng.random() < p_dark_wall:
+        v = _u(rng, (0.2, 0.55))
+        kw["wall_kind"] = "paint"
+        kw["wall_rgb"] = tuple(float(c) for c in np.clip(v * (1 + rng.uniform(-0.25, 0.25, 3)), 0, 1))
     return replace(spec, **kw)
 
 
@@ -1178,8 +1231,9 @@ def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = N
         )
     rng = np.random.default_rng(spec.texture_seed)
     walls, window_lights = _wall_surfaces(spec, rng)
-    surfaces = [_floor_surface(spec, rng), *([_board_surface(spec)] if spec.board_visible else []), *walls,
-                *_clutter_surfaces(spec)]
+    clutter = _clutter_surfaces(spec)
+    floor = _floor_surface(spec, rng)
+    surfaces = [floor, *([_board_surface(spec)] if spec.board_visible else []), *walls, *clutter]
     lr = tuple(spec.light_rgb)
     points = () if spec.point_light_m is None else ((spec.point_light_m, spec.point_intensity, lr),)
     points = points + tuple((p, inten, (1.0, 0.98, 0.95)) for p, inten in window_lights)
@@ -1189,6 +1243,10 @@ def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = N
         point=points,
     )
     rgb, cov = render_surfaces(camera, surfaces, lights=lights, ssaa=ssaa, mask=True, renderer=renderer)
+    if spec.floor_reflectance > 0:
+        mirror, weight = _floor_reflection(spec, camera, [*walls, *clutter], lights, cov, floor.roughness, ssaa,
+                                           renderer)
+        rgb = rgb * (1.0 - weight)[..., None] + mirror * weight[..., None]
     img = rgb * 255.0
     if spec.vignette > 0:
         h, w = img.shape[:2]
@@ -1207,6 +1265,68 @@ def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = N
         board_spec=spec.board,
         spec=spec,
     )
+
+
+def _mirrored(s: Surface) -> Surface:
+    """``s`` reflected in the floor plane z = 0 (winding reversed, so its lit side stays lit)."""
+    flip = np.array([1.0, 1.0, -1.0])
+    return replace(s, positions_m=np.asarray(s.positions_m) * flip, normals=np.asarray(s.normals) * flip,
+                   indices=np.asarray(s.indices)[:, ::-1].copy(), in_mask=False)
+
+
+def _floor_reflection(spec: RoomSpec, camera: Camera, surfaces, lights: SceneLights, cov, roughness: float,
+                      ssaa: int, renderer):
+    """The room mirrored in a polished floor: ``(mirror (H, W, 3) float32, weight (H, W) float32)``.
+
+    The mirrored room, lit by the mirrored lights, is rendered from the
+    same camera; the floor plane is a window onto it, blurred with a
+    Gaussian that widens with the floor's roughness. ``weight`` is the
+    share of each pixel's colour that comes from the mirror: Schlick's
+    Fresnel term for the pixel's viewing angle (``floor_reflectance`` at
+    normal incidence, 1 at grazing) on floor pixels, 0 elsewhere and on the
+    printed board (matte paper). The photo is ``rgb (1 - weight) + mirror weight``.
+    """
+    flip = np.array([1.0, 1.0, -1.0])
+    mlights = SceneLights(
+        ambient_rgb=lights.ambient_rgb,
+        directional=tuple((np.asarray(d, float) * flip, i, c) for d, i, c in lights.directional),
+        point=tuple((np.asarray(p, float) * flip, i, c) for p, i, c in lights.point),
+    )
+    mirrored = [_mirrored(x) for x in surfaces]
+    if spec.ceiling_lights:  # the ceiling (the surface facing straight down) is the mask, for the panels on it
+        mirrored = [replace(m, in_mask=bool(np.allclose(x.normals, [0.0, 0.0, -1.0])))
+                    for m, x in zip(mirrored, surfaces)]
+    mirror, ceiling = render_surfaces(camera, mirrored, lights=mlights, ssaa=ssaa, mask=bool(spec.ceiling_lights),
+                                      renderer=renderer)
+    w, h = camera.size_wh
+    if spec.ceiling_lights:
+        panels = np.zeros((h, w), np.uint8)
+        for x, y, pw, pd, yaw in spec.ceiling_lights:
+            c, s_ = math.cos(yaw), math.sin(yaw)
+            corners = np.array([[-pw, -pd], [pw, -pd], [pw, pd], [-pw, pd]]) / 2 @ np.array([[c, s_], [-s_, c]])
+            uv = camera.project(np.c_[corners + (x, y), np.full(4, -spec.wall_height_m)], distort=False)
+            if np.all(np.isfinite(uv)) and np.abs(uv).max() < 1e5:
+                cv2.fillPoly(panels, [np.round(uv * 16).astype(np.int32)], 255, lineType=cv2.LINE_AA, shift=4)
+        lit = (panels.astype(np.float32) / 255.0) * np.clip(ceiling, 0.0, 1.0)
+        mirror = mirror * (1.0 - lit)[..., None] + lit[..., None]
+    sigma = 60.0 * float(roughness) ** 2 * w / 256.0
+    if sigma > 0.3:
+        mirror = cv2.GaussianBlur(mirror, (0, 0), sigma)
+    floor = np.clip(cov, 0.0, 1.0).astype(np.float32)
+    if spec.board_visible:
+        ring = np.asarray(spec.board_footprint_m().exterior.coords)[:-1]
+        uv = camera.project(np.c_[ring, np.zeros(len(ring))], distort=False)
+        if np.all(np.isfinite(uv)):
+            paper = np.zeros((h, w), np.uint8)
+            cv2.fillPoly(paper, [np.round(uv * 16).astype(np.int32)], 1, lineType=cv2.LINE_AA, shift=4)
+            floor *= 1.0 - paper.astype(np.float32)
+    # viewing angle of each pixel's ray against the floor's normal
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    rays = np.stack([u, v, np.ones_like(u)], -1) @ np.linalg.inv(camera.K).T @ camera.R
+    cos = np.abs(rays[..., 2]) / np.linalg.norm(rays, axis=-1)
+    r0 = float(spec.floor_reflectance)
+    fresnel = (r0 + (1.0 - r0) * (1.0 - cos) ** 5).astype(np.float32)
+    return mirror, floor * fresnel
 
 
 # --- command line ------------------------------------------------------------------

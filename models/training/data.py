@@ -52,11 +52,14 @@ HELDOUT_SEED_BASE = 9_000_000
 RECIPES = {
     "v1": {},
     "v2": {"p_tiled_wall": 0.3, "p_photo_wall": 0.3, "max_clutter": 10},
+    "v3": {"p_tiled_wall": 0.3, "p_photo_wall": 0.3, "max_clutter": 10, "p_mirror_floor": 0.4, "p_pale_floor": 0.35,
+           "p_dark_wall": 0.15},
 }
 """Data recipes: keyword arguments of :func:`~pipeline.synthroom.randomize_room_spec` on top of its defaults.
 ``v1`` made the shipped model's first two stages and the held-out set; ``v2`` adds tiled walls (bathrooms,
-kitchens), more photo-textured walls and up to ten clutter objects."""
-RECIPE_SEED_BASE = {"v1": TRAIN_SEED_BASE, "v2": 1_100_000}
+kitchens), more photo-textured walls and up to ten clutter objects; ``v3`` is ``v2`` with polished floors that
+mirror the room and its ceiling lights (40 %), pale floors (35 %) and dark walls (15 %)."""
+RECIPE_SEED_BASE = {"v1": TRAIN_SEED_BASE, "v2": 1_100_000, "v3": 1_200_000}
 """First training seed of each recipe (the ranges never meet each other or the held-out seeds)."""
 SHAPES = ("rect", "rect", "L", "irregular")
 

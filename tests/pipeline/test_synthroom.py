@@ -350,6 +350,10 @@ def test_random_room_camera_stands_clear_of_clutter():
         ({"clutter": (("piano", 0, 0, 1, 1, 1, 0, (1, 1, 1)),)}, "clutter items are"),
         ({"clutter": (("box", 0, 0, 1, 0, 1, 0, (1, 1, 1)),)}, "clutter sizes must be positive"),
         ({"wall_kind": "tiles", "wall_tile_m": 0.0}, "`wall_tile_m` must be positive"),
+        ({"floor_reflectance": 1.0}, r"`floor_reflectance` must be in \[0, 1\)"),
+        ({"floor_reflectance": -0.1}, r"`floor_reflectance` must be in \[0, 1\)"),
+        ({"ceiling_lights": ((1.0, 1.0, 0.5, 0.0, 0.0),)}, "ceiling lights are"),
+        ({"ceiling_lights": ((1.0, 1.0, 0.5),)}, "ceiling lights are"),
     ],
 )
 def test_bad_randomisation_fields_raise(kw, match):
@@ -402,3 +406,88 @@ def test_tiled_walls_are_opt_in_and_leave_older_seeds_as_they_were():
         base = draw(seed)
         assert (s.clutter, s.windows, s.floor_kind, s.board_visible) == (base.clutter, base.windows, base.floor_kind,
                                                                          base.board_visible)
+
+
+def _mirror_shot():
+    """A room with a red box beyond the board, seen low and level enough that the floor mirrors the box."""
+    from pipeline.synthroom import _look_rotation
+
+    spec = _rect_spec(clutter=(("box", 1.6, 2.0, 0.6, 0.4, 0.8, 0.0, (0.9, 0.05, 0.05)),))
+    R = _look_rotation(np.pi / 2, np.radians(20), 0.0)
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = -R @ np.array([0.6, -0.9, 1.2])
+    cam = Camera(np.array([[160.0, 0, 160], [0, 160.0, 120], [0, 0, 1]]), np.zeros(5), (320, 240), T, "synthetic")
+    return spec, cam
+
+
+def test_polished_floor_mirrors_the_room_and_leaves_the_mask_alone():
+    spec, cam = _mirror_shot()
+    matte = render_room(spec, cam, ssaa=1)
+    shiny = render_room(dataclasses.replace(spec, floor_roughness=0.05, floor_reflectance=0.2), cam, ssaa=1)
+    np.testing.assert_array_equal(shiny.floor_mask, matte.floor_mask)
+    diff = np.abs(shiny.image.astype(int) - matte.image.astype(int)).max(axis=2)
+    assert (diff[~matte.floor_mask] <= 6).mean() > 0.99  # off the floor only noise differs
+    # the floor just below the box's foot shows its red mirror image
+    foot = cam.project(np.array([[1.6, 1.79, 0.0]]))[0]
+    u, v = int(round(foot[0])), int(round(foot[1]))
+    below = (slice(v + 3, v + 15), slice(u - 6, u + 7))
+    assert matte.floor_mask[below].all()
+    red = lambda img: img[below][..., 0].astype(float).mean() - img[below][..., 1:].astype(float).mean()  # noqa: E731
+    assert red(shiny.image) > red(matte.image) + 15
+    # the board is matte paper: no mirror image on it
+    ring = np.asarray(spec.board_footprint_m().buffer(-0.02).exterior.coords)[:-1]
+    uv = cam.project(np.c_[ring, np.zeros(len(ring))])
+    paper = np.zeros((240, 320), np.uint8)
+    cv2.fillPoly(paper, [np.round(uv).astype(np.int32)], 1)
+    assert paper.sum() > 100 and (diff[paper.astype(bool)] <= 6).mean() > 0.99
+
+
+def test_ceiling_lights_shine_in_a_polished_floor():
+    spec, cam = _mirror_shot()
+    shiny = dataclasses.replace(spec, floor_roughness=0.05, floor_reflectance=0.3)
+    lit = dataclasses.replace(shiny, ceiling_lights=((1.0, 2.6, 1.0, 0.5, 0.0),))
+    a, b = render_room(shiny, cam, ssaa=1), render_room(lit, cam, ssaa=1)
+    gain = b.image.astype(float).mean(axis=2) - a.image.astype(float).mean(axis=2)
+    # a bright patch on the floor: white panel against the mirrored ceiling, at 30 % reflectance (seen this
+    # steeply, Fresnel adds little)
+    assert (gain[a.floor_mask] > 20).sum() > 30
+    assert np.abs(gain[~a.floor_mask]).max() <= 6
+
+
+def test_mirror_floors_are_opt_in_and_leave_older_seeds_as_they_were():
+    from pipeline.synthroom import randomize_room_spec
+
+    def draw(seed, **kw):
+        rng = np.random.default_rng(seed)
+        return randomize_room_spec(rng, random_room_spec(rng), p_tiled_wall=0.3, **kw)
+
+    for seed in range(20):
+        assert dataclasses.asdict(draw(seed)) == dataclasses.asdict(draw(seed, p_mirror_floor=0.0))
+        assert draw(seed).floor_reflectance == 0.0 and draw(seed).ceiling_lights == ()
+    shiny = [draw(seed, p_mirror_floor=1.0) for seed in range(20)]
+    assert all(0.05 <= s.floor_reflectance <= 0.4 and 0.05 <= s.floor_roughness <= 0.3 for s in shiny)
+    assert any(s.ceiling_lights for s in shiny)
+    for seed, s in enumerate(shiny):  # the mirror is drawn last
+        base = draw(seed)
+        assert (s.clutter, s.windows, s.wall_kind, s.board_visible) == (base.clutter, base.windows, base.wall_kind,
+                                                                        base.board_visible)
+
+
+def test_pale_floors_and_dark_walls_are_opt_in_and_drawn_last():
+    from pipeline.synthroom import randomize_room_spec
+
+    def draw(seed, **kw):
+        rng = np.random.default_rng(seed)
+        return randomize_room_spec(rng, random_room_spec(rng), p_tiled_wall=0.3, p_mirror_floor=0.4, **kw)
+
+    for seed in range(20):
+        assert dataclasses.asdict(draw(seed)) == dataclasses.asdict(draw(seed, p_pale_floor=0.0, p_dark_wall=0.0))
+    pale = [draw(seed, p_pale_floor=1.0) for seed in range(20)]
+    assert all(s.floor_kind in ("tiles", "concrete") and min(s.floor_rgb) > 0.68 for s in pale)
+    dark = [draw(seed, p_pale_floor=1.0, p_dark_wall=1.0) for seed in range(20)]
+    assert all(s.wall_kind == "paint" and max(s.wall_rgb) < 0.7 for s in dark)
+    for seed, (p, d) in enumerate(zip(pale, dark)):
+        base = draw(seed)
+        assert (p.clutter, p.floor_reflectance, p.wall_rgb) == (base.clutter, base.floor_reflectance, base.wall_rgb)
+        assert (d.floor_rgb, d.floor_kind) == (p.floor_rgb, p.floor_kind)
