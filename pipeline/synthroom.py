@@ -1267,11 +1267,11 @@ def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = N
     )
 
 
-def _mirrored(s: Surface) -> Surface:
+def _mirrored(s: Surface, in_mask: bool = False) -> Surface:
     """``s`` reflected in the floor plane z = 0 (winding reversed, so its lit side stays lit)."""
     flip = np.array([1.0, 1.0, -1.0])
     return replace(s, positions_m=np.asarray(s.positions_m) * flip, normals=np.asarray(s.normals) * flip,
-                   indices=np.asarray(s.indices)[:, ::-1].copy(), in_mask=False)
+                   indices=np.asarray(s.indices)[:, ::-1].copy(), in_mask=in_mask)
 
 
 def _floor_reflection(spec: RoomSpec, camera: Camera, surfaces, lights: SceneLights, cov, roughness: float,
@@ -1292,10 +1292,9 @@ def _floor_reflection(spec: RoomSpec, camera: Camera, surfaces, lights: SceneLig
         directional=tuple((np.asarray(d, float) * flip, i, c) for d, i, c in lights.directional),
         point=tuple((np.asarray(p, float) * flip, i, c) for p, i, c in lights.point),
     )
-    mirrored = [_mirrored(x) for x in surfaces]
-    if spec.ceiling_lights:  # the ceiling (the surface facing straight down) is the mask, for the panels on it
-        mirrored = [replace(m, in_mask=bool(np.allclose(x.normals, [0.0, 0.0, -1.0])))
-                    for m, x in zip(mirrored, surfaces)]
+    # with ceiling lights, the ceiling (the surface facing straight down) is the mask, for the panels on it
+    mirrored = [_mirrored(x, in_mask=bool(spec.ceiling_lights) and bool(np.allclose(x.normals, [0.0, 0.0, -1.0])))
+                for x in surfaces]
     mirror, ceiling = render_surfaces(camera, mirrored, lights=mlights, ssaa=ssaa, mask=bool(spec.ceiling_lights),
                                       renderer=renderer)
     w, h = camera.size_wh
