@@ -253,7 +253,8 @@ def init_from_onnx(model, onnx_path, images, *, batch=16) -> float:
 
 
 def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0, threads=2, log=print,
-          p_half=0.5, checkpoint=None, stop_file=None, init=None, p_negative=0.0, init_onnx=None):
+          p_half=0.5, checkpoint=None, stop_file=None, init=None, p_negative=0.0, init_onnx=None,
+          outdoor=None, p_outdoor=0.0):
     """Train a :func:`build_model` network; returns the model (eval mode) and a dict of training facts.
 
     The length is ``steps`` (the schedule runs on the step count: exactly
@@ -268,13 +269,19 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     weights instead of random ones (a continued run); ``init_onnx`` does the
     same from a shipped model's ``.onnx`` (:func:`init_from_onnx`). A fraction
     ``p_negative`` of the samples is replaced by a picture with no floor
-    (:func:`negative_pool`) and an all-background mask.
+    (:func:`negative_pool`) and an all-background mask; a further fraction
+    ``p_outdoor`` by one of the pictures ``outdoor`` ((M, H, W, 3) uint8,
+    :func:`models.training.outdoor.outdoor_set`: ground and sky, no floor).
     """
     import cv2
 
     torch = _torch()
     from models.training.augment import augment
 
+    if p_outdoor > 0 and (outdoor is None or len(outdoor) == 0):
+        raise ValueError("`p_outdoor` > 0 needs the `outdoor` pictures")
+    if not 0 <= p_negative + p_outdoor < 1:
+        raise ValueError(f"`p_negative` + `p_outdoor` must lie in [0, 1), got {p_negative} + {p_outdoor}")
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     rng = np.random.default_rng(seed)
@@ -305,8 +312,11 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
             half = rng.random() < p_half
             xb, yb = [], []
             for i in idx:
-                if negatives is not None and len(negatives) and rng.random() < p_negative:
+                r = rng.random() if p_outdoor > 0 else None
+                if negatives is not None and len(negatives) and (rng.random() if r is None else r) < p_negative:
                     a, m = augment(negatives[rng.integers(len(negatives))], np.zeros(masks.shape[1:], bool), rng)
+                elif r is not None and r < p_negative + p_outdoor:
+                    a, m = augment(outdoor[rng.integers(len(outdoor))], np.zeros(masks.shape[1:], bool), rng)
                 else:
                     a, m = augment(images[i], masks[i], rng)
                 if half:
@@ -362,6 +372,10 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
         facts["p_negative"] = p_negative
         facts["negatives"] = {"n": int(len(negatives)), "photos": list(NEGATIVE_PHOTOS),
                               "kinds": "wall crops of the training renders + scikit-image photographs"}
+    if p_outdoor > 0:
+        facts["p_outdoor"] = p_outdoor
+        facts["outdoor"] = {"n": int(len(outdoor)), "kinds": "models.training.outdoor scenes (sky, ground, "
+                                                                "buildings, trees; no floor)"}
     return model, facts
 
 
@@ -472,6 +486,10 @@ def main(argv=None) -> int:
     ap.add_argument("--extra-data", action="append", default=[], metavar="RECIPE:N",
                     help="also train on N renders of this data recipe (models.training.data.RECIPES), from its "
                          "own seeds; repeatable")
+    ap.add_argument("--outdoor", type=int, default=0, metavar="N",
+                    help="draw N synthetic outdoor scenes (models.training.outdoor, no floor) for --p-outdoor")
+    ap.add_argument("--p-outdoor", type=float, default=0.0,
+                    help="share of samples replaced by one of the --outdoor scenes")
     ap.add_argument("--export-checkpoint", default=None, metavar="CKPT.pt",
                     help="only export (and measure) the weights saved in CKPT.pt, no training")
     a = ap.parse_args(argv)
@@ -487,6 +505,9 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         extra_n[recipe] = int(count)
+    if (a.p_outdoor > 0) != (a.outdoor > 0):
+        print("error: --outdoor N and --p-outdoor P go together (both or neither)", file=sys.stderr)
+        return 2
     if a.smoke or a.export_checkpoint:
         extra_n = {}
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
@@ -510,6 +531,12 @@ def main(argv=None) -> int:
         msks = np.concatenate([p[1] for p in parts]) if parts else np.zeros((0, h, w), bool)
         h_imgs, h_msks = data.load_or_render(cache / "heldout.npz", data.HELDOUT_SEED_BASE + np.arange(a.n_heldout),
                                              (w, h), degrade=True, progress=log)
+    outdoor = None
+    if a.outdoor > 0 and not a.export_checkpoint:
+        from models.training.outdoor import load_or_draw_outdoor
+
+        outdoor = load_or_draw_outdoor(None if a.smoke else cache / f"outdoor_{a.outdoor}.npz", a.outdoor, (w, h),
+                                       progress=log)
     t_data = time.perf_counter() - t0
     steps = 3 if a.smoke else a.steps
     if steps is None and a.minutes is None:
@@ -525,7 +552,12 @@ def main(argv=None) -> int:
                              batch=a.batch, lr=a.lr, seed=a.seed, threads=a.threads, log=log, p_half=a.p_half,
                              checkpoint=None if a.smoke else cache / "floor_checkpoint.pt",
                              stop_file=None if a.smoke else cache / "STOP", init=a.init,
-                             p_negative=a.p_negative, init_onnx=a.init_onnx)
+                             p_negative=a.p_negative, init_onnx=a.init_onnx, outdoor=outdoor,
+                             p_outdoor=a.p_outdoor)
+    if outdoor is not None:
+        from models.training.outdoor import OUTDOOR_SEED
+
+        facts.setdefault("outdoor", {})["seed"] = OUTDOOR_SEED
     out = Path(a.out)
     diff = export_onnx(model, out, (w, h))
     ious = evaluate_onnx(out, h_imgs, h_msks)
