@@ -143,8 +143,21 @@ def load_or_render(path, seeds, size_wh=(256, 192), *, degrade=False, progress=N
     return images, masks
 
 
+BOARD_SEEN_MIN_FLOOR = 0.9
+"""A board's prior counts only where at least this share of its projected outline (in the frame) is visible floor."""
+
+
 def truth_priors(photo):
-    """Priors from a synthetic photo's true camera and board (what calibration would give)."""
+    """Priors from a synthetic photo's true camera and board (what calibration would give).
+
+    The board (with its margin) is sure floor only where the photo shows it:
+    when a wall or clutter hides it (less than :data:`BOARD_SEEN_MIN_FLOOR`
+    of its projected outline, inside the frame, is visible floor), no
+    detector could find it, so it gives no sure-floor polygon; the horizon
+    stays (as for the renders without a board).
+    """
+    import cv2
+
     from models.segment import Priors
     from pipeline.plots import horizon_line
 
@@ -157,7 +170,11 @@ def truth_priors(photo):
         dense = np.concatenate([np.linspace(ring[i], ring[(i + 1) % 4], 16, endpoint=False) for i in range(4)])
         uv = photo.camera.project(np.c_[dense, np.zeros(len(dense))])
         if np.all(np.isfinite(uv)):
-            sure.append(uv)
+            inside = np.zeros(photo.floor_mask.shape, np.uint8)
+            cv2.fillPoly(inside, [np.round(uv * 16).astype(np.int32)], 1, shift=4)
+            seen = photo.floor_mask[inside > 0]
+            if seen.size and float(seen.mean()) >= BOARD_SEEN_MIN_FLOOR:
+                sure.append(uv)
     return Priors(sure_floor_px=tuple(sure), horizon=tuple(float(v) for v in horizon_line(photo.camera)),
                   floor_side_sign=-1)
 

@@ -144,3 +144,20 @@ def test_a_bad_extra_data_spec_is_refused_before_any_rendering(tmp_path, capsys)
         assert main(["--extra-data", bad, "--cache", str(tmp_path), "--out", str(tmp_path / "x.onnx")]) == 2
         assert "--extra-data must be RECIPE:N" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []  # nothing rendered or written
+
+
+def test_a_board_hidden_behind_a_wall_gives_no_sure_floor():
+    """Held-out renders 12 and 19 put their board behind a wall: no detector could see it, so it is no prior."""
+    from models.grabcut import _fill_polys
+    from models.training.data import HELDOUT_SEED_BASE, render_sample_photo, truth_priors
+
+    for i, hidden in ((12, True), (19, True), (3, False)):
+        photo = render_sample_photo(HELDOUT_SEED_BASE + i, (160, 120))
+        assert photo.spec.board_visible
+        pr = truth_priors(photo)
+        assert pr.horizon is not None
+        if hidden:
+            assert pr.sure_floor_px == ()
+        else:
+            board = _fill_polys(photo.floor_mask.shape, pr.sure_floor_px).astype(bool)
+            assert board.any() and photo.floor_mask[board].mean() > 0.99
