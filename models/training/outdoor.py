@@ -3,8 +3,8 @@
 A model that has only seen rooms takes any textured ground plane for floor: a
 lawn, a road, a square. These scenes teach it the difference. Each is seen by
 a pinhole camera 1.1 to 2.0 m above flat ground, pitched 25 degrees up to 35
-down, rolled up to 10 degrees, with a 40 to 90 degree field of view, and
-holds:
+down, rolled up to 10 degrees, with a 40 to 90 degree field of view, redrawn
+until the sky takes at least :data:`MIN_SKY_SHARE` of the frame, and holds:
 
 - a sky (clear, overcast or at sunset, with clouds) above the horizon;
 - ground made of strips (asphalt with lane markings, paving slabs, grass,
@@ -174,10 +174,11 @@ def _ground_layer(rng, kind, X, Y, foot):
             feat = 0.01
         elif kind == "paving":
             s = _u(rng, 0.3, 0.8)
-            ix, iy = np.floor(X / s), np.floor(Y / s * (1 if rng.random() < 0.5 else 2))
+            ry = 1 if rng.random() < 0.5 else 2  # square slabs or slabs twice as long as wide
+            ix, iy = np.floor(X / s), np.floor(Y * ry / s)
             tint = np.sin(ix * 12.9898 + iy * 78.233) * 43758.5453
             tint = (tint - np.floor(tint) - 0.5) * 0.15
-            joint = (np.mod(X, s) < 0.015) | (np.mod(Y * (1 if rng.random() < 0.5 else 2), s) < 0.015)
+            joint = (np.mod(X, s) < 0.015) | (np.mod(Y * ry, s) < 0.015)
             n = tint.astype(np.float32) + _multi_noise(rng, X, Y, (0.02, 2.0), (0.05, 0.06)) - 0.35 * joint
             feat = 0.015
         else:
