@@ -152,46 +152,46 @@ metrics:
   first_stage_synthetic_heldout_iou_mean_model_only: 0.787
   bench_segment:
     command: python bench/segment.py --n 100 --size 640x480
-    measured_utc: '2026-12-14T10:39:38Z'
+    measured_utc: '2026-12-14T11:01:34Z'
     synthetic_render_size_wh:
     - 640
     - 480
     synthetic priors | onnx:
       iou_mean: 0.9286
       n: 100
-      ms_per_image: 8.2
+      ms_per_image: 11.7
     synthetic no priors | onnx:
       iou_mean: 0.9286
       n: 100
-      ms_per_image: 7.6
+      ms_per_image: 10.4
     synthetic priors | grabcut:
       iou_mean: 0.79
       n: 100
-      ms_per_image: 227.8
+      ms_per_image: 262.1
     synthetic no priors | grabcut:
       iou_mean: 0.6968
       n: 100
-      ms_per_image: 763.7
+      ms_per_image: 851.2
     synthetic priors | auto:
       iou_mean: 0.9386
       n: 100
-      ms_per_image: 175.2
+      ms_per_image: 215.3
     synthetic no priors | auto:
-      iou_mean: 0.8868
+      iou_mean: 0.9374
       n: 100
-      ms_per_image: 301.1
+      ms_per_image: 177.3
     hypersim (no board) | onnx:
       iou_mean: 0.1579
       n: 1
-      ms_per_image: 19.5
+      ms_per_image: 21.2
     hypersim (no board) | grabcut:
       iou_mean: 0.1869
       n: 1
-      ms_per_image: 1577.7
+      ms_per_image: 1618.0
     hypersim (no board) | auto:
       iou_mean: 0.1875
       n: 1
-      ms_per_image: 1575.2
+      ms_per_image: 1625.4
     no-floor | onnx:
       floor_fraction_max: 0.5467
       n: 4
@@ -204,7 +204,7 @@ metrics:
     stage-12MP (auto, priors) | auto:
       iou_mean: 0.9947
       n: 1
-      ms_per_image: 371.1
+      ms_per_image: 404.2
 limitations: 'Trained on 6000 synthetic renders (plus about 220 pictures with no floor)
   for 46075 CPU steps in three stages on a 2-core machine: below the issue''s targets.
   bench/segment.py: held-out synthetic IoU (100 renders, 640x480) onnx 0.92, auto

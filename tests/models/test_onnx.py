@@ -276,6 +276,17 @@ def test_auto_falls_back_when_the_model_disagrees_with_the_geometry(heldout, aut
     assert ok.segmenter == "onnx+grabcut" and "plausible" in ok.info["auto"]["reason"]
 
 
+def test_auto_keeps_an_all_floor_answer_when_no_priors_contradict_it():
+    """A view straight down at a floor: without priors, GrabCut alone would only cut it up."""
+    from models.training.data import render_sample
+
+    img, m = render_sample(1_500_018, (320, 240), degrade=True)  # a validation seed: floor wall to wall
+    assert m.mean() > 0.97
+    res = AutoSegmenter().segment(img)
+    assert res.segmenter == "onnx" and "no priors to contradict it" in res.info["auto"]["reason"]
+    assert iou(res.mask, m) > 0.95
+
+
 def test_plausibility_rules():
     p = np.zeros((40, 40), np.float32)
     p[25:] = 1.0
