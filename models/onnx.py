@@ -375,7 +375,8 @@ class AutoSegmenter:
         Settings for :class:`~models.grabcut.GrabCutSegmenter`.
 
     The result's ``segmenter`` is ``"onnx+grabcut"``, ``"onnx"`` (no floor
-    found, or nearly all floor with no priors to contradict it) or ``"grabcut"``; ``info["auto"]`` holds ``ran`` and ``reason``.
+    found, or nearly all floor with no priors to contradict it) or
+    ``"grabcut"``; ``info["auto"]`` holds ``ran`` and ``reason``.
     """
 
     name = "auto"
@@ -408,8 +409,7 @@ class AutoSegmenter:
         pl = check_plausible(p_small, ps)
         extra = {"model_floor_fraction": pl.floor_fraction, "board_mean_prob": pl.board_mean_prob,
                  "above_horizon_frac": pl.above_horizon_frac, "model_seconds": time.perf_counter() - t0}
-        no_priors = ps is None or (not ps.sure_floor_px and ps.horizon is None)
-        if not pl.ok and no_priors and pl.floor_fraction > 0.5:
+        if not pl.ok and (ps is None or (not ps.sure_floor_px and ps.horizon is None)):
             # only the "nearly all floor" rule can fail without priors, and nothing contradicts such an answer
             # there (a view down at the floor): GrabCut alone, with nothing sure to start from, did much worse on
             # such views (12 of 150 validation renders, seeds 1,500,000 on: IoU 0.40 against the model's 0.99)

@@ -294,8 +294,12 @@ def _facade_texture(rng, kind, w_m, h_m, ppm, windows=True):
     return col
 
 
-def _draw_quad(canvas, view, corners, tex, ppm, shade, haze_col, vis_m):
-    """Warp ``tex`` onto the planar quad ``corners`` (4, 3: top-left, top-right, bottom-right, bottom-left)."""
+def _draw_quad(canvas, view, corners, tex, ppm, shade, haze_col, vis_m, alpha=None):
+    """Warp ``tex`` onto the planar quad ``corners`` (4, 3: top-left, top-right, bottom-right, bottom-left).
+
+    ``alpha`` (the texture's shape, float32) cuts a sprite out of the quad (a tree); None covers all of it.
+    Returns False (nothing drawn) when a corner is not in front of the camera.
+    """
     _, z = view.project(corners)
     if np.any(z < 0.3):
         return False
@@ -308,11 +312,21 @@ def _draw_quad(canvas, view, corners, tex, ppm, shade, haze_col, vis_m):
     fog = np.float32(1 - math.exp(-dist / vis_m))
     col = tex * np.float32(shade) * (1 - fog) + haze_col * fog
     img = cv2.warpPerspective(col, H, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-    m = cv2.warpPerspective(np.ones(tex.shape[:2], np.float32), H, (w, h), flags=cv2.INTER_LINEAR)
-    m = m[..., None]
+    cover = np.ones(tex.shape[:2], np.float32) if alpha is None else alpha
+    m = cv2.warpPerspective(cover, H, (w, h), flags=cv2.INTER_LINEAR)[..., None]
     canvas *= 1 - m
     canvas += img * m
     return True
+
+
+def _upright_quad(view, base, width_m, height_m):
+    """An upright quad standing on ``base``, facing the camera (its horizontal axis along the camera's x)."""
+    a = view.R[0].copy()
+    a[2] = 0
+    a /= max(np.linalg.norm(a), 1e-6)
+    up = np.array([0.0, 0.0, height_m])
+    half = width_m / 2 * a
+    return np.array([base - half + up, base + half + up, base + half, base - half])
 
 
 def _box_faces(cx, cy, yaw, wd, dp, z0, z1):
@@ -434,23 +448,13 @@ def outdoor_scene(rng: np.random.Generator, size_wh=(256, 192), *, ssaa: int = 2
         elif kind == "pole":
             cx, cy = p
             ht = _u(rng, 3, 9)
-            a = view.R[0].copy()
-            a[2] = 0
-            a /= max(np.linalg.norm(a), 1e-6)
-            wd = _u(rng, 0.08, 0.3)
-            base = np.array([cx, cy, 0.0])
-            quad = np.array([base - wd / 2 * a + [0, 0, ht], base + wd / 2 * a + [0, 0, ht], base + wd / 2 * a,
-                             base - wd / 2 * a])
+            quad = _upright_quad(view, np.array([cx, cy, 0.0]), _u(rng, 0.08, 0.3), ht)
             tex = np.broadcast_to(_mix(rng, ((0.1, 0.1, 0.1), (0.6, 0.6, 0.6))), (32, 4, 3)).astype(np.float32)
             _draw_quad(canvas, view, quad, tex, 32 / ht, 1.0, haze, vis)
         else:  # a tree: a billboard facing the camera
             cx, cy = p
             ht = _u(rng, 1.0, 14.0)
             crown = ht * _u(rng, 0.4, 0.9)
-            a = view.R[0].copy()
-            a[2] = 0
-            a /= max(np.linalg.norm(a), 1e-6)
-            base = np.array([cx, cy, 0.0])
             ppm = 96 / ht
             tw, th = int(crown * ppm) + 2, 97
             yy, xx = np.mgrid[0:th, 0:tw].astype(np.float32)
@@ -464,28 +468,11 @@ def outdoor_scene(rng: np.random.Generator, size_wh=(256, 192), *, ssaa: int = 2
             lc = _mix(rng, ((0.06, 0.18, 0.04), (0.35, 0.5, 0.15)))
             col[:] = lc * (1 + 0.4 * g[..., None])
             col[trunk & ~leaf] = (0.25, 0.18, 0.12)
-            quad = np.array([base - tw / 2 / ppm * a + [0, 0, th / ppm], base + tw / 2 / ppm * a + [0, 0, th / ppm],
-                             base + tw / 2 / ppm * a, base - tw / 2 / ppm * a])
-            alpha = (leaf | trunk).astype(np.float32)
-            _draw_sprite(canvas, view, quad, col, alpha, ppm, amb + (1 - amb) * 0.7, haze, vis)
+            quad = _upright_quad(view, np.array([cx, cy, 0.0]), tw / ppm, th / ppm)
+            _draw_quad(canvas, view, quad, col, ppm, amb + (1 - amb) * 0.7, haze, vis,
+                       alpha=(leaf | trunk).astype(np.float32))
     out = cv2.resize(canvas, (W, H), interpolation=cv2.INTER_AREA) if ssaa > 1 else canvas
     return (np.clip(out, 0, 1) ** (1 / 1.8) * 255 + 0.5).astype(np.uint8)
-
-
-def _draw_sprite(canvas, view, quad, col, alpha, ppm, shade, haze_col, vis_m):
-    _, z = view.project(quad)
-    if np.any(z < 0.3):
-        return
-    a = quad[1] - quad[0]
-    b = quad[3] - quad[0]
-    H = view.plane_to_image(quad[0], a / np.linalg.norm(a), b / np.linalg.norm(b)) @ np.diag([1 / ppm, 1 / ppm, 1])
-    h, w = canvas.shape[:2]
-    dist = float(np.linalg.norm(quad.mean(0) - view.C))
-    fog = np.float32(1 - math.exp(-dist / vis_m))
-    img = cv2.warpPerspective(col * np.float32(shade) * (1 - fog) + haze_col * fog, H, (w, h), flags=cv2.INTER_LINEAR)
-    m = cv2.warpPerspective(alpha, H, (w, h), flags=cv2.INTER_LINEAR)[..., None]
-    canvas *= 1 - m
-    canvas += img * m
 
 
 def outdoor_set(n: int, size_wh=(256, 192), *, seed: int = OUTDOOR_SEED, start: int = 0, progress=None) -> np.ndarray:
@@ -501,7 +488,10 @@ def outdoor_set(n: int, size_wh=(256, 192), *, seed: int = OUTDOOR_SEED, start: 
 
 
 def load_or_draw_outdoor(path, n: int, size_wh=(256, 192), *, seed: int = OUTDOOR_SEED, progress=None) -> np.ndarray:
-    """:func:`outdoor_set` of ``n`` scenes, loaded from the cache ``path`` when it holds exactly those (or None: no cache)."""
+    """:func:`outdoor_set` of ``n`` scenes, loaded from the cache ``path`` when it holds exactly those.
+
+    ``path`` None: drawn, no cache.
+    """
     if path is not None and Path(path).exists():
         with np.load(path) as z:
             if int(z["seed"]) == seed and z["images"].shape == (n, size_wh[1], size_wh[0], 3):

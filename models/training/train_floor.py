@@ -312,6 +312,8 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
             half = rng.random() < p_half
             xb, yb = [], []
             for i in idx:
+                # one draw picks wall-crop negative, outdoor scene or render; without outdoor scenes the draws are
+                # those of the runs before them (a negative's draw only when there are negatives)
                 r = rng.random() if p_outdoor > 0 else None
                 if negatives is not None and len(negatives) and (rng.random() if r is None else r) < p_negative:
                     a, m = augment(negatives[rng.integers(len(negatives))], np.zeros(masks.shape[1:], bool), rng)

@@ -181,9 +181,9 @@ def test_heldout_synthetic_iou_holds_the_shipped_level(heldout_ious):
     """Regression guard at the level the shipped model reaches (auto: mean 0.82, median 0.94; model alone: mean
     0.83, median 0.91 on these 20, with 12 of them holding a board the camera sees; auto's mean was 0.79 while the
     priors still counted a board hidden behind a wall as sure floor; the second training stage had auto 0.83 / 0.95
-    and model 0.81 / 0.91, the first auto 0.76 / 0.85). One of the 20 shows no floor at all: 3 % of false floor there, which GrabCut then grows,
-    makes its IoU 0 instead of 1 and moves the mean by 0.05 (the third stage's model does that, the second's did not),
-    so the mean's guard sits at 0.75."""
+    and model 0.81 / 0.91, the first auto 0.76 / 0.85). One of the 20 shows no floor at all: 3 % of false floor
+    there, which GrabCut then grows, makes its IoU 0 instead of 1 and moves the mean by 0.05 (the third stage's model
+    does that, the second's did not), so the mean's guard sits at 0.75."""
     auto, model = heldout_ious
     assert auto.mean() >= 0.75, np.round(auto, 3)
     assert model.mean() >= 0.75, np.round(model, 3)
