@@ -205,7 +205,7 @@ def collision_value(pos, yaw, half, i, j, margin):
                      pos[j, 0], pos[j, 1], yaw[j], half[j, 0] + g, half[j, 1] + g)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_collision(pos, yaw, half, inv_mass, i, j, k, margin):
     """Push footprints ``i`` and ``j`` apart along their minimum translation.
 
@@ -225,7 +225,7 @@ def project_collision(pos, yaw, half, inv_mass, i, j, k, margin):
     return c
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_wall_collision(pos, yaw, half, inv_mass, i, j, walls, w, k, margin):
     """Collision of two objects standing against the same wall ``w`` (Sec. 3.3.9, Fig. 8b).
 
@@ -276,7 +276,7 @@ def _probe(c, s, hx, hy, k):
     return c * x - s * y, s * x + c * y
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _deep_inside(pos, half, i, segs, margin):
     """True when footprint ``i`` grown by ``margin`` certainly lies inside the region.
 
@@ -291,7 +291,7 @@ def _deep_inside(pos, half, i, segs, margin):
     return d > r
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def containment_value(pos, yaw, half, i, segs, reflex, margin):
     """Containment violation of footprint ``i`` (footprint grown by ``margin``).
 
@@ -322,7 +322,7 @@ def containment_value(pos, yaw, half, i, segs, reflex, margin):
     return c_sq, c_max
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_containment(pos, yaw, half, inv_mass, i, segs, reflex, k, margin, rotate):
     """Move footprint ``i`` back onto the region.
 
@@ -412,7 +412,7 @@ def wall_target_yaw(wall_n, w):
     return math.atan2(-wall_n[w, 0], wall_n[w, 1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def wall_values(pos, yaw, half, i, walls, wall_n, w, gap, gap_hi=-1.0):
     """Against-wall constraint values of object ``i`` for wall ``w``.
 
@@ -457,7 +457,7 @@ def wall_values(pos, yaw, half, i, walls, wall_n, w, gap, gap_hi=-1.0):
     return c_dist, c_ext, c_yaw
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_wall(pos, yaw, half, inv_mass, i, walls, wall_n, w, k_dist, k_yaw, gap, gap_hi=-1.0):
     """Put object ``i``'s back against wall ``w``, facing away from it.
 
@@ -530,7 +530,7 @@ def _clearance_box_s(pos, yaw, half, clear, j, face):
     return pos[j, 0] + c * off, pos[j, 1] + s * off, 0.5 * dep, half[j, 1]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def accessibility_value(pos, yaw, half, clear, j, i, face):
     """Depth of footprint ``i`` inside the clearance box on ``face`` of ``j``, ``(C, nx, ny)``.
 
@@ -543,7 +543,7 @@ def accessibility_value(pos, yaw, half, clear, j, i, face):
     return sat_mtv_s(cx, cy, yaw[j], hx, hy, pos[i, 0], pos[i, 1], yaw[i], half[i, 0], half[i, 1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_accessibility(pos, yaw, half, clear, inv_mass, j, i, face, k):
     """Push footprint ``i`` out of the clearance box on ``face`` of ``j``; ``j`` moves back.
 
@@ -731,7 +731,7 @@ def project_balance(pos, inv_mass, area, centre, k):
 # --- pairwise distance between footprints (the furniture list's gaps) ---------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def gap_value(pos, yaw, half, i, j, lo, hi):
     """Violation of ``lo <= gap(i, j) <= hi`` for the gap between the oriented footprints.
 
@@ -749,7 +749,7 @@ def gap_value(pos, yaw, half, i, j, lo, hi):
     return 0.0, nx, ny
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_gap(pos, yaw, half, inv_mass, i, j, lo, hi, anchor_j, k):
     """Eq. (6) with the footprint gap as C: move i and j along the closest-point direction."""
     c, ux, uy = gap_value(pos, yaw, half, i, j, lo, hi)
@@ -796,7 +796,7 @@ def project_sphere_collision(pos, radius, inv_mass, i, j, k):
 # --- traffic lane (eq. 7-8) ---------------------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def lane_value(pos, yaw, half, i, j, vx, vy, width):
     """Traffic lane: object i keeps clear of the lane along ``v`` from particle j (eq. 7-8).
 
@@ -837,7 +837,7 @@ def lane_value(pos, yaw, half, i, j, vx, vy, width):
     return (v if v < 0.0 else 0.0), ux, uy
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_lane(pos, yaw, half, inv_mass, i, j, vx, vy, width, anchor_j, k):
     """Push i out of the lane; the ghost point is rigidly attached to j (inverse mass ``w_j``, 0 with ``anchor_j``)."""
     c, ux, uy = lane_value(pos, yaw, half, i, j, vx, vy, width)
@@ -852,7 +852,7 @@ def project_lane(pos, yaw, half, inv_mass, i, j, vx, vy, width, anchor_j, k):
 # --- heat point, focal-point symmetry, visual balance (eq. 9-12) --------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _mass_centre_target(pos, yaw, mem, wt, kind, tx, ty, ref):
     tot = 0.0
     mx = 0.0
@@ -879,7 +879,7 @@ def _mass_centre_target(pos, yaw, mem, wt, kind, tx, ty, ref):
     return mx, my, pos[ref, 0] + t * wx, pos[ref, 1] + t * wy
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def mass_centre_value(pos, yaw, mem, wt, kind, tx, ty, ref):
     """Heat point (eq. 9), focal-point symmetry (eq. 11) and visual balance (eq. 12).
 
@@ -898,7 +898,7 @@ def mass_centre_value(pos, yaw, mem, wt, kind, tx, ty, ref):
     return 0.5 * (ex * ex + ey * ey), ex, ey
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_mass_centre(pos, yaw, inv_mass, mem, wt, kind, tx, ty, ref, k):
     """Eq. (2)-(3) for :func:`mass_centre_value`: shift the movable members; returns C before."""
     c, ex, ey = mass_centre_value(pos, yaw, mem, wt, kind, tx, ty, ref)
@@ -921,7 +921,7 @@ def project_mass_centre(pos, yaw, inv_mass, mem, wt, kind, tx, ty, ref, k):
 # --- vertical stacking (eq. 18-19) --------------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def stack_value(pos, z, height, i, j):
     """Object j stacked on object i: ``(C_z, C_x, C_y)`` of eq. (18)-(19).
 
@@ -932,7 +932,7 @@ def stack_value(pos, z, height, i, j):
     return (z[j] - (z[i] + 0.5 * (height[i] + height[j])), pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def project_stack(pos, z, height, inv_mass, z_inv_mass, i, j, k):
     """Eq. (6) on each of the three stacking constraints; ``z_inv_mass`` 0 = resting on the floor."""
     cz, cx, cy = stack_value(pos, z, height, i, j)

@@ -274,7 +274,7 @@ def point_in_region(q, segs):
     return _point_in_region_s(q[0], q[1], segs)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _point_in_region_s(qx, qy, segs):
     inside = False
     for k in range(segs.shape[0]):
@@ -311,7 +311,7 @@ def region_signed_distance(q, segs):
     return region_signed_distance_s(q[0], q[1], segs)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def region_signed_distance_s(qx, qy, segs):
     """:func:`region_signed_distance` of the point ``(qx, qy)``; no allocation."""
     best = np.inf

@@ -542,7 +542,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
     return math.sqrt(e), sq, mx, cnt
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_clear):
     half = P.half
     npairs = pairs.shape[0]
