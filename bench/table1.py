@@ -10,6 +10,12 @@ so collisions are counted, never hidden by dropping objects.
 Numba's first call (compilation, or loading its on-disk cache) is timed
 apart, on a tiny scene, before anything else; pass ``--cold`` to compile
 from scratch into a fresh cache folder. The table's seconds are warm.
+
+Besides the whole call, the table splits each solver's time into its loop
+(``LayoutResult.seconds["solve"]``: inside ``run_pbd`` or ``run_sa``) and
+the rest, which is the same work for both (checking the input, building the
+problem arrays, the exact checks that decide restarts, the final report
+with its navigability).
 """
 
 from __future__ import annotations
@@ -84,6 +90,12 @@ def run(keys, runs, sa_iters, pbd_extra=None) -> list[dict]:
             "sa_out_of_floor": max(r.report["out_of_floor"] for _, r in sa),
             "pbd_iterations": med(r.iterations for _, r in pbd),
             "sa_iterations": med(r.iterations for _, r in sa),
+            # time inside the solvers' loops (run_pbd / run_sa, all solves of a call), and the rest of
+            # the call (input checks, problem arrays, exact checks, final report), which both share
+            "pbd_loop_s": med(r.seconds["solve"] for _, r in pbd),
+            "sa_loop_s": med(r.seconds["solve"] for _, r in sa),
+            "pbd_rest_s": med(t - r.seconds["solve"] for t, r in pbd),
+            "sa_rest_s": med(t - r.seconds["solve"] for t, r in sa),
         }
         rows.append(row)
         print(_line(row), flush=True)
@@ -91,7 +103,8 @@ def run(keys, runs, sa_iters, pbd_extra=None) -> list[dict]:
 
 
 HEADER = (f"{'scene':20s} {'obj':>4s} {'paper PBD':>9s} {'paper SA':>8s} {'PBD s':>8s} {'SA s':>8s} {'SA/PBD':>7s} "
-          f"{'E PBD':>8s} {'E SA':>8s} {'coll':>4s} {'out':>4s} {'nav':>5s} {'SA coll':>7s}")
+          f"{'E PBD':>8s} {'E SA':>8s} {'coll':>4s} {'out':>4s} {'nav':>5s} {'SA coll':>7s} "
+          f"{'PBD loop':>8s} {'SA loop':>8s} {'loop x':>6s} {'rest':>6s}")
 
 
 def _line(r) -> str:
@@ -99,7 +112,9 @@ def _line(r) -> str:
     coll = f"{r['collisions']}" + ("" if r["collisions_enabled"] else "*")
     return (f"{r['scene']:20s} {r['objects']:4d} {r['paper_pbd_s']:9.2f} {sa_paper:>8s} {r['pbd_s']:8.3f} "
             f"{r['sa_s']:8.3f} {r['sa_s'] / r['pbd_s']:7.1f} {r['pbd_energy']:8.3f} {r['sa_energy']:8.3f} "
-            f"{coll:>4s} {r['out_of_floor']:4d} {r['navigability']:5.2f} {r['sa_collisions']:7d}")
+            f"{coll:>4s} {r['out_of_floor']:4d} {r['navigability']:5.2f} {r['sa_collisions']:7d} "
+            f"{r['pbd_loop_s']:8.4f} {r['sa_loop_s']:8.3f} {r['sa_loop_s'] / r['pbd_loop_s']:6.0f} "
+            f"{r['pbd_rest_s']:6.4f}")
 
 
 def main(argv=None) -> int:
@@ -131,6 +146,10 @@ def main(argv=None) -> int:
         pbd_extra["chebyshev_rho"] = 0.0
     rows = run(keys, max(1, args.runs), args.sa_iters, pbd_extra=pbd_extra or None)
     print("* collisions disabled in this scene, as in the paper (counted, not enforced)")
+    print("PBD s / SA s: the whole solve_layout call. PBD loop / SA loop: inside run_pbd / run_sa only "
+          "(every solve of the call); loop x: their ratio; rest: the PBD call's time outside its loop "
+          "(input checks, problem arrays, exact checks, final report with navigability), the same work "
+          "for both solvers")
     if args.json:
         args.json.write_text(json.dumps({"rows": [{k: r[k] for k in KEYS} for r in rows]}["rows"], indent=1))
         args.json.with_suffix(".full.json").write_text(json.dumps({"numba": w, "rows": rows}, indent=1))

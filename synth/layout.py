@@ -27,6 +27,7 @@ list) until it does not.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -512,6 +513,14 @@ class LayoutResult:
         stands on when stacked); NaN for unplaced items.
     groups : dict
         Group id -> ``(x_m, y_m, yaw_rad)`` of the group particle.
+    seconds : dict
+        Wall-clock time of the call, by part: ``setup`` (checking the
+        input, building the problem arrays, drawing the starts), ``solve``
+        (inside the solver's loop, :func:`synth.pbd.run_pbd` or
+        :func:`synth.sa.run_sa`, every solve summed), ``check`` (the exact
+        checks of the hard constraints that decide restarts and drops),
+        ``report`` (the final energy, residuals and navigability) and
+        ``total``. Kept apart from ``report``, which is deterministic.
     """
 
     pos_m: np.ndarray
@@ -523,6 +532,7 @@ class LayoutResult:
     ids: tuple[str, ...] = ()
     z_m: np.ndarray | None = None
     groups: dict = field(default_factory=dict)
+    seconds: dict = field(default_factory=dict)
 
 
 def footprints(pos_m: np.ndarray, yaw_rad: np.ndarray, size_m: np.ndarray) -> list[shapely.geometry.Polygon]:
@@ -1047,6 +1057,9 @@ def solve_layout(
     >>> res.report["collisions"], res.report["out_of_floor"], res.report["unplaced"]
     (0, 0, [])
     """
+    t_start = time.perf_counter()
+    t_solve = 0.0
+    t_check = 0.0
     items = list(items)
     for k, it in enumerate(items):
         if not isinstance(it, LayoutItem):
@@ -1382,6 +1395,7 @@ def solve_layout(
         if not active.any():
             break
         P, part, _ = build_memo(active)
+        t_loop = time.perf_counter()
         if solver == "pbd":
             bp, by, bz, e_run, it_count = run_pbd(
                 np.ascontiguousarray(pos0[part]), np.ascontiguousarray(yaw0[part]), np.ascontiguousarray(z0[part]),
@@ -1399,11 +1413,14 @@ def solve_layout(
                 int(sa_window), float(sa_tol), int(rng.integers(2**31 - 1)),
             )
             bz = z_in
+        t_check_start = time.perf_counter()
+        t_solve += t_check_start - t_loop
         total_iters += int(it_count)
         solves += 1
         ni = int(P.solid.sum())
         chk, chk_key = check_memo(part[:ni], bp[:ni], by[:ni], bz[:ni] - 0.5 * height[part[:ni]],
                                   keep=None if best_ok is None else best_ok[5])
+        t_check += time.perf_counter() - t_check_start
         viol = chk["violations"]
         if collide == COLLIDE_OFF:  # overlaps are allowed (the paper's Theater-2); only the floor counts
             viol = ((chk["outside_m2"] > AREA_TOL_M2) + (chk["forbidden_m2"] > AREA_TOL_M2)).astype(np.int64)
@@ -1453,6 +1470,7 @@ def solve_layout(
         tries_left = int(restarts)
         starts_left = 0
 
+    t_report = time.perf_counter()
     placed = active.copy()
     idx = np.flatnonzero(placed)
     energy = 0.0
@@ -1498,8 +1516,11 @@ def solve_layout(
     out_z = np.ascontiguousarray(z_base)
     for a in (out_pos, out_yaw, out_z, placed):
         a.setflags(write=False)
+    t_end = time.perf_counter()
+    seconds = {"setup": t_report - t_start - t_solve - t_check, "solve": t_solve, "check": t_check,
+               "report": t_end - t_report, "total": t_end - t_start}
     return LayoutResult(out_pos, out_yaw, placed, energy, total_iters, report, ids=tuple(ids), z_m=out_z,
-                        groups=gposes)
+                        groups=gposes, seconds=seconds)
 
 
 def solve_layout_sa(items, container, walls_m, **kwargs) -> LayoutResult:

@@ -172,6 +172,18 @@ def test_same_seed_gives_identical_arrays():
     assert c.pos_m.tobytes() != a.pos_m.tobytes()
 
 
+@pytest.mark.parametrize("solver", ["pbd", "sa"])
+def test_seconds_split_the_call_into_its_parts(solver):
+    res = solve_layout(living_room(), ROOM, ROOM_WALLS, seed=3, solver=solver, sa_iters=3000)
+    sec = res.seconds
+    assert set(sec) == {"setup", "solve", "check", "report", "total"}
+    assert all(v >= 0.0 for v in sec.values())
+    assert sec["solve"] > 0.0 and sec["check"] > 0.0 and sec["report"] > 0.0
+    parts = sec["setup"] + sec["solve"] + sec["check"] + sec["report"]
+    assert parts == pytest.approx(sec["total"], rel=1e-9, abs=1e-12)
+    assert "seconds" not in res.report  # the report stays deterministic
+
+
 def test_infeasible_request_reports_unplaced_and_never_overlaps():
     small = shapely.geometry.box(0, 0, 3, 2.5)
     items = [LayoutItem(f"bed{i}", "bed", (1.6, 2.0, 0.5), against_wall=True) for i in range(6)]
