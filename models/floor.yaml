@@ -22,6 +22,7 @@ output:
   floor_classes:
   - 0
   name: floor_prob
+flip_average: true
 provenance: 'trained by arlayout (python -m models.training.train_floor) from scratch
   on its own synthetic renders (pipeline.synthroom, domain randomised; the third stage
   adds recipe v3: tiled walls, polished floors mirroring the room and its ceiling
@@ -152,68 +153,69 @@ metrics:
   first_stage_synthetic_heldout_iou_mean_model_only: 0.787
   bench_segment:
     command: python bench/segment.py --n 100 --size 640x480
-    measured_utc: '2026-12-14T11:01:34Z'
+    measured_utc: '2026-12-14T12:25:26Z'
     synthetic_render_size_wh:
     - 640
     - 480
     synthetic priors | onnx:
-      iou_mean: 0.9286
+      iou_mean: 0.929
       n: 100
-      ms_per_image: 11.7
+      ms_per_image: 10.8
     synthetic no priors | onnx:
-      iou_mean: 0.9286
+      iou_mean: 0.9291
       n: 100
-      ms_per_image: 10.4
+      ms_per_image: 9.6
     synthetic priors | grabcut:
       iou_mean: 0.79
       n: 100
-      ms_per_image: 262.1
+      ms_per_image: 255.0
     synthetic no priors | grabcut:
       iou_mean: 0.6968
       n: 100
-      ms_per_image: 851.2
+      ms_per_image: 832.0
     synthetic priors | auto:
-      iou_mean: 0.9386
+      iou_mean: 0.9437
       n: 100
-      ms_per_image: 215.3
+      ms_per_image: 189.2
     synthetic no priors | auto:
-      iou_mean: 0.9374
+      iou_mean: 0.94
       n: 100
-      ms_per_image: 177.3
+      ms_per_image: 185.4
     hypersim (no board) | onnx:
-      iou_mean: 0.1579
+      iou_mean: 0.2465
       n: 1
-      ms_per_image: 21.2
+      ms_per_image: 29.4
     hypersim (no board) | grabcut:
       iou_mean: 0.1869
       n: 1
-      ms_per_image: 1618.0
+      ms_per_image: 1681.9
     hypersim (no board) | auto:
-      iou_mean: 0.1875
+      iou_mean: 0.3705
       n: 1
-      ms_per_image: 1625.4
+      ms_per_image: 2413.0
     no-floor | onnx:
-      floor_fraction_max: 0.5467
+      floor_fraction_max: 0.3443
       n: 4
     no-floor | grabcut:
       floor_fraction_max: 0.5129
       n: 4
     no-floor | auto:
-      floor_fraction_max: 0.6075
+      floor_fraction_max: 0.4637
       n: 4
     stage-12MP (auto, priors) | auto:
       iou_mean: 0.9947
       n: 1
-      ms_per_image: 404.2
+      ms_per_image: 425.3
 limitations: 'Trained on 6000 synthetic renders (plus about 220 pictures with no floor)
   for 46075 CPU steps in three stages on a 2-core machine: below the issue''s targets.
-  bench/segment.py: held-out synthetic IoU (100 renders, 640x480) onnx 0.92, auto
-  0.93 with priors (median 0.99), GrabCut alone 0.79. Real photos: the Hypersim bathroom
-  IoU 0.19 (tiled walls and windows taken for floor); the outdoor ADE20K frames and
-  the NYUv2 frame get 11-55 % ''floor'' from the model and 22-61 % with auto (target
-  < 2 %). On the book''s IMG_0214 and IMG_0217 auto keeps the glossy pale lab floor
-  (99.7 % and 100 % of the floor below the far wall) but this stage was chosen among
-  checkpoints partly on those two photos (training.stages[2].exported). Use auto (which
-  checks the model against the board''s priors and falls back to GrabCut) and prefer
-  a board; a better model can be dropped in with --segmenter-model.'
+  bench/segment.py (the runner averages the photo and its mirror image, flip_average):
+  held-out synthetic IoU (100 renders, 640x480) onnx 0.93, auto 0.944 with priors (median
+  0.99), GrabCut alone 0.79. Real photos: the Hypersim bathroom IoU 0.37 with auto (tiled
+  walls and windows taken for floor); the outdoor ADE20K frames and the NYUv2 frame
+  get 13-34 % ''floor'' from the model and 16-46 % with auto (target < 2 %). On the
+  book''s IMG_0214 and IMG_0217 auto keeps the glossy pale lab floor (99.7 % and 100
+  % of the floor below the far wall) but this stage was chosen among checkpoints partly
+  on those two photos (training.stages[2].exported). Use auto (which checks the model
+  against the board''s priors and falls back to GrabCut) and prefer a board; a better
+  model can be dropped in with --segmenter-model.'
 created_utc: '2026-12-14T08:09:09Z'

@@ -16,6 +16,7 @@ network and read its output::
       kind: probability            # probability | logit | class_logits | class_probabilities | labels
       floor_classes: [0]           # which classes count as floor (class outputs; 0-based)
       name: floor_prob             # optional (default: the first output)
+    flip_average: true             # optional (default true): average the output on the photo and its mirror image
     provenance: ...
     licence: ...
     metrics: {...}
@@ -25,6 +26,12 @@ network and read its output::
 ADE20K network exported by a user has floor at class 3, 0-based);
 ``class_probabilities`` likewise without the softmax; ``labels`` are
 ``(1, h, w)`` integers. With ``layout: NHWC`` outputs are read channels-last.
+
+With ``flip_average`` (the default) the network also sees the photo
+mirrored left to right, and its floor probability is the mean of the two
+answers (the second mirrored back): a floor has no handedness, and the
+mean is steadier than either answer. Where the network's batch size is
+free both go in one run, otherwise in two.
 
 :class:`OnnxSegmenter` (registry name ``"onnx"``) runs any such model and
 applies the geometric priors (beyond the horizon is not floor, the board is
@@ -76,6 +83,7 @@ class ModelCard:
     provenance: str = ""
     licence: str = ""
     metrics: dict = field(default_factory=dict)
+    flip_average: bool = True
 
 
 def _field(d, key, where, types, default=None, required=False):
@@ -157,6 +165,7 @@ def load_card(card_path) -> ModelCard:
         provenance=str(d.get("provenance", "")),
         licence=str(d.get("licence", "")),
         metrics=dict(d.get("metrics") or {}),
+        flip_average=_field(d, "flip_average", where, bool, True),
     )
 
 
@@ -189,6 +198,9 @@ class OnnxSegmenter:
         Holes in the mask smaller than this fraction of the image are filled.
     horizon_margin_frac : float
         Probability is set to 0 beyond the horizon by this fraction of the height.
+    flip_average : bool or None
+        Average the network's output on the photo and on its mirror image;
+        None takes the card's ``flip_average`` (true unless the card says otherwise).
 
     Raises
     ------
@@ -199,7 +211,7 @@ class OnnxSegmenter:
     name = "onnx"
 
     def __init__(self, card=DEFAULT_CARD, *, threads: int = 2, hole_max_frac: float = 0.002,
-                 horizon_margin_frac: float = 0.02):
+                 horizon_margin_frac: float = 0.02, flip_average: bool | None = None):
         self.card = load_card(card)
         if not self.card.model_path.is_file():
             raise ModelCardError(
@@ -218,6 +230,10 @@ class OnnxSegmenter:
             raise ModelCardError(f"onnxruntime cannot load {self.card.model_path}: {e}") from None
         self._in = self.card.input_name or self._sess.get_inputs()[0].name
         self._out = self.card.output_name or self._sess.get_outputs()[0].name
+        self.flip_average = self.card.flip_average if flip_average is None else bool(flip_average)
+        batch = next(i.shape for i in self._sess.get_inputs() if i.name == self._in)
+        # a batch dimension that is not a fixed number takes the photo and its mirror image in one run
+        self._batch_of_two = bool(batch) and not isinstance(batch[0], int)
         self.hole_max_frac = float(hole_max_frac)
         self.horizon_margin_frac = float(horizon_margin_frac)
 
@@ -262,8 +278,18 @@ class OnnxSegmenter:
         img = check_image(image_rgb)
         w, h = self.card.size_wh
         small = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA) if img.shape[:2] != (h, w) else img
-        out = self._sess.run([self._out], {self._in: self._input(small)})[0]
-        return self._probability(out)
+        x = self._input(small)
+        if not self.flip_average:
+            return self._probability(self._sess.run([self._out], {self._in: x})[0])
+        x_flip = np.ascontiguousarray(x[:, :, :, ::-1] if self.card.layout == "NCHW" else x[:, :, ::-1])
+        if self._batch_of_two:
+            out = self._sess.run([self._out], {self._in: np.concatenate([x, x_flip])})[0]
+            a, b = out[:1], out[1:2]
+        else:
+            a = self._sess.run([self._out], {self._in: x})[0]
+            b = self._sess.run([self._out], {self._in: x_flip})[0]
+        p, q = self._probability(a), self._probability(b)
+        return (0.5 * (p + q[:, ::-1])).astype(np.float32)
 
     def segment(self, image_rgb: np.ndarray, priors: Priors | None = None) -> Segmentation:
         """Segment the floor of ``image_rgb``.
@@ -281,7 +307,7 @@ class OnnxSegmenter:
             full size bilinearly, zero beyond the horizon, one on the board),
             ``mask`` (H, W) bool (the component holding the board, or the
             largest; small holes filled), ``info`` with ``model``,
-            ``input_size_wh``, ``model_floor_fraction`` and ``seconds``.
+            ``input_size_wh``, ``flip_average``, ``model_floor_fraction`` and ``seconds``.
         """
         from models.grabcut import postprocess_mask, postprocess_mask_coarse
 
@@ -309,6 +335,7 @@ class OnnxSegmenter:
             "model": str(self.card.model_path.name),
             "card": str(self.card.card_path),
             "input_size_wh": list(self.card.size_wh),
+            "flip_average": self.flip_average,
             "size_wh": [W, H],
             "model_floor_fraction": float((p_small > 0.5).mean()),
             "floor_fraction": float(mask.mean()),

@@ -178,8 +178,9 @@ def heldout_ious(heldout, auto_seg, onnx_seg):
 
 
 def test_heldout_synthetic_iou_holds_the_shipped_level(heldout_ious):
-    """Regression guard at the level the shipped model reaches (auto: mean 0.82, median 0.94; model alone: mean
-    0.83, median 0.91 on these 20, with 12 of them holding a board the camera sees; auto's mean was 0.79 while the
+    """Regression guard at the level the shipped model reaches (auto: mean 0.85, median 0.97; model alone: mean
+    0.85, median 0.93 on these 20, with 12 of them holding a board the camera sees; without the mirror-image average
+    auto had 0.82 / 0.94 and the model 0.83 / 0.91; auto's mean was 0.79 while the
     priors still counted a board hidden behind a wall as sure floor; the second training stage had auto 0.83 / 0.95
     and model 0.81 / 0.91, the first auto 0.76 / 0.85). One of the 20 shows no floor at all: 3 % of false floor
     there, which GrabCut then grows, makes its IoU 0 instead of 1 and moves the mean by 0.05 (the third stage's model
@@ -191,10 +192,36 @@ def test_heldout_synthetic_iou_holds_the_shipped_level(heldout_ious):
 
 
 @pytest.mark.xfail(reason="issue 4 target (mean IoU >= 0.95) not reached: the shipped model had 46075 CPU steps; "
-                          "auto reaches about 0.82 on 20 (0.94 on bench/segment.py's 100)", strict=False)
+                          "auto reaches about 0.85 on 20 (0.944 on bench/segment.py's 100)", strict=False)
 def test_heldout_synthetic_iou_reaches_the_issue_target(heldout_ious):
     auto, _ = heldout_ious
     assert auto.mean() >= 0.95
+
+
+def test_flip_average_is_the_mean_of_the_photo_and_its_mirror_image(tmp_path, heldout):
+    img = heldout[0][0]
+    plain = OnnxSegmenter(write_card(tmp_path, "plain.yaml", flip_average=False))
+    assert not plain.flip_average and OnnxSegmenter().flip_average  # the shipped card asks for it
+    p = plain.predict_small(img)
+    q = plain.predict_small(np.ascontiguousarray(img[:, ::-1]))[:, ::-1]
+    both = OnnxSegmenter(write_card(tmp_path, "both.yaml", flip_average=True))
+    assert both._batch_of_two  # the shipped network's batch size is free: one run for both
+    np.testing.assert_allclose(both.predict_small(img), 0.5 * (p + q), atol=1e-6)
+    assert both.segment(img).info["flip_average"] is True
+    assert OnnxSegmenter(flip_average=False).segment(img).info["flip_average"] is False
+
+    # a network whose batch size is fixed at 1 takes the two in two runs, with the same answer
+    import onnx
+
+    net = onnx.load(str(DEFAULT_CARD.parent / "floor.onnx"))
+    for v in list(net.graph.input) + list(net.graph.output):
+        v.type.tensor_type.shape.dim[0].dim_value = 1
+    onnx.save(net, str(tmp_path / "fixed.onnx"))
+    fixed = OnnxSegmenter(write_card(tmp_path, "fixed.yaml", model=str(tmp_path / "fixed.onnx")))
+    assert not fixed._batch_of_two
+    np.testing.assert_allclose(fixed.predict_small(img), 0.5 * (p + q), atol=1e-6)
+    with pytest.raises(ModelCardError, match="`flip_average` must be"):
+        load_card(write_card(tmp_path, "bad.yaml", flip_average="yes"))
 
 
 def test_onnx_applies_the_priors(heldout, onnx_seg):
@@ -213,7 +240,7 @@ def test_onnx_applies_the_priors(heldout, onnx_seg):
 
 @pytest.mark.skipif(not (DATA / "hypersim-bathroom" / "frame.0000.color.jpg").is_file(), reason="shared data absent")
 @pytest.mark.xfail(reason="issue 4 target not reached: the synthetic-only model calls the bathroom's tiled walls "
-                          "floor (IoU about 0.19)", strict=False)
+                          "floor (IoU about 0.37)", strict=False)
 def test_hypersim_bathroom_without_a_board(auto_seg):
     folder = DATA / "hypersim-bathroom"
     truth = np.all(rgb_of(folder / "frame.0000.semantic.png") == (152, 223, 138), axis=-1)
