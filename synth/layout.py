@@ -516,8 +516,8 @@ class LayoutResult:
     seconds : dict
         Wall-clock time of the call, by part: ``setup`` (checking the
         input, building the problem arrays, drawing the starts), ``solve``
-        (inside the solver's loop, :func:`synth.pbd.run_pbd` or
-        :func:`synth.sa.run_sa`, every solve summed), ``check`` (the exact
+        (the solver: :func:`synth.pbd.run_pbd`, or :func:`synth.sa.run_sa`
+        with its units and start energy; every solve summed), ``check`` (the exact
         checks of the hard constraints that decide restarts and drops),
         ``report`` (the final energy, residuals and navigability) and
         ``total``. Kept apart from ``report``, which is deterministic.
