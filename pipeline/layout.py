@@ -217,6 +217,13 @@ def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[f
     return None
 
 
+#: Fresh random starts the floor solver tries after a failed exact check before it drops an object
+#: (synth.solve_layout's ``restarts``; its own default is 4). A room's furniture solves in a few
+#: milliseconds a start, and on the shipped example (examples/room.jpg, living-room.yaml) 4
+#: restarts left an object out for 6 of 40 seeds that 12 place in full, at the same median time.
+LAYOUT_RESTARTS = 12
+
+
 def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):
     """Lay ``furniture`` out on ``floor``.
 
@@ -242,6 +249,7 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
         seed=seed,
         constraints=constraints,
         groups=groups,
+        restarts=LAYOUT_RESTARTS,
     )
     below = {c.refs["subject"][0]: c.refs["target"][0] for c in furniture.constraints if c.type == "stack"}
     by_id = {it.id: it for it in furniture.items}

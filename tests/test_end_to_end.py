@@ -134,3 +134,22 @@ def test_cli_no_board_is_a_named_error(tmp_path):
 def test_version_is_instant():
     r = _cli("--version")
     assert r.returncode == 0 and r.stdout.startswith("arlayout ")
+
+
+def test_the_shipped_example_places_its_whole_list():
+    """The README's first command (examples/room.jpg, living-room.yaml): every piece on the floor, for the
+    default seed and for seeds where 4 restarts of the floor solver (synth's default) left one out."""
+    import dataclasses
+
+    from pipeline.furniture import load_furniture_list
+    from pipeline.run import layout_stage
+
+    res = run_photo(EXAMPLES / "room.jpg", EXAMPLES / "living-room.yaml", options=RunOptions(), write=False)
+    furniture = load_furniture_list(EXAMPLES / "living-room.yaml")
+    assert res.scene.report["unplaced"] == [] and res.scene.report["collisions"] == 0
+    assert len(res.scene.placements) == len(furniture.items)
+    for seed in (3, 5, 7):
+        placements, report = layout_stage(furniture, res.scene.floor, res.scene.camera,
+                                          dataclasses.replace(RunOptions(), seed=seed))
+        assert report["unplaced"] == [], (seed, report["unplaced_reasons"])
+        assert len(placements) == len(furniture.items) and report["collisions"] == 0
