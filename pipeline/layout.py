@@ -193,26 +193,58 @@ def layout_items(furniture, *, exclude=()):
     return items, constraints, set(pins), groups
 
 
+def _covering_yaws(target: Placement | None, floor: Floor) -> list[float]:
+    """Orientations worth trying for a floor covering: its target's, the walls', then the floor frame's axes.
+
+    The floor frame follows the board, which a user may lay at any angle to
+    the walls; a large rug that only fits along the walls would be missed by
+    the frame's axes alone. Each yaw also stands for the one a quarter turn
+    away (both are tried), and near-duplicates (within 0.5 degree, modulo a
+    half turn) are dropped.
+    """
+    base = [] if target is None else [float(target.yaw_rad)]
+    for (x0, y0), (x1, y1) in floor.wall_segments_m():
+        base.append(math.atan2(y1 - y0, x1 - x0))
+    base.append(0.0)
+    out: list[float] = []
+    for a in base:
+        for yaw in (a, a + 0.5 * math.pi):
+            yaw = math.remainder(yaw, math.pi)
+            if all(abs(math.remainder(yaw - b, math.pi)) > math.radians(0.5) for b in out):
+                out.append(yaw)
+    return out
+
+
 def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[float, float, float] | None:
-    """A pose for a floor covering: under its target when that fits on the free floor, else anywhere on it."""
-    cands = []
+    """A pose for a floor covering: under its target when that fits on the free floor, else anywhere on it.
+
+    Every spot is tried in the orientations of :func:`_covering_yaws` (the
+    target's first, then the walls', then the floor frame's axes).
+    """
+    yaws = _covering_yaws(target, floor)
+    spots = []
     if target is not None:
-        cands.append((float(target.pos_m[0]), float(target.pos_m[1]), target.yaw_rad))
+        spots.append((float(target.pos_m[0]), float(target.pos_m[1])))
     if not free.is_empty:
         c = free.representative_point()
-        cands.append((c.x, c.y, 0.0))
+        spots.append((c.x, c.y))
     grown = free.buffer(1e-6)
-    for x, y, yaw in cands:
-        p = Placement(rug.id, rug.cls, rug.size_m, (x, y, 0.0), yaw)
-        if grown.contains(p.footprint_m()):
-            return x, y, yaw
+
+    def fits(x, y, yaw):
+        return grown.contains(Placement(rug.id, rug.cls, rug.size_m, (x, y, 0.0), yaw).footprint_m())
+
+    for x, y in spots:
+        for yaw in yaws:
+            if fits(x, y, yaw):
+                return x, y, yaw
     # search the floor for a spot that holds it
     minx, miny, maxx, maxy = free.bounds if not free.is_empty else floor.polygon.bounds
     for _ in range(400):
         x, y = rng.uniform(minx, maxx), rng.uniform(miny, maxy)
-        for yaw in (0.0, math.pi / 2):
-            p = Placement(rug.id, rug.cls, rug.size_m, (x, y, 0.0), yaw)
-            if grown.contains(p.footprint_m()):
+        if not grown.contains(shapely.geometry.Point(x, y)):
+            continue
+        for yaw in yaws:
+            if fits(x, y, yaw):
                 return x, y, yaw
     return None
 

@@ -136,15 +136,21 @@ def test_version_is_instant():
     assert r.returncode == 0 and r.stdout.startswith("arlayout ")
 
 
-def test_the_shipped_example_places_its_whole_list():
-    """The README's first command (examples/room.jpg, living-room.yaml): every piece on the floor, for the
-    default seed and for seeds where 4 restarts of the floor solver (synth's default) left one out."""
+@pytest.fixture(scope="module")
+def shipped_run():
+    """The README's first command, in process: examples/room.jpg with living-room.yaml, default options."""
+    return run_photo(EXAMPLES / "room.jpg", EXAMPLES / "living-room.yaml", options=RunOptions(), write=False)
+
+
+def test_the_shipped_example_places_its_whole_list(shipped_run):
+    """Every piece on the floor, for the default seed and for seeds where 4 restarts of the floor solver
+    (synth's default) left one out."""
     import dataclasses
 
     from pipeline.furniture import load_furniture_list
     from pipeline.run import layout_stage
 
-    res = run_photo(EXAMPLES / "room.jpg", EXAMPLES / "living-room.yaml", options=RunOptions(), write=False)
+    res = shipped_run
     furniture = load_furniture_list(EXAMPLES / "living-room.yaml")
     assert res.scene.report["unplaced"] == [] and res.scene.report["collisions"] == 0
     assert len(res.scene.placements) == len(furniture.items)
@@ -153,3 +159,21 @@ def test_the_shipped_example_places_its_whole_list():
                                           dataclasses.replace(RunOptions(), seed=seed))
         assert report["unplaced"] == [], (seed, report["unplaced_reasons"])
         assert len(placements) == len(furniture.items) and report["collisions"] == 0
+
+
+def _dining_layout(shipped_run):
+    from pipeline.furniture import load_furniture_list
+    from pipeline.run import layout_stage
+
+    furniture = load_furniture_list(EXAMPLES / "dining-room.yaml")
+    placements, report = layout_stage(furniture, shipped_run.scene.floor, shipped_run.scene.camera, RunOptions())
+    return {p.id: p for p in placements}, report
+
+
+def test_the_dining_example_lays_its_rug_along_the_walls(shipped_run):
+    """dining-room.yaml's 2.4 x 1.7 m rug fits the shipped photo's floor only turned along its walls (about
+    45 degrees from the board's axes, the floor frame's)."""
+    by_id, report = _dining_layout(shipped_run)
+    assert "rug" in by_id, report["unplaced_reasons"]
+    assert report["unplaced"] == [] and report["collisions"] == 0
+    assert shipped_run.scene.floor.polygon.buffer(1e-6).contains(by_id["rug"].footprint_m())
