@@ -7,6 +7,8 @@
 #   surface: true            its top holds small objects (tables, shelves)
 #   floor_covering: true     lies flat on the floor; others may stand on it
 #   min_clearance_front: m   free floor wanted in front of it (to sit, walk, open doors)
+#   min_clearance_back: m    free floor wanted behind it (a dining chair: room to pull it
+#                            out; its front goes under the table)
 #   aliases: [...]           other names for the class in a furniture list
 # Sizes are typical of European and North American retail furniture.
 
@@ -30,7 +32,7 @@ chair:
   description: dining chair
   size: [0.45, 0.52, 0.85]
   color: "#7a5230"
-  min_clearance_front: 0.6
+  min_clearance_back: 0.6
   aliases: [dining_chair]
 
 dining_table:

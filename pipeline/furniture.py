@@ -283,6 +283,8 @@ class FurnitureItem:
         objects; lies flat on the floor so others may stand on it (a rug).
     min_clearance_front_m : float
         Free floor wanted in front of the item, metres.
+    min_clearance_back_m : float
+        Free floor wanted behind the item, metres (a dining chair's room to be pulled out).
     custom : bool
         True for a class that is not in the catalogue.
     small : bool
@@ -306,6 +308,7 @@ class FurnitureItem:
     surface: bool = False
     floor_covering: bool = False
     min_clearance_front_m: float = 0.0
+    min_clearance_back_m: float = 0.0
     custom: bool = False
     small: bool = False
     on: tuple[str, ...] | None = None
@@ -399,8 +402,8 @@ class CatalogueEntry:
         Default for items of this class.
     large, surface, floor_covering, small : bool
         See :class:`FurnitureItem`.
-    min_clearance_front_m : float
-        Free floor wanted in front, metres.
+    min_clearance_front_m, min_clearance_back_m : float
+        Free floor wanted in front and behind, metres.
     aliases : tuple of str
         Other names that mean this class.
     description : str
@@ -415,6 +418,7 @@ class CatalogueEntry:
     surface: bool = False
     floor_covering: bool = False
     min_clearance_front_m: float = 0.0
+    min_clearance_back_m: float = 0.0
     aliases: tuple[str, ...] = ()
     small: bool = False
     description: str = ""
@@ -1048,7 +1052,7 @@ def _size(doc: _Doc, node: Node, path: str) -> tuple[float, float, float]:
 
 _CATALOGUE_KEYS = (
     "size", "color", "against_wall", "large", "surface", "floor_covering",
-    "min_clearance_front", "aliases", "description", "small",
+    "min_clearance_front", "min_clearance_back", "aliases", "description", "small",
 )
 
 
@@ -1122,6 +1126,10 @@ def _parse_catalogue(text: str, source: str) -> dict[str, CatalogueEntry]:
             min_clearance_front_m=(
                 _kind_length(doc, m["min_clearance_front"][1], _sub(cls, "min_clearance_front"))
                 if "min_clearance_front" in m else 0.0
+            ),
+            min_clearance_back_m=(
+                _kind_length(doc, m["min_clearance_back"][1], _sub(cls, "min_clearance_back"))
+                if "min_clearance_back" in m else 0.0
             ),
             aliases=tuple(aliases),
             description=_string(doc, m["description"][1], _sub(cls, "description"), "text") if "description" in m else "",
@@ -1341,6 +1349,7 @@ def _read_entry(
         surface=entry.surface if entry else False,
         floor_covering=entry.floor_covering if entry else False,
         min_clearance_front_m=entry.min_clearance_front_m if entry else 0.0,
+        min_clearance_back_m=entry.min_clearance_back_m if entry else 0.0,
         custom=entry is None,
         small=entry.small if entry else False,
         where=doc.where(node, path),

@@ -104,6 +104,7 @@ def layout_items(furniture, *, exclude=()):
                 against_wall=on_wall,
                 pinned=pins.get(it.id),
                 clearance_front_m=float(it.min_clearance_front_m),
+                clearance_m=(float(it.min_clearance_back_m), 0.0, 0.0, 0.0) if it.min_clearance_back_m > 0 else None,
                 priority=float(np.prod(it.size_m[:2])) + (10.0 if it.large else 0.0),
                 parallel_to_wall=(free or it.id in parallel) and not on_wall,
                 wall_gap_m=wall_gap.get(it.id) if on_wall else None,

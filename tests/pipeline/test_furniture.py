@@ -61,7 +61,7 @@ def test_catalogue_has_the_common_classes_with_realistic_sizes():
         assert 0.25 <= w <= 2.5 and 0.25 <= d <= 2.5, name
         assert (0.005 <= h <= 0.03) if e.floor_covering else (0.35 <= h <= 2.2), name
         assert all(0.0 <= c <= 1.0 for c in e.color_rgb)
-        assert 0.0 <= e.min_clearance_front_m <= 1.5
+        assert 0.0 <= e.min_clearance_front_m <= 1.5 and 0.0 <= e.min_clearance_back_m <= 1.5
     # a few facts any furnished room shows
     assert cat["sofa"].against_wall and cat["sofa"].large
     assert cat["rug"].floor_covering and not cat["rug"].against_wall
@@ -162,6 +162,19 @@ def test_user_ids_and_catalogue_defaults():
     assert (tv.id, tv.cls, tv.size_m, tv.color_rgb) == ("tv", "tv_stand", cat["tv_stand"].size_m, cat["tv_stand"].color_rgb)
     assert tv.against_wall and not sofa.against_wall
     assert sofa.large and sofa.min_clearance_front_m == cat["sofa"].min_clearance_front_m and not sofa.custom
+
+
+def test_a_dining_chair_wants_its_free_floor_behind_it():
+    # tucked at a table its front is under the table top; it needs room behind to be pulled out
+    from pipeline.layout import layout_items
+
+    cat = load_catalogue()
+    assert cat["chair"].min_clearance_back_m == 0.6 and cat["chair"].min_clearance_front_m == 0.0
+    assert cat["armchair"].min_clearance_back_m == 0.0 and cat["armchair"].min_clearance_front_m > 0
+    fl = parse("items: [dining_table, chair, armchair]")
+    items = {it.id: it for it in layout_items(fl)[0]}
+    assert items["chair"].clearances() == (0.6, 0.0, 0.0, 0.0)  # (back, left, front, right)
+    assert items["armchair"].clearances() == (0.0, 0.0, cat["armchair"].min_clearance_front_m, 0.0)
 
 
 def test_class_names_are_normalised_and_aliases_resolved():
