@@ -41,7 +41,6 @@ dining_table:
   color: "#9c7a54"
   large: true
   surface: true
-  min_clearance_front: 0.9
   aliases: [table, kitchen_table]
 
 coffee_table:

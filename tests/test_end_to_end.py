@@ -161,12 +161,15 @@ def test_the_shipped_example_places_its_whole_list(shipped_run):
         assert len(placements) == len(furniture.items) and report["collisions"] == 0
 
 
-def _dining_layout(shipped_run):
+def _dining_layout(shipped_run, seed=0):
+    import dataclasses
+
     from pipeline.furniture import load_furniture_list
     from pipeline.run import layout_stage
 
     furniture = load_furniture_list(EXAMPLES / "dining-room.yaml")
-    placements, report = layout_stage(furniture, shipped_run.scene.floor, shipped_run.scene.camera, RunOptions())
+    placements, report = layout_stage(furniture, shipped_run.scene.floor, shipped_run.scene.camera,
+                                      dataclasses.replace(RunOptions(), seed=seed))
     return {p.id: p for p in placements}, report
 
 
@@ -179,9 +182,13 @@ def test_the_dining_example_lays_its_rug_along_the_walls(shipped_run):
     assert shipped_run.scene.floor.polygon.buffer(1e-6).contains(by_id["rug"].footprint_m())
 
 
-def test_the_dining_example_seats_its_chairs_at_the_table(shipped_run):
-    """The six chairs end at the table (the list asks for 0.15 m): a dining chair's clearance is behind it."""
-    by_id, _ = _dining_layout(shipped_run)
+@pytest.mark.parametrize("seed", [0, 2, 4])
+def test_the_dining_example_seats_its_chairs_at_the_table(shipped_run, seed):
+    """The six chairs end at the table (the list asks for 0.15 m): a dining chair's clearance is behind it,
+    and the table keeps none of its own (its chairs stand where it would be; with 0.9 m in front of the table
+    seeds 2 and 4 left a chair out)."""
+    by_id, report = _dining_layout(shipped_run, seed)
+    assert report["unplaced"] == [] and report["collisions"] == 0, report["unplaced_reasons"]
     table = by_id["table"].footprint_m()
     gaps = sorted(table.distance(by_id[f"chair-{k}"].footprint_m()) for k in range(1, 7))
     assert gaps[4] < 0.3, gaps  # five of six within 0.3 m
