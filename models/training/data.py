@@ -156,8 +156,7 @@ def truth_priors(photo):
     detector could find it, so it gives no sure-floor polygon; the horizon
     stays (as for the renders without a board).
     """
-    import cv2
-
+    from models.grabcut import _fill_polys
     from models.segment import Priors
     from pipeline.plots import horizon_line
 
@@ -170,9 +169,7 @@ def truth_priors(photo):
         dense = np.concatenate([np.linspace(ring[i], ring[(i + 1) % 4], 16, endpoint=False) for i in range(4)])
         uv = photo.camera.project(np.c_[dense, np.zeros(len(dense))])
         if np.all(np.isfinite(uv)):
-            inside = np.zeros(photo.floor_mask.shape, np.uint8)
-            cv2.fillPoly(inside, [np.round(uv * 16).astype(np.int32)], 1, shift=4)
-            seen = photo.floor_mask[inside > 0]
+            seen = photo.floor_mask[_fill_polys(photo.floor_mask.shape, [uv]) > 0]
             if seen.size and float(seen.mean()) >= BOARD_SEEN_MIN_FLOOR:
                 sure.append(uv)
     return Priors(sure_floor_px=tuple(sure), horizon=tuple(float(v) for v in horizon_line(photo.camera)),
