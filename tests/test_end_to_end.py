@@ -161,16 +161,22 @@ def test_the_shipped_example_places_its_whole_list(shipped_run):
         assert len(placements) == len(furniture.items) and report["collisions"] == 0
 
 
+_DINING: dict = {}
+
+
 def _dining_layout(shipped_run, seed=0):
+    """dining-room.yaml laid out on the shipped photo's floor with ``seed`` (each seed solved once)."""
     import dataclasses
 
     from pipeline.furniture import load_furniture_list
     from pipeline.run import layout_stage
 
-    furniture = load_furniture_list(EXAMPLES / "dining-room.yaml")
-    placements, report = layout_stage(furniture, shipped_run.scene.floor, shipped_run.scene.camera,
-                                      dataclasses.replace(RunOptions(), seed=seed))
-    return {p.id: p for p in placements}, report
+    if seed not in _DINING:
+        furniture = load_furniture_list(EXAMPLES / "dining-room.yaml")
+        placements, report = layout_stage(furniture, shipped_run.scene.floor, shipped_run.scene.camera,
+                                          dataclasses.replace(RunOptions(), seed=seed))
+        _DINING[seed] = ({p.id: p for p in placements}, report)
+    return _DINING[seed]
 
 
 def test_the_dining_example_lays_its_rug_along_the_walls(shipped_run):
