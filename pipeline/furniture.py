@@ -892,7 +892,9 @@ register_constraint_type(ConstraintType(
     "row",
     refs=(RefField("subject"),),
     params=(ParamField("gap", "length", default=0.05, doc="gap between neighbours, metres (default 0.05)"),
-            ParamField("rigid", "bool", default=False, doc="a rigid row instead of members sliding along it")),
+            ParamField("rigid", "bool", default=False,
+                       doc="a rigid row instead of members sliding along it: side by side, `gap` between them, "
+                           "backs on one line")),
     doc="group: `subject` in a row (a line segment), in list order",
 ))
 register_constraint_type(ConstraintType(

@@ -42,6 +42,25 @@ def _around_offsets(target, members) -> tuple:
     return tuple(out)
 
 
+def _row_offsets(sizes, gap: float) -> tuple:
+    """Local poses ``(x, y, yaw)`` of a rigid row: side by side along x, ``gap`` between footprints, backs aligned.
+
+    Members face the group's front (+y) and their backs lie on one line, so
+    a row of a bed between two nightstands stands against a wall as one.
+
+    >>> _row_offsets([(0.45, 0.4, 0.5), (1.0, 2.0, 0.9), (0.45, 0.4, 0.5)], 0.05)
+    ((-0.775, -0.8, 0.0), (0.0, 0.0, 0.0), (0.775, -0.8, 0.0))
+    """
+    widths = [float(s[0]) for s in sizes]
+    depths = [float(s[1]) for s in sizes]
+    x = -0.5 * (sum(widths) + gap * (len(widths) - 1))
+    out = []
+    for w, d in zip(widths, depths):
+        out.append((round(x + 0.5 * w, 12), round(0.5 * (d - max(depths)), 12), 0.0))
+        x += w + gap
+    return tuple(out)
+
+
 def layout_items(furniture, *, exclude=()):
     """The synth request for a furniture list: ``(items, constraints, pinned_ids, groups)``.
 
@@ -166,8 +185,7 @@ def layout_items(furniture, *, exclude=()):
             length = pitch * len(subj)
             gid = f"{c.type}-{k + 1}"
             if c.type == "row" and p.get("rigid"):
-                x0 = -0.5 * pitch * (len(subj) - 1)
-                groups.append(RigidGroup(gid, subj, tuple((x0 + pitch * j, 0.0, 0.0) for j in range(len(subj)))))
+                groups.append(RigidGroup(gid, subj, _row_offsets([by_id[i].size_m for i in subj], gap)))
             elif c.type == "row":
                 groups.append(SegmentGroup(gid, subj, length, spacing_m=pitch))
             else:

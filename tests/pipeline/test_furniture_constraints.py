@@ -104,6 +104,13 @@ def test_stacks_and_groups():
     d1 = np.linalg.norm(p["left"].pos_m[:2] - p["single_bed"].pos_m[:2])
     d2 = np.linalg.norm(p["right"].pos_m[:2] - p["single_bed"].pos_m[:2])
     assert math.isclose(d1, d2, abs_tol=1e-4) and rep["residuals"]["group"]["max"] < 1e-4
+    for seed in range(3):  # the bed and its nightstands stand against one wall, side by side, 0.05 m apart
+        _, p, rep = _solve("row_rigid", seed)
+        assert rep["energy"] < 0.01
+        for k in ("left", "single_bed", "right"):
+            assert _wall_gap(p[k]) <= 0.05 + 0.005
+        for k in ("left", "right"):
+            assert _poly(p[k]).distance(_poly(p["single_bed"])) == pytest.approx(0.05, abs=2e-3)
     _, p, rep = _solve("around")
     table = p["dining_table"]
     for k in range(1, 5):
