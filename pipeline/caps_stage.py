@@ -3,7 +3,8 @@
 The furniture list's items split in two (:func:`split_furniture`): what
 stands on the floor goes to the PBD layout; small objects (catalogue
 ``small: true``: books, plates, cups, ...) and anything put ``on:`` another
-item are then placed by :mod:`synth.caps` on the surfaces of the placed
+item (but not the items of a ``stack`` constraint, which the floor solver
+piles up) are then placed by :mod:`synth.caps` on the surfaces of the placed
 furniture (table tops, each shelf of a bookshelf, the floor), with the
 semantic database (``pipeline/semantics.yaml`` plus the list's
 ``semantics:`` section) and an optional scenario. A one-line summary of what
@@ -60,13 +61,34 @@ def split_furniture(furniture):
         The same list without the CAPS items, and without the constraints
         that name one of them (those go to :func:`caps_requests`).
     caps_items : tuple of FurnitureItem
-        Items with ``on_surface`` true, in list order.
+        Items with ``on_surface`` true, in list order, except those a
+        ``stack`` constraint names: a stack (books on an ottoman) is the floor
+        solver's vertical stacking, so its items stay with the floor solver
+        unless one of them is put ``on`` something explicitly.
     """
-    caps = tuple(it for it in furniture.items if it.on_surface)
+    stacks = _stack_components(furniture)
+    by_id = {it.id: it for it in furniture.items}
+    stacked = {i for comp in stacks for i in comp if all(by_id[m].on in (None, ("floor",)) for m in comp)}
+    caps = tuple(it for it in furniture.items if it.on_surface and it.id not in stacked)
     caps_ids = {it.id for it in caps}
     keep = tuple(it for it in furniture.items if it.id not in caps_ids)
     cons = tuple(c for c in furniture.constraints if not any(i in caps_ids for ids in c.refs.values() for i in ids))
     return dataclasses.replace(furniture, items=keep, constraints=cons), caps
+
+
+def _stack_components(furniture) -> list[set]:
+    """The ids of each pile the list's ``stack`` constraints build (subject on target, chains joined)."""
+    comps: list[set] = []
+    for c in furniture.constraints:
+        if c.type != "stack":
+            continue
+        pair = set(c.refs["subject"]) | set(c.refs["target"])
+        touching = [k for k in comps if k & pair]
+        for k in touching:
+            comps.remove(k)
+            pair |= k
+        comps.append(pair)
+    return comps
 
 
 def caps_semantics(furniture):

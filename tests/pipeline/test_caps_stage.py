@@ -307,3 +307,25 @@ def test_books_are_rendered_inside_the_bookshelf(books_run):
     without = without[0] if isinstance(without, tuple) else without  # (composite, report) or composite
     differs = np.abs(res.composite.astype(int) - without.astype(int)).max(axis=2) > 12
     assert differs[sil].mean() > 0.02
+
+
+def test_stacked_small_objects_stay_with_the_floor_solver():
+    """A ``stack`` of books on an ottoman is the floor solver's pile, not CAPS's: the run places all three."""
+    from pipeline.scene import Camera
+
+    fl = parse_furniture_list((ROOT / "examples" / "constraints" / "stack.yaml").read_text())
+    floor_list, caps = split_furniture(fl)
+    assert caps == () and [it.id for it in floor_list.items] == ["base", "book-a", "book-b"]
+    assert [c.type for c in floor_list.constraints] == ["stack", "stack"]
+    cam_from_floor = np.eye(4)
+    cam_from_floor[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
+    cam_from_floor[:3, 3] = [0.0, 1.6, 3.0]
+    cam = Camera(np.array([[800.0, 0, 640], [0, 800, 480], [0, 0, 1]]), np.zeros(5), (1280, 960), cam_from_floor, "test")
+    placements, report = layout_stage(fl, _floor(), cam, RunOptions(seed=0, camera_clearance_m=0.0))
+    p = {q.id: q for q in placements}
+    assert report["unplaced"] == [] and p["book-a"].support == "base" and p["book-b"].support == "book-a"
+    assert math.isclose(p["book-b"].pos_m[2], p["base"].size_m[2] + p["book-a"].size_m[2], abs_tol=1e-3)
+    # an explicit `on:` in the pile leaves it to CAPS, as before
+    fl = parse_furniture_list("items:\n  - {class: dining_table, id: t}\n  - {class: book, id: a, on: t}\n"
+                              "  - {class: book, id: b}\nconstraints:\n  - {type: stack, subject: b, target: a}\n")
+    assert {it.id for it in split_furniture(fl)[1]} == {"a", "b"}
