@@ -125,7 +125,7 @@ def layout_items(furniture, *, exclude=()):
                 clearance_front_m=float(it.min_clearance_front_m),
                 clearance_m=(float(it.min_clearance_back_m), 0.0, 0.0, 0.0) if it.min_clearance_back_m > 0 else None,
                 priority=float(np.prod(it.size_m[:2])) + (10.0 if it.large else 0.0),
-                parallel_to_wall=(free or it.id in parallel) and not on_wall,
+                parallel_to_wall=(free or it.id in parallel) and not on_wall and it.id not in pins,
                 wall_gap_m=wall_gap.get(it.id) if on_wall else None,
             )
         )
@@ -275,6 +275,37 @@ def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[f
 LAYOUT_RESTARTS = 12
 
 
+def _unplaceable_pins(furniture, floor: Floor, keep_clear=()) -> dict[str, str]:
+    """``{id: reason}`` for the items pinned (``at``) where they cannot stand: off the floor or in a no-go zone.
+
+    A pinned item does not move, so no solve can mend it; it is left out of
+    the layout at once, with what is wrong with its pin.
+    """
+    from synth.layout import AREA_TOL_M2
+
+    by_id = {it.id: it for it in furniture.items}
+    out = {}
+    for c in furniture.constraints:
+        if c.type != "at":
+            continue
+        (sid,) = c.refs["subject"]
+        it = by_id[sid]
+        x, y = (float(v) for v in c.params["xy_m"])
+        yaw = float(c.params.get("yaw_rad") or 0.0)
+        fp = Placement(it.id, it.cls, it.size_m, (x, y, 0.0), yaw).footprint_m()
+        where = f"pinned at ({x:.2f}, {y:.2f}) m ({c.where})"
+        off = fp.difference(floor.polygon).area
+        if off > AREA_TOL_M2:
+            out[sid] = (f"{where}, but {off:.2g} m2 of its {fp.area:.2f} m2 footprint lies off the floor found in the "
+                        "photo (plan.png draws it); pins are metres on the board's axes from its first inner corner")
+        elif any(fp.intersection(z).area > AREA_TOL_M2 for z in keep_clear):
+            out[sid] = (f"{where}, but that is in the floor kept clear around the point below the camera (it would "
+                        "fill the picture); pin it further from the camera")
+        elif any(fp.intersection(z).area > AREA_TOL_M2 for z in floor.forbidden):
+            out[sid] = f"{where}, but that is in one of the floor's forbidden zones"
+    return out
+
+
 def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):
     """Lay ``furniture`` out on ``floor``.
 
@@ -291,7 +322,8 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
     from synth import solve_layout
 
     coverings = [it for it in furniture.items if it.floor_covering]
-    items, constraints, _, groups = layout_items(furniture, exclude={it.id for it in coverings})
+    pin_reasons = _unplaceable_pins(furniture, floor, keep_clear)
+    items, constraints, _, groups = layout_items(furniture, exclude={it.id for it in coverings} | set(pin_reasons))
     res = solve_layout(
         items,
         floor.polygon,
@@ -322,8 +354,9 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
             mesh_up=it.mesh_up,
         )
     report = dict(res.report)
-    unplaced = list(report.get("unplaced", []))
+    unplaced = list(report.get("unplaced", [])) + list(pin_reasons)
     reasons = dict(report.get("unplaced_reasons", {}))
+    reasons.update(pin_reasons)
     rng = np.random.default_rng(seed)
     free = floor.polygon
     for z in keep_clear:

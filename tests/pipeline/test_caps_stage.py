@@ -320,7 +320,8 @@ def test_stacked_small_objects_stay_with_the_floor_solver():
     cam_from_floor = np.eye(4)
     cam_from_floor[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
     cam_from_floor[:3, 3] = [0.0, 1.6, 3.0]
-    cam = Camera(np.array([[800.0, 0, 640], [0, 800, 480], [0, 0, 1]]), np.zeros(5), (1280, 960), cam_from_floor, "test")
+    cam = Camera(np.array([[800.0, 0, 640], [0, 800, 480], [0, 0, 1]]), np.zeros(5), (1280, 960), cam_from_floor,
+                 "test")
     placements, report = layout_stage(fl, _floor(), cam, RunOptions(seed=0, camera_clearance_m=0.0))
     p = {q.id: q for q in placements}
     assert report["unplaced"] == [] and p["book-a"].support == "base" and p["book-b"].support == "book-a"

@@ -144,3 +144,30 @@ def test_free_items_turn_parallel_to_walls_but_round_ones_do_not():
 def test_new_constraint_errors(entry, match):
     with pytest.raises(FurnitureListError, match=match):
         parse_furniture_list(f"items: [sofa, plant]\nconstraints:\n  - {entry}\n")
+
+
+def test_pinned_items_keep_their_yaw_and_bad_pins_are_named():
+    fl = parse_furniture_list("items: [desk, office_chair]\nconstraints:\n"
+                              "  - {type: at, subject: desk, xy: [1.0, 1.0], yaw: 30}\n")
+    items, *_ = layout_items(fl)
+    assert {it.id: it.parallel_to_wall for it in items}["desk"] is False  # a pin cannot turn to a wall
+    _, p, rep = _solve_list(fl)
+    assert rep["energy"] < 1e-6 and math.isclose(p["desk"].yaw_rad, math.radians(30))
+    # off the floor: left out at once, the pin and the overhang named
+    fl = parse_furniture_list("items: [desk, office_chair]\nconstraints:\n"
+                              "  - {type: at, subject: desk, xy: [3.9, 1.0]}\n")
+    placements, rep = solve_furniture_layout(fl, ROOM, seed=0)
+    assert [q.id for q in placements] == ["office_chair"] and rep["unplaced"] == ["desk"]
+    why = rep["unplaced_reasons"]["desk"]
+    assert "pinned at (3.90, 1.00) m" in why and "off the floor" in why
+    # in the zone kept clear in front of the camera
+    fl = parse_furniture_list("items: [desk]\nconstraints:\n  - {type: at, subject: desk, xy: [2.0, 1.0]}\n")
+    zone = shapely.geometry.Point(2.0, 0.0).buffer(1.2)
+    placements, rep = solve_furniture_layout(fl, ROOM, seed=0, keep_clear=(zone,))
+    assert placements == [] and "below the camera" in rep["unplaced_reasons"]["desk"]
+
+
+def _solve_list(fl, seed=0):
+    placements, report = solve_furniture_layout(fl, ROOM, seed=seed)
+    assert report["collisions"] == 0 and report["out_of_floor"] == 0 and report["unplaced"] == []
+    return fl, {p.id: p for p in placements}, report
