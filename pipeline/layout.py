@@ -274,6 +274,12 @@ def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[f
 #: restarts left an object out for 6 of 40 seeds that 12 place in full, at the same median time.
 LAYOUT_RESTARTS = 12
 
+#: Independent random starts of the floor solver whose valid layouts compete on energy (synth.solve_layout's
+#: ``starts``; its own default is 3 below 50 objects). The first three are the same as with 3, so the energy
+#: can only drop: on examples/room.jpg, seeds 0-5, bedroom.yaml's worst seed went from 2.13 to 0.96 and
+#: bookshelf-room.yaml's from 3.43 to 0, for 0.03-0.07 s more of layout.
+LAYOUT_STARTS = 8
+
 
 def _unplaceable_pins(furniture, floor: Floor, keep_clear=()) -> dict[str, str]:
     """``{id: reason}`` for the items pinned (``at``) where they cannot stand: off the floor or in a no-go zone.
@@ -333,6 +339,7 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
         constraints=constraints,
         groups=groups,
         restarts=LAYOUT_RESTARTS,
+        starts=LAYOUT_STARTS,
     )
     below = {c.refs["subject"][0]: c.refs["target"][0] for c in furniture.constraints if c.type == "stack"}
     by_id = {it.id: it for it in furniture.items}
