@@ -48,7 +48,7 @@ from .constraints import (
 )
 from .geometry import convex_overlap_areas, merge_walls, region_arrays, wall_normals
 from .sa import run_sa, sa_units
-from .pbd import COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, run_pbd
+from .pbd import COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, row_values, run_pbd
 from .pbd import distance_chains as find_distance_chains
 
 __all__ = [
@@ -212,6 +212,7 @@ class Distance:
     max_m: float = math.inf
     anchor_b: bool = False
     between: str = "centres"
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         lo, hi = float(self.min_m), float(self.max_m)
@@ -236,6 +237,7 @@ class Facing:
 
     a: str
     b: str
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         if self.a == self.b:
@@ -255,6 +257,7 @@ class FocalPoint:
     distance_m: float
     tolerance_m: float = 0.1
     face: bool = True
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         object.__setattr__(self, "members", tuple(self.members))
@@ -284,6 +287,7 @@ class VisualBalance:
     """
 
     centre_m: tuple[float, float] | None = None
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
 
 def _pair(v, what, owner):
@@ -322,6 +326,7 @@ class TrafficLane:
     vector_m: tuple[float, float]
     half_width_m: float = 0.5
     anchor: bool = True
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         owner = f"TrafficLane(origin={self.origin!r})"
@@ -345,6 +350,7 @@ class HeatPoint:
     members: tuple[str, ...]
     target_m: tuple[float, float]
     relative_to: str | None = None
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         owner = "HeatPoint"
@@ -363,6 +369,7 @@ class Symmetry:
     members: tuple[str, ...]
     focus: str
     direction: tuple[float, float] = (0.0, 1.0)
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         owner = f"Symmetry(focus={self.focus!r})"
@@ -378,6 +385,7 @@ class Stack:
 
     top: str
     bottom: str
+    label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         if self.top == self.bottom:
@@ -505,7 +513,13 @@ class LayoutResult:
         ``navigability_erode_m``, in its largest connected piece; 1.0 when
         it is all one piece, 0.0 when nothing is left), ``unsatisfied``
         (constraint type -> number of its constraints violated by more than
-        1e-6) and ``collision_mode``.
+        1e-6), ``collision_mode`` and ``constraints``: one entry per soft
+        constraint passed in, in that order, with ``index``, ``type`` (its
+        class name), its ``label``, the ``items`` it names, its largest
+        residual ``max_m`` (distances, lanes, heat points, symmetry,
+        balance, stacks) and ``max_rad`` (facing), None where it has none,
+        and ``met`` (no residual above :data:`MET_TOL_M` /
+        :data:`MET_TOL_RAD`; None when none of its items was placed).
     ids : tuple of str
         Item ids, in the order of ``items``.
     z_m : ndarray of shape (n,), float64
@@ -705,13 +719,17 @@ _SOFT = (Distance, Facing, FocalPoint, VisualBalance, TrafficLane, HeatPoint, Sy
 def _expand_constraints(constraints, items, groups):
     """Sort ``constraints`` (plus ``LayoutItem.facing``) by kind, checking every id they name."""
     names = {it.id for it in items} | {g.id for g in groups}
-    out = {"distance": [], "facing": [], "lane": [], "heat": [], "symmetry": [], "stack": [], "balance": None}
+    out = {"distance": [], "facing": [], "lane": [], "heat": [], "symmetry": [], "stack": [], "balance": None,
+           "source": {}}  # source: id of each expanded constraint -> index of the constraint it came from
     flat: list = []
     for k, c in enumerate(constraints):
         if isinstance(c, FocalPoint):
-            flat.extend(c.expand())
+            parts = c.expand()
+            flat.extend(parts)
+            out["source"].update((id(p), k) for p in parts)
         elif isinstance(c, _SOFT):
             flat.append(c)
+            out["source"][id(c)] = k
         else:
             raise LayoutInputError(
                 f"`constraints[{k}]` must be one of {', '.join(t.__name__ for t in _SOFT)}, got {type(c).__name__}"
@@ -739,6 +757,53 @@ def _expand_constraints(constraints, items, groups):
         if missing:
             raise LayoutInputError(f"{c!r} names unknown item or group id(s) {missing}; known ids: {sorted(names)}")
         out[key].append(c)
+    return out
+
+
+#: In the report, a soft constraint is met when no part of it is off by more than these (metres, radians).
+MET_TOL_M = 0.01
+MET_TOL_RAD = math.radians(1.0)
+
+
+def _named(c) -> list[str]:
+    """The ids a soft constraint names, in its own order."""
+    if isinstance(c, (Distance, Facing)):
+        return [c.a, c.b]
+    if isinstance(c, FocalPoint):
+        return [*c.members, c.focus]
+    if isinstance(c, TrafficLane):
+        return [*c.members, c.origin]
+    if isinstance(c, HeatPoint):
+        return [*c.members] + ([c.relative_to] if c.relative_to is not None else [])
+    if isinstance(c, Symmetry):
+        return [*c.members, c.focus]
+    if isinstance(c, Stack):
+        return [c.top, c.bottom]
+    return []
+
+
+def _constraint_report(constraints, source, rows, values) -> list[dict]:
+    """One entry per soft constraint passed to :func:`solve_layout`: its largest residual and whether it is met.
+
+    ``source`` maps the id of each expanded constraint to its index in
+    ``constraints``; ``rows`` lists the constraint behind each row of the
+    problem's distance, facing, lane, mass-centre and stack arrays, and
+    ``values`` are :func:`synth.pbd.row_values` for those rows. A constraint
+    with no row (its items were not placed) has ``met`` None.
+    """
+    worst = [{"m": None, "rad": None} for _ in constraints]
+    for key, vals, unit in zip(("distance", "facing", "lane", "mc", "stack"), values, ("m", "rad", "m", "m", "m")):
+        for c, v in zip(rows[key], vals):
+            k = source.get(id(c))
+            if k is not None:
+                cur = worst[k][unit]
+                worst[k][unit] = float(v) if cur is None else max(cur, float(v))
+    out = []
+    for k, c in enumerate(constraints):
+        m, r = worst[k]["m"], worst[k]["rad"]
+        met = None if m is None and r is None else bool((m or 0.0) <= MET_TOL_M and (r or 0.0) <= MET_TOL_RAD)
+        out.append({"index": k, "type": type(c).__name__, "label": c.label, "items": _named(c), "max_m": m,
+                    "max_rad": r, "met": met})
     return out
 
 
@@ -1153,6 +1218,7 @@ def solve_layout(
     priority = np.array([it.priority for it in items], dtype=np.float64)
     area = size[:, 0] * size[:, 1]
 
+    constraints = tuple(constraints)
     cons = _expand_constraints(constraints, items, gb.groups)
     balance = cons["balance"]
     balance_c = np.zeros(2)
@@ -1211,7 +1277,9 @@ def solve_layout(
         face = [c for c in cons["facing"] if c.a in local and c.b in local]
         lane_rows = [(local[mm], local[c.origin], c.vector_m[0], c.vector_m[1], c.half_width_m, c.anchor)
                      for c in cons["lane"] if c.origin in local for mm in c.members if mm in local]
+        lane_of = [c for c in cons["lane"] if c.origin in local for mm in c.members if mm in local]
         mc = []  # (members, weights, kind, par, ref, type)
+        mc_of = []  # the constraint of each row of mc
 
         def masses(ms):
             return [1.0 / inv[local[x]] if inv[local[x]] > 0 else 1e6 for x in ms]
@@ -1221,12 +1289,15 @@ def solve_layout(
             if ms and (c.relative_to is None or c.relative_to in local):
                 mc.append(([local[x] for x in ms], masses(ms), 0, c.target_m,
                            -1 if c.relative_to is None else local[c.relative_to], T_HEAT))
+                mc_of.append(c)
         for c in cons["symmetry"]:
             ms = [x for x in c.members if x in local]
             if ms and c.focus in local:
                 mc.append(([local[x] for x in ms], masses(ms), 1, c.direction, local[c.focus], T_SYMMETRY))
+                mc_of.append(c)
         if balance is not None and idx:
             mc.append((list(range(len(idx))), list(area[idx]), 0, tuple(balance_c), -1, T_BALANCE))
+            mc_of.append(balance)
         mc_ptr = np.cumsum([0] + [len(r[0]) for r in mc]).astype(np.int64)
         st = sorted([c for c in cons["stack"] if c.top in local and c.bottom in local],
                     key=lambda c: stack_depth[c.top])
@@ -1291,7 +1362,8 @@ def solve_layout(
             "stacking": 3 * len(st),
             "group": sum(len(r) for r in rg_rows) + sum(2 * len(r) - 1 for r in cg_rows if r),
         }
-        return P, np.array(part, dtype=np.int64), counts
+        rows = {"distance": dist, "facing": face, "lane": lane_of, "mc": mc_of, "stack": st}
+        return P, np.array(part, dtype=np.int64), counts, rows
 
     rng = np.random.default_rng(seed)
 
@@ -1394,7 +1466,7 @@ def solve_layout(
     while True:
         if not active.any():
             break
-        P, part, _ = build_memo(active)
+        P, part, _, _ = build_memo(active)
         t_loop = time.perf_counter()
         if solver == "pbd":
             bp, by, bz, e_run, it_count = run_pbd(
@@ -1479,7 +1551,7 @@ def solve_layout(
     chk, _ = check_memo(idx, pos[idx], yaw[idx], z_base[idx])
     nav = 1.0
     if len(idx):
-        P, part, counts = build_memo(placed)
+        P, part, counts, rows = build_memo(placed)
         e, sq, mx, cnt = evaluate(np.ascontiguousarray(pos[part]), np.ascontiguousarray(yaw[part]),
                                   np.ascontiguousarray(zc[part]), P)
         energy = float(e)
@@ -1490,9 +1562,15 @@ def solve_layout(
                 "max": float(mx[t]),
                 "violated": int(cnt[t]),
             }
+        per_constraint = _constraint_report(
+            constraints, cons["source"], rows,
+            row_values(np.ascontiguousarray(pos[part]), np.ascontiguousarray(yaw[part]),
+                       np.ascontiguousarray(zc[part]), P),
+        )
         on_floor = idx[np.abs(z_base[idx]) < 1e-6]
         nav = navigability(region, footprints(pos[on_floor], yaw[on_floor], size[on_floor]), navigability_erode_m)
     else:
+        per_constraint = _constraint_report(constraints, {}, {}, ())
         nav = navigability(region, [], navigability_erode_m)
     report = {
         "collisions": len(chk["overlaps"]),
@@ -1505,6 +1583,7 @@ def solve_layout(
         "solves": solves,
         "residuals": residuals,
         "unsatisfied": {k: v["violated"] for k, v in residuals.items() if v["violated"]},
+        "constraints": per_constraint,
         "navigability": float(nav),
         "collision_mode": collision,
         "warnings": warnings,

@@ -542,6 +542,55 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
     return math.sqrt(e), sq, mx, cnt
 
 
+@numba.njit(cache=True)
+def row_values(pos, yaw, z, P):
+    """Each soft constraint row's absolute value in a state, for the report's per-constraint residuals.
+
+    Returns ``(dist, face, lane, mc, stack)``, one value per row of
+    ``P.dist_idx``, ``P.face_idx``, ``P.lane_idx``, the mass-centre rows
+    (``P.mc_kind``: heat point, symmetry, balance) and ``P.stack_idx``: the
+    distance outside its range or the lane intrusion (metres), the facing
+    angle (radians), the mass centre's distance from its target (metres,
+    ``sqrt(2 C)`` of eq. 9's ``C = |e|^2 / 2``) and the largest of a stack's
+    three offsets (metres). :func:`evaluate_pairs` sums the same values.
+    """
+    half = P.half
+    nd = P.dist_idx.shape[0]
+    dist = np.zeros(nd)
+    for q in range(nd):
+        i = P.dist_idx[q, 0]
+        j = P.dist_idx[q, 1]
+        if P.dist_mode[q] == 1:
+            c, ux, uy = gap_value(pos, yaw, half, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
+        else:
+            c, ux, uy = distance_value(pos, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
+        dist[q] = abs(c)
+    nf = P.face_idx.shape[0]
+    face = np.zeros(nf)
+    for q in range(nf):
+        face[q] = abs(facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1]))
+    nl = P.lane_idx.shape[0]
+    lane = np.zeros(nl)
+    for q in range(nl):
+        c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
+                               P.lane_par[q, 1], P.lane_par[q, 2])
+        lane[q] = abs(c)
+    nm = P.mc_kind.shape[0]
+    mc = np.zeros(nm)
+    for q in range(nm):
+        a0 = P.mc_ptr[q]
+        a1 = P.mc_ptr[q + 1]
+        c, ex, ey = mass_centre_value(pos, yaw, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
+                                      P.mc_par[q, 1], P.mc_ref[q])
+        mc[q] = math.sqrt(2.0 * abs(c))
+    ns = P.stack_idx.shape[0]
+    stack = np.zeros(ns)
+    for q in range(ns):
+        cz, cx, cy = stack_value(pos, z, P.height, P.stack_idx[q, 0], P.stack_idx[q, 1])
+        stack[q] = max(abs(cz), abs(cx), abs(cy))
+    return dist, face, lane, mc, stack
+
+
 @numba.njit(cache=True, inline="always")
 def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_clear):
     half = P.half

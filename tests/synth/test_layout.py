@@ -270,6 +270,26 @@ def test_focal_point_members_gather_and_face_the_focus():
             assert cos > math.cos(math.radians(5))
 
 
+def test_report_gives_each_constraints_residual():
+    """One report entry per constraint passed in: a focal point's distances and facings in one, labels kept,
+    what cannot be met measured and named, a constraint whose items were not placed marked as not applied."""
+    items = [LayoutItem("tv", "tv", (1.6, 0.45, 0.6), against_wall=True),
+             LayoutItem("sofa", "sofa", (2.0, 0.9, 0.8)), LayoutItem("arm", "armchair", (0.8, 0.8, 0.8)),
+             LayoutItem("plant", "plant", (0.4, 0.4, 1.0)),
+             LayoutItem("lamp", "lamp", (0.3, 0.3, 1.5), pinned=(9.0, 9.0, 0.0))]  # off the floor: dropped
+    cons = [FocalPoint("tv", ("sofa", "arm"), 2.5, 0.15, label="list.yaml, line 3"),
+            Distance("plant", "tv", 8.0, 9.0, anchor_b=True),  # farther than the room allows
+            Facing("lamp", "tv")]
+    res = solve_layout(items, ROOM, ROOM_WALLS, seed=0, constraints=cons)
+    fp, far, lamp = res.report["constraints"]
+    assert (fp["index"], fp["type"], fp["label"], fp["items"]) == (0, "FocalPoint", "list.yaml, line 3",
+                                                                 ["sofa", "arm", "tv"])
+    assert fp["met"] and fp["max_m"] <= 0.01 and fp["max_rad"] <= math.radians(1)
+    d = np.linalg.norm(res.pos_m[3] - res.pos_m[0])
+    assert far["met"] is False and far["max_rad"] is None and far["max_m"] == pytest.approx(8.0 - d, abs=1e-9)
+    assert lamp["met"] is None and lamp["max_m"] is None and lamp["max_rad"] is None
+
+
 def test_item_facing_field_turns_it():
     items = [LayoutItem("chair", "chair", (0.5, 0.5, 0.9), facing="desk"),
              LayoutItem("desk", "desk", (1.2, 0.6, 0.75), against_wall=True)]
