@@ -42,6 +42,37 @@ def _around_offsets(target, members) -> tuple:
     return tuple(out)
 
 
+def _label(c) -> str:
+    """Where a list's constraint was written, with the file's name only: ``"list.yaml, line 23, constraints[0]"``.
+
+    >>> from types import SimpleNamespace
+    >>> _label(SimpleNamespace(where="/home/me/rooms/list.yaml, line 23, constraints[0]"))
+    'list.yaml, line 23, constraints[0]'
+    """
+    head, sep, tail = c.where.partition(", line ")
+    return (head.replace("\\", "/").rsplit("/", 1)[-1] + sep + tail) if sep else c.where
+
+
+def unmet_constraints(report) -> list[str]:
+    """One line per constraint of the list the layout does not meet, from a floor solver report.
+
+    Each names where the constraint was written, its items and how far off
+    it is: ``"living-room.yaml, line 23, constraints[0] (sofa, tv): off by 90 deg"``.
+    """
+    out = []
+    for e in report.get("constraints", []):
+        if e.get("met") is not False:
+            continue
+        off = []
+        if e.get("max_m") is not None and e["max_m"] > 0.01:
+            off.append(f"{e['max_m']:.2f} m")
+        if e.get("max_rad") is not None and e["max_rad"] > math.radians(1.0):
+            off.append(f"{math.degrees(e['max_rad']):.0f} deg")
+        where = e.get("label") or e.get("type", "constraint")
+        out.append(f"{where} ({', '.join(e.get('items', []))}): off by {' and '.join(off) or 'a little'}")
+    return out
+
+
 def _row_offsets(sizes, gap: float) -> tuple:
     """Local poses ``(x, y, yaw)`` of a rigid row: side by side along x, ``gap`` between footprints, backs aligned.
 
@@ -147,34 +178,37 @@ def layout_items(furniture, *, exclude=()):
         elif c.type == "away":
             pairs = [(a, b, p.get("min_m", 1.5), None) for a in refs["subject"] for b in refs["target"]]
         elif c.type == "face":
-            constraints += [Facing(a, b) for a in keep(refs["subject"]) for b in keep(refs["target"]) if a != b]
+            constraints += [Facing(a, b, label=_label(c)) for a in keep(refs["subject"]) for b in keep(refs["target"])
+                            if a != b]
         elif c.type == "heat_point":
             rel = refs.get("relative_to", (None,))[0]
             subj = keep(refs["subject"])
             if subj and (rel is None or rel in kept):
-                constraints.append(HeatPoint(subj, tuple(p["xy_m"]), relative_to=rel))
+                constraints.append(HeatPoint(subj, tuple(p["xy_m"]), relative_to=rel, label=_label(c)))
         elif c.type == "focal_point":
             (focus,) = refs["focus"]
             subj = keep(refs["subject"])
             if subj and focus in kept:
                 tol = min(float(p.get("tolerance_m", 0.1)), float(p["distance_m"]))
-                constraints.append(FocalPoint(focus, subj, float(p["distance_m"]), tol, face=bool(p.get("face", True))))
+                constraints.append(FocalPoint(focus, subj, float(p["distance_m"]), tol, face=bool(p.get("face", True)),
+                                              label=_label(c)))
         elif c.type == "traffic_lane":
             (origin,) = refs["origin"]
             subj = keep(refs["subject"])
             if subj and origin in kept:
-                constraints.append(TrafficLane(subj, origin, tuple(p["vector_m"]), 0.5 * float(p.get("width_m", 1.0))))
+                constraints.append(TrafficLane(subj, origin, tuple(p["vector_m"]), 0.5 * float(p.get("width_m", 1.0)),
+                                               label=_label(c)))
         elif c.type == "symmetry":
             (focus,) = refs["focus"]
             subj = keep(refs["subject"])
             if subj and focus in kept:
-                constraints.append(Symmetry(subj, focus))
+                constraints.append(Symmetry(subj, focus, label=_label(c)))
         elif c.type == "visual_balance":
-            constraints.append(VisualBalance())
+            constraints.append(VisualBalance(label=_label(c)))
         elif c.type == "stack":
             (top,), (bottom,) = refs["subject"], refs["target"]
             if top in kept and bottom in kept:
-                constraints.append(Stack(top, bottom))
+                constraints.append(Stack(top, bottom, label=_label(c)))
         elif c.type in ("row", "arc"):
             subj = keep(refs["subject"])
             if not subj:
@@ -208,7 +242,7 @@ def layout_items(furniture, *, exclude=()):
                 continue
             lo_c = 0.0 if lo is None else float(lo)
             hi_c = math.inf if hi is None else float(hi)
-            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c), between="footprints"))
+            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c), between="footprints", label=_label(c)))
     return items, constraints, set(pins), groups
 
 

@@ -118,6 +118,9 @@ class RunResult:
         if r.get("unplaced"):
             s += f" ({len(r['unplaced'])} did not fit: {', '.join(r['unplaced'])})"
         s += f", {r.get('collisions')} collisions, {r.get('out_of_floor')} off the floor"
+        unmet = sum(1 for e in r.get("constraints", []) if e.get("met") is False)
+        if unmet:
+            s += f", {unmet} constraint{'s' if unmet > 1 else ''} not met"
         if self.out_dir is not None:
             s += f" -> {self.out_dir}/"
         s += f" in {sum(self.timings_s.values()):.1f} s"
@@ -400,6 +403,12 @@ def run_photo(
             vp, _ = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k))
             variants.append((options.seed + k, vp, render_stage(rgb, camera, vp, mask)[0]))
 
+    from pipeline.layout import unmet_constraints
+
+    unmet = unmet_constraints(solver_report)
+    if unmet:
+        n_all = sum(1 for e in solver_report.get("constraints", []) if e.get("met") is not None)
+        warnings.append(f"{len(unmet)} of {n_all} constraints of the list not met on this floor: " + "; ".join(unmet))
     report = dict(solver_report)
     # objects resting on furniture are checked by CAPS on their own surface; here the floor-standing ones
     on_floor = [p for p in placements if p.support in (None, "floor")]

@@ -198,3 +198,19 @@ def test_the_dining_example_seats_its_chairs_at_the_table(shipped_run, seed):
     table = by_id["table"].footprint_m()
     gaps = sorted(table.distance(by_id[f"chair-{k}"].footprint_m()) for k in range(1, 7))
     assert gaps[4] < 0.3, gaps  # five of six within 0.3 m
+
+
+def test_the_shipped_example_says_which_constraints_it_does_not_meet(shipped_run):
+    """The summary line counts the list's unmet constraints and a warning names each where it was written."""
+    report = shipped_run.scene.report
+    entries = report["constraints"]
+    assert len(entries) == 8 and all(e["label"].startswith("living-room.yaml, line ") for e in entries)
+    unmet = [e for e in entries if e["met"] is False]
+    line = shipped_run.summary_line()
+    warned = [w for w in shipped_run.warnings if "constraints of the list not met" in w]
+    if unmet:
+        assert f", {len(unmet)} constraint{'s' if len(unmet) > 1 else ''} not met" in line
+        assert len(warned) == 1 and all(e["label"] in warned[0] for e in unmet)
+        assert warned[0] in report["warnings"]
+    else:
+        assert "not met" not in line and warned == []

@@ -171,3 +171,22 @@ def _solve_list(fl, seed=0):
     placements, report = solve_furniture_layout(fl, ROOM, seed=seed)
     assert report["collisions"] == 0 and report["out_of_floor"] == 0 and report["unplaced"] == []
     return fl, {p.id: p for p in placements}, report
+
+
+def test_unmet_constraints_are_named_by_where_they_were_written(tmp_path):
+    from pipeline.layout import unmet_constraints
+
+    path = tmp_path / "lists" / "lounge.yaml"
+    path.parent.mkdir()
+    path.write_text("items: [sofa, armchair, plant]\n"
+                    "constraints:\n"
+                    "  - {type: near, subject: armchair, target: sofa, max: 0.5}\n"
+                    "  - {type: away, subject: plant, target: sofa, min: 9}\n")  # more than a 4 x 5 m room holds
+    fl = load_furniture_list(path)
+    _, report = solve_furniture_layout(fl, ROOM, seed=0)
+    near, away = report["constraints"]
+    assert near["label"] == "lounge.yaml, line 3, constraints[0]" and near["met"] is True
+    assert away["label"] == "lounge.yaml, line 4, constraints[1]" and away["met"] is False
+    (line,) = unmet_constraints(report)
+    assert line.startswith("lounge.yaml, line 4, constraints[1] (plant, sofa): off by ") and line.endswith(" m")
+    assert float(line.split("off by ")[1].split()[0]) == pytest.approx(away["max_m"], abs=0.01)
