@@ -427,6 +427,18 @@ def _vertical_overlap(z, height, i, j):
     return abs(z[i] - z[j]) < 0.5 * (height[i] + height[j]) - 1e-9
 
 
+@numba.njit(cache=True, inline="always")
+def _distance_row(pos, yaw, half, P, q):
+    """Value of distance row ``q`` of ``P``: between footprints (gap) or centres, outside its range."""
+    i = P.dist_idx[q, 0]
+    j = P.dist_idx[q, 1]
+    if P.dist_mode[q] == 1:
+        c, ux, uy = gap_value(pos, yaw, half, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
+    else:
+        c, ux, uy = distance_value(pos, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
+    return c
+
+
 @numba.njit(cache=True)
 def evaluate(pos, yaw, z, P):
     """Energy (eq. 1) of a state and its per-type residuals; see :func:`evaluate_pairs`."""
@@ -497,13 +509,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
             w = nearest_wall(pos[i], walls, 0.0)
             _add(sq, mx, cnt, T_WALL_ORIENTATION, parallel_value(yaw, i, P.wall_n, w))
     for q in range(P.dist_idx.shape[0]):
-        i = P.dist_idx[q, 0]
-        j = P.dist_idx[q, 1]
-        if P.dist_mode[q] == 1:
-            c, ux, uy = gap_value(pos, yaw, half, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
-        else:
-            c, ux, uy = distance_value(pos, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
-        _add(sq, mx, cnt, T_DISTANCE, c)
+        _add(sq, mx, cnt, T_DISTANCE, _distance_row(pos, yaw, half, P, q))
     for q in range(P.face_idx.shape[0]):
         _add(sq, mx, cnt, T_ORIENTATION, facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1]))
     for q in range(P.lane_idx.shape[0]):
@@ -558,13 +564,7 @@ def row_values(pos, yaw, z, P):
     nd = P.dist_idx.shape[0]
     dist = np.zeros(nd)
     for q in range(nd):
-        i = P.dist_idx[q, 0]
-        j = P.dist_idx[q, 1]
-        if P.dist_mode[q] == 1:
-            c, ux, uy = gap_value(pos, yaw, half, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
-        else:
-            c, ux, uy = distance_value(pos, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
-        dist[q] = abs(c)
+        dist[q] = abs(_distance_row(pos, yaw, half, P, q))
     nf = P.face_idx.shape[0]
     face = np.zeros(nf)
     for q in range(nf):
