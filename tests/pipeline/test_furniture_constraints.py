@@ -190,3 +190,10 @@ def test_unmet_constraints_are_named_by_where_they_were_written(tmp_path):
     (line,) = unmet_constraints(report)
     assert line.startswith("lounge.yaml, line 4, constraints[1] (plant, sofa): off by ") and line.endswith(" m")
     assert float(line.split("off by ")[1].split()[0]) == pytest.approx(away["max_m"], abs=0.01)
+
+
+def test_placed_yaws_are_wrapped_to_a_half_turn_either_way():
+    for name in ("row_rigid", "around", "arc"):
+        for seed in range(3):
+            _, p, _ = _solve(name, seed)
+            assert all(-math.pi <= q.yaw_rad <= math.pi for q in p.values())
