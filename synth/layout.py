@@ -194,6 +194,16 @@ class LayoutItem:
 _BETWEEN = ("centres", "footprints")
 
 
+def _check_weight(c, owner):
+    try:
+        w = float(c.weight)
+    except (TypeError, ValueError):
+        w = math.nan
+    if not (math.isfinite(w) and w > 0):
+        raise LayoutInputError(f"{owner}: `weight` must be a positive number, got {c.weight!r}")
+    object.__setattr__(c, "weight", w)
+
+
 @dataclass(frozen=True)
 class Distance:
     """Keep items ``a`` and ``b`` between ``min_m`` and ``max_m`` apart (eq. 4-6).
@@ -212,6 +222,7 @@ class Distance:
     max_m: float = math.inf
     anchor_b: bool = False
     between: str = "centres"
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
@@ -229,6 +240,7 @@ class Distance:
             )
         object.__setattr__(self, "min_m", lo)
         object.__setattr__(self, "max_m", hi)
+        _check_weight(self, f"Distance({self.a!r}, {self.b!r})")
 
 
 @dataclass(frozen=True)
@@ -237,11 +249,19 @@ class Facing:
 
     a: str
     b: str
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
+    tolerance_rad: float = 0.0  # turned this far from facing b still counts as facing it
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         if self.a == self.b:
             raise LayoutInputError(f"Facing({self.a!r}, {self.b!r}): an item cannot face itself")
+        _check_weight(self, f"Facing({self.a!r}, {self.b!r})")
+        t = float(self.tolerance_rad)
+        if not (math.isfinite(t) and 0.0 <= t < math.pi):
+            raise LayoutInputError(f"Facing({self.a!r}, {self.b!r}): `tolerance_rad` must be in [0, pi), "
+                                   f"got {self.tolerance_rad!r}")
+        object.__setattr__(self, "tolerance_rad", t)
 
 
 @dataclass(frozen=True)
@@ -257,6 +277,7 @@ class FocalPoint:
     distance_m: float
     tolerance_m: float = 0.1
     face: bool = True
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
@@ -267,15 +288,16 @@ class FocalPoint:
                 f"FocalPoint({self.focus!r}): need distance_m > 0 and 0 <= tolerance_m <= distance_m, "
                 f"got {self.distance_m}, {self.tolerance_m}"
             )
+        _check_weight(self, f"FocalPoint({self.focus!r})")
 
     def expand(self) -> list:
-        """The Distance and Facing constraints this stands for."""
+        """The Distance and Facing constraints this stands for (with its weight)."""
         out: list = []
         for m in self.members:
             out.append(Distance(m, self.focus, self.distance_m - self.tolerance_m,
-                                self.distance_m + self.tolerance_m, anchor_b=True))
+                                self.distance_m + self.tolerance_m, anchor_b=True, weight=self.weight))
             if self.face:
-                out.append(Facing(m, self.focus))
+                out.append(Facing(m, self.focus, weight=self.weight))
         return out
 
 
@@ -287,7 +309,11 @@ class VisualBalance:
     """
 
     centre_m: tuple[float, float] | None = None
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
+
+    def __post_init__(self):
+        _check_weight(self, "VisualBalance")
 
 
 def _pair(v, what, owner):
@@ -326,6 +352,7 @@ class TrafficLane:
     vector_m: tuple[float, float]
     half_width_m: float = 0.5
     anchor: bool = True
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
@@ -337,6 +364,7 @@ class TrafficLane:
             raise LayoutInputError(f"{owner}: need `half_width_m` >= 0 and a non-zero `vector_m`, "
                                    f"got {self.half_width_m}, {self.vector_m}")
         object.__setattr__(self, "half_width_m", w)
+        _check_weight(self, owner)
 
 
 @dataclass(frozen=True)
@@ -350,12 +378,14 @@ class HeatPoint:
     members: tuple[str, ...]
     target_m: tuple[float, float]
     relative_to: str | None = None
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
         owner = "HeatPoint"
         object.__setattr__(self, "members", _members(self.members, owner))
         object.__setattr__(self, "target_m", _pair(self.target_m, "target_m", owner))
+        _check_weight(self, owner)
 
 
 @dataclass(frozen=True)
@@ -369,6 +399,7 @@ class Symmetry:
     members: tuple[str, ...]
     focus: str
     direction: tuple[float, float] = (0.0, 1.0)
+    weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
     def __post_init__(self):
@@ -377,6 +408,7 @@ class Symmetry:
         object.__setattr__(self, "direction", _pair(self.direction, "direction", owner))
         if math.hypot(*self.direction) == 0:
             raise LayoutInputError(f"{owner}: `direction` must be non-zero")
+        _check_weight(self, owner)
 
 
 @dataclass(frozen=True)
@@ -1312,18 +1344,24 @@ def solve_layout(
         dist_lim = np.array([(c.min_m, c.max_m) for c in dist], dtype=np.float64).reshape(-1, 2)
         dist_anchor = np.array([c.anchor_b for c in dist], dtype=bool)
         dist_mode = np.array([int(c.between == "footprints") for c in dist], dtype=np.int64)
-        chained, ch_ptr, ch_mem, ch_lim = find_distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode,
+        dist_w = np.array([c.weight for c in dist], dtype=np.float64)
+        # a chain is solved at one stiffness: rows of another weight are left out of chains (as gap rows are)
+        chained, ch_ptr, ch_mem, ch_lim = find_distance_chains(dist_idx, dist_lim, dist_anchor,
+                                                               np.where(dist_w == 1.0, dist_mode, 1),
                                                                enabled=distance_chains)
         P = Problem(
             half=half, height=hgt, inv_mass=inv, z_inv=z_inv, solid=solid, clear=pad(clear, (4,)),
             against=pad(against & (len(walls) > 0), (), bool), parallel=pad(parallel, (), bool),
             wall_gap=pad(wall_gap, (2,)), segs=segs, reflex=reflex, walls=walls4, wall_n=wall_n,
-            dist_idx=dist_idx, dist_lim=dist_lim, dist_anchor=dist_anchor, dist_mode=dist_mode,
+            dist_idx=dist_idx, dist_lim=dist_lim, dist_anchor=dist_anchor, dist_mode=dist_mode, dist_w=dist_w,
             dist_chained=chained, chain_ptr=ch_ptr, chain_mem=ch_mem, chain_lim=ch_lim,
             face_idx=np.array([(local[c.a], local[c.b]) for c in face], dtype=np.int64).reshape(-1, 2),
+            face_w=np.array([c.weight for c in face], dtype=np.float64),
+            face_tol=np.array([c.tolerance_rad for c in face], dtype=np.float64),
             lane_idx=np.array([r[:2] for r in lane_rows], dtype=np.int64).reshape(-1, 2),
             lane_par=np.array([r[2:5] for r in lane_rows], dtype=np.float64).reshape(-1, 3),
             lane_anchor=np.array([r[5] for r in lane_rows], dtype=bool),
+            lane_w=np.array([c.weight for c in lane_of], dtype=np.float64),
             mc_ptr=mc_ptr,
             mc_mem=np.array([x for r in mc for x in r[0]], dtype=np.int64),
             mc_wt=np.array([x for r in mc for x in r[1]], dtype=np.float64),
@@ -1331,6 +1369,7 @@ def solve_layout(
             mc_par=np.array([r[3] for r in mc], dtype=np.float64).reshape(-1, 2),
             mc_ref=np.array([r[4] for r in mc], dtype=np.int64),
             mc_type=np.array([r[5] for r in mc], dtype=np.int64),
+            mc_w=np.array([c.weight for c in mc_of], dtype=np.float64),
             stack_idx=np.array([(local[c.bottom], local[c.top]) for c in st], dtype=np.int64).reshape(-1, 2),
             rg_ptr=np.cumsum([0] + [len(r) for r in rg_rows]).astype(np.int64),
             rg_mem=np.array([x for r in rg_rows for x, _ in r], dtype=np.int64),

@@ -82,7 +82,6 @@ from .constraints import (
     project_containment,
     project_distance,
     project_distance_chain,
-    project_facing,
     project_wall,
     project_wall_collision,
     stiffness,
@@ -313,10 +312,14 @@ PROBLEM_FIELDS = (
     ("chain_ptr", "(K + 1,) int64: CSR offsets into chain_mem of each chain of centre distances"),
     ("chain_mem", "(k,) int64: each chain's particles in order"),
     ("chain_lim", "(k, 2) float64: (lo, hi) of the link from each particle to the next (a chain's last row unused)"),
+    ("dist_w", "(d,) float64: weight of each distance row (energy factor; stiffness k -> 1 - (1 - k)^w)"),
     ("face_idx", "(f, 2) int64: i faces j"),
+    ("face_w", "(f,) float64: weight of each facing row"),
+    ("face_tol", "(f,) float64: angle from facing j that still counts as facing it, radians"),
     ("lane_idx", "(L, 2) int64: object i keeps out of the lane from particle j"),
     ("lane_par", "(L, 3) float64: lane vector (x, y) in j's frame, lane half width"),
     ("lane_anchor", "(L,) bool: j does not move"),
+    ("lane_w", "(L,) float64: weight of each lane row"),
     ("mc_ptr", "(H + 1,) int64: CSR offsets into mc_mem of each mass-centre constraint"),
     ("mc_mem", "(h,) int64: members"),
     ("mc_wt", "(h,) float64: their weights (mass or area)"),
@@ -324,6 +327,7 @@ PROBLEM_FIELDS = (
     ("mc_par", "(H, 2) float64: target (or direction for symmetry)"),
     ("mc_ref", "(H,) int64: particle the target is relative to, -1 = floor frame"),
     ("mc_type", "(H,) int64: constraint type index (heat_point, symmetry, visual_balance)"),
+    ("mc_w", "(H,) float64: weight of each mass-centre constraint"),
     ("stack_idx", "(s, 2) int64: (below, above)"),
     ("rg_ptr", "(G + 1,) int64: CSR offsets of rigid groups"),
     ("rg_mem", "(g,) int64: members"),
@@ -428,6 +432,26 @@ def _vertical_overlap(z, height, i, j):
 
 
 @numba.njit(cache=True, inline="always")
+def _kw(k, w):
+    """Stiffness ``k`` of a constraint of weight ``w``: ``1 - (1 - k)^w`` (``w`` projections' worth; ``k`` at 1)."""
+    if w == 1.0:
+        return k
+    return 1.0 - (1.0 - k) ** w
+
+
+@numba.njit(cache=True, inline="always")
+def _facing_row(pos, yaw, P, q):
+    """Value of facing row ``q``: the angle from facing its target beyond the row's tolerance (signed)."""
+    c = facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1])
+    t = P.face_tol[q]
+    if c > t:
+        return c - t
+    if c < -t:
+        return c + t
+    return 0.0
+
+
+@numba.njit(cache=True, inline="always")
 def _distance_row(pos, yaw, half, P, q):
     """Value of distance row ``q`` of ``P``: between footprints (gap) or centres, outside its range."""
     i = P.dist_idx[q, 0]
@@ -472,6 +496,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
     sq = np.zeros(N_TYPES)
     mx = np.zeros(N_TYPES)
     cnt = np.zeros(N_TYPES, dtype=np.int64)
+    extra = np.zeros(N_TYPES)  # (w - 1) C^2 of the rows whose weight is not 1: energy only, not the residuals
     half = P.half
     for p in range(pairs.shape[0]):
         i = pairs[p, 0]
@@ -509,19 +534,25 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
             w = nearest_wall(pos[i], walls, 0.0)
             _add(sq, mx, cnt, T_WALL_ORIENTATION, parallel_value(yaw, i, P.wall_n, w))
     for q in range(P.dist_idx.shape[0]):
-        _add(sq, mx, cnt, T_DISTANCE, _distance_row(pos, yaw, half, P, q))
+        c = _distance_row(pos, yaw, half, P, q)
+        _add(sq, mx, cnt, T_DISTANCE, c)
+        extra[T_DISTANCE] += (P.dist_w[q] - 1.0) * c * c
     for q in range(P.face_idx.shape[0]):
-        _add(sq, mx, cnt, T_ORIENTATION, facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1]))
+        c = _facing_row(pos, yaw, P, q)
+        _add(sq, mx, cnt, T_ORIENTATION, c)
+        extra[T_ORIENTATION] += (P.face_w[q] - 1.0) * c * c
     for q in range(P.lane_idx.shape[0]):
         c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
                                P.lane_par[q, 1], P.lane_par[q, 2])
         _add(sq, mx, cnt, T_LANE, c)
+        extra[T_LANE] += (P.lane_w[q] - 1.0) * c * c
     for q in range(P.mc_kind.shape[0]):
         a0 = P.mc_ptr[q]
         a1 = P.mc_ptr[q + 1]
         c, ex, ey = mass_centre_value(pos, yaw, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
                                       P.mc_par[q, 1], P.mc_ref[q])
         _add(sq, mx, cnt, P.mc_type[q], c)
+        extra[P.mc_type[q]] += (P.mc_w[q] - 1.0) * c * c
     for q in range(P.stack_idx.shape[0]):
         cz, cx, cy = stack_value(pos, z, P.height, P.stack_idx[q, 0], P.stack_idx[q, 1])
         _add(sq, mx, cnt, T_STACKING, cz)
@@ -544,7 +575,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         cnt[T_GROUP] += c_mx > 1e-6
     e = 0.0
     for t in range(N_TYPES):
-        e += P.weights[t] * sq[t]
+        e += P.weights[t] * (sq[t] + extra[t])
     return math.sqrt(e), sq, mx, cnt
 
 
@@ -556,7 +587,7 @@ def row_values(pos, yaw, z, P):
     ``P.dist_idx``, ``P.face_idx``, ``P.lane_idx``, the mass-centre rows
     (``P.mc_kind``: heat point, symmetry, balance) and ``P.stack_idx``: the
     distance outside its range or the lane intrusion (metres), the facing
-    angle (radians), the mass centre's distance from its target (metres,
+    angle beyond its tolerance (radians), the mass centre's distance from its target (metres,
     ``sqrt(2 C)`` of eq. 9's ``C = |e|^2 / 2``) and the largest of a stack's
     three offsets (metres). :func:`evaluate_pairs` sums the same values.
     """
@@ -568,7 +599,7 @@ def row_values(pos, yaw, z, P):
     nf = P.face_idx.shape[0]
     face = np.zeros(nf)
     for q in range(nf):
-        face[q] = abs(facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1]))
+        face[q] = abs(_facing_row(pos, yaw, P, q))
     nl = P.lane_idx.shape[0]
     lane = np.zeros(nl)
     for q in range(nl):
@@ -708,12 +739,11 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
             continue
         i = P.dist_idx[q, 0]
         j = P.dist_idx[q, 1]
+        k = _kw(kk[T_DISTANCE], P.dist_w[q])
         if P.dist_mode[q] == 1:
-            project_gap(pos, yaw, half, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q],
-                        kk[T_DISTANCE])
+            project_gap(pos, yaw, half, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q], k)
         else:
-            project_distance(pos, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q],
-                             kk[T_DISTANCE])
+            project_distance(pos, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q], k)
     nch = P.chain_ptr.shape[0] - 1
     for t in range(nch):
         q = t if forward else nch - 1 - t
@@ -727,19 +757,21 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     nf = P.face_idx.shape[0]
     for t in range(nf):
         q = t if forward else nf - 1 - t
-        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], kk[T_ORIENTATION])
+        i = P.face_idx[q, 0]
+        if P.inv_mass[i] > 0.0:  # project_facing with the row's tolerance and weight
+            yaw[i] -= _kw(kk[T_ORIENTATION], P.face_w[q]) * _facing_row(pos, yaw, P, q)
     nl = P.lane_idx.shape[0]
     for t in range(nl):
         q = t if forward else nl - 1 - t
         project_lane(pos, yaw, half, P.inv_mass, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                     P.lane_par[q, 1], P.lane_par[q, 2], P.lane_anchor[q], kk[T_LANE])
+                     P.lane_par[q, 1], P.lane_par[q, 2], P.lane_anchor[q], _kw(kk[T_LANE], P.lane_w[q]))
     nh = P.mc_kind.shape[0]
     for t in range(nh):
         q = t if forward else nh - 1 - t
         a0 = P.mc_ptr[q]
         a1 = P.mc_ptr[q + 1]
         project_mass_centre(pos, yaw, P.inv_mass, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
-                            P.mc_par[q, 1], P.mc_ref[q], kk[P.mc_type[q]])
+                            P.mc_par[q, 1], P.mc_ref[q], _kw(kk[P.mc_type[q]], P.mc_w[q]))
     for q in range(P.stack_idx.shape[0]):  # bottom-up: the builder lists stacks from the floor up
         project_stack(pos, z, P.height, P.inv_mass, P.z_inv, P.stack_idx[q, 0], P.stack_idx[q, 1],
                       kk[T_STACKING])

@@ -290,6 +290,35 @@ def test_report_gives_each_constraints_residual():
     assert lamp["met"] is None and lamp["max_m"] is None and lamp["max_rad"] is None
 
 
+def test_constraint_weights_decide_conflicts():
+    """Two distances between the same pair that cannot both hold: the heavier one wins in proportion."""
+    items = [LayoutItem("a", "box", (0.3, 0.3, 0.5)), LayoutItem("b", "box", (0.3, 0.3, 0.5), pinned=(2.5, 2.0, 0.0))]
+    got = {}
+    for w in (1.0, 9.0):
+        cons = [Distance("a", "b", 1.0, 1.0), Distance("a", "b", 2.0, 2.0, weight=w)]
+        res = solve_layout(items, ROOM, ROOM_WALLS, seed=0, constraints=cons)
+        got[w] = float(np.linalg.norm(res.pos_m[0] - res.pos_m[1]))
+    assert got[1.0] == pytest.approx(1.5, abs=0.05)  # the energy's minimum: 1.5, and (1 + 9 * 2) / 10 = 1.9
+    assert 1.8 < got[9.0] < 2.0
+    with pytest.raises(LayoutInputError, match="`weight` must be a positive number"):
+        Distance("a", "b", 1.0, 2.0, weight=0)
+
+
+def test_facing_tolerance_is_slack_in_the_energy_and_the_report():
+    """An armchair pinned 30 degrees off facing the TV: met within a 40 degree tolerance, 10 degrees short of a
+    20 degree one, 30 degrees short of none."""
+    arm_at = (1.0, 1.0)
+    tv = (3.0, 3.0)
+    facing_yaw = math.atan2(-(tv[0] - arm_at[0]), tv[1] - arm_at[1])
+    items = [LayoutItem("arm", "armchair", (0.8, 0.8, 0.8), pinned=(*arm_at, facing_yaw + math.radians(30))),
+             LayoutItem("tv", "tv", (1.0, 0.4, 0.5), pinned=(*tv, 0.0))]
+    for tol_deg, off_deg in ((40, 0), (20, 10), (0, 30)):
+        cons = [Facing("arm", "tv", tolerance_rad=math.radians(tol_deg))]
+        (e,) = solve_layout(items, ROOM, ROOM_WALLS, seed=0, constraints=cons).report["constraints"]
+        assert math.degrees(e["max_rad"]) == pytest.approx(off_deg, abs=1e-6)
+        assert e["met"] is (off_deg == 0)
+
+
 def test_item_facing_field_turns_it():
     items = [LayoutItem("chair", "chair", (0.5, 0.5, 0.9), facing="desk"),
              LayoutItem("desk", "desk", (1.2, 0.6, 0.75), against_wall=True)]
