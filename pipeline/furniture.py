@@ -113,8 +113,13 @@ a list of them.
 
 Constraints
 -----------
-Every constraint has ``type`` plus the fields of its type, and an optional
-``weight`` (a positive number, default 1: how much the solver cares).
+Every constraint has ``type`` plus the fields of its type. The soft ones
+(``distance``, ``near``, ``away``, ``face``, ``heat_point``, ``focal_point``,
+``traffic_lane``, ``symmetry``, ``visual_balance``) take an optional
+``weight`` (a positive number, default 1: how much the solver cares; it
+multiplies the constraint's share of the layout's energy, where walls weigh
+20 and overlaps 150, and strengthens its projection); the rules (walls,
+pins, stacks and groups) take none.
 Lengths take units like sizes do; angles are degrees. The types known are
 listed by :func:`describe_constraint_types` (the registry
 :data:`CONSTRAINT_TYPES`; :func:`register_constraint_type` adds one):
@@ -726,6 +731,9 @@ class ConstraintType:
         Pairs of ref fields that may not both name the same single item.
     doc : str
         One line for the reference.
+    weighted : bool
+        Whether it takes ``weight`` (soft constraints do; rules the layout
+        always keeps, such as walls, pins and groups, do not).
     """
 
     name: str
@@ -734,11 +742,17 @@ class ConstraintType:
     check: Callable[[Mapping[str, Any]], str | None] | None = None
     distinct: tuple[tuple[str, str], ...] = ()
     doc: str = ""
+    weighted: bool = True
 
     @property
     def fields(self) -> tuple[str, ...]:
         """Every YAML key a constraint of this type may hold."""
-        return ("type",) + tuple(r.name for r in self.refs) + tuple(p.name for p in self.params) + ("weight",)
+        return ("type",) + tuple(r.name for r in self.refs) + tuple(p.name for p in self.all_params)
+
+    @property
+    def all_params(self) -> tuple[ParamField, ...]:
+        """Its parameters, with ``weight`` for a weighted type."""
+        return self.params + ((_WEIGHT,) if self.weighted else ())
 
 
 CONSTRAINT_TYPES: dict[str, ConstraintType] = {}
@@ -817,6 +831,7 @@ register_constraint_type(ConstraintType(
     refs=(RefField("subject"),),
     params=(ParamField("gap", "length", default=0.05, doc="largest gap to the wall, metres (default 0.05)"),),
     doc="`subject`'s back within `gap` metres of a wall",
+    weighted=False,
 ))
 register_constraint_type(ConstraintType(
     "at",
@@ -824,6 +839,7 @@ register_constraint_type(ConstraintType(
     params=(ParamField("xy", "xy", required=True, doc="[x, y] on the floor, metres"),
             ParamField("yaw", "angle", doc="degrees counter-clockwise, 0 = front faces +y (optional)")),
     doc="pins `subject` at `xy` (and `yaw`, if given)",
+    weighted=False,
 ))
 
 # --- the layout solver's further constraint types and group forms (issue 5) ---
@@ -873,6 +889,7 @@ register_constraint_type(ConstraintType(
     "parallel_to_wall",
     refs=(RefField("subject"),),
     doc="`subject`'s sides parallel to the nearest wall",
+    weighted=False,
 ))
 register_constraint_type(ConstraintType(
     "wall_distance",
@@ -881,12 +898,14 @@ register_constraint_type(ConstraintType(
             ParamField("max", "length", required=True, doc="largest gap, metres")),
     check=_check_wall_distance,
     doc="`subject`'s back between `min` and `max` metres from a wall, facing away from it",
+    weighted=False,
 ))
 register_constraint_type(ConstraintType(
     "stack",
     refs=(RefField("subject", single=True), RefField("target", single=True)),
     distinct=(("subject", "target"),),
     doc="`subject` stands on top of `target` (same floor position)",
+    weighted=False,
 ))
 register_constraint_type(ConstraintType(
     "row",
@@ -896,6 +915,7 @@ register_constraint_type(ConstraintType(
                        doc="a rigid row instead of members sliding along it: side by side, `gap` between them, "
                            "backs on one line")),
     doc="group: `subject` in a row (a line segment), in list order",
+    weighted=False,
 ))
 register_constraint_type(ConstraintType(
     "arc",
@@ -903,6 +923,7 @@ register_constraint_type(ConstraintType(
     params=(ParamField("radius", "length", required=True, doc="radius of the arc, metres"),
             ParamField("gap", "length", default=0.05, doc="gap between neighbours, metres (default 0.05)")),
     doc="group: `subject` along a circular arc, in list order, bulging away from its centre",
+    weighted=False,
 ))
 register_constraint_type(ConstraintType(
     "around",
@@ -910,6 +931,7 @@ register_constraint_type(ConstraintType(
     params=(ParamField("gap", "length", default=0.1, doc="gap to the target's sides, metres (default 0.1)"),),
     distinct=(("subject", "target"),),
     doc="rigid group: `subject` evenly around `target`, facing it (chairs round a table)",
+    weighted=False,
 ))
 
 
@@ -926,7 +948,7 @@ def describe_constraint_types() -> str:
             req = "required" if r.required else "optional"
             one = ", exactly one item" if r.single else ""
             lines.append(f"  - `{r.name}` (reference, {req}{one}){': ' + r.doc if r.doc else ''}")
-        for p in ct.params + (_WEIGHT,):
+        for p in ct.all_params:
             req = "required" if p.required else "optional"
             lines.append(f"  - `{p.name}` ({p.kind}, {req}){': ' + p.doc if p.doc else ''}")
     return "\n".join(lines)
@@ -1433,7 +1455,7 @@ def _build_constraint(
                 "two different items"
             )
     params: dict[str, Any] = {}
-    for p in ctype.params + (_WEIGHT,):
+    for p in ctype.all_params:
         parse = PARAM_KINDS[p.kind][1]
         if p.name in fields:
             params[p.key] = parse(doc, fields[p.name][1], _sub(path, p.name))
@@ -1685,7 +1707,7 @@ def _build_shortcut(doc: _Doc, resolver: _Resolver, ctype: ConstraintType, e: _E
     subjects = tuple(e.ids)
     if len(subjects) == 1 and targets == subjects:
         raise doc.error(vnode, vpath, f"names the item itself (`{subjects[0]}`); name another item")
-    params = {p.key: _default_si(p) for p in ctype.params + (_WEIGHT,) if p.default is not None}
+    params = {p.key: _default_si(p) for p in ctype.all_params if p.default is not None}
     return ConstraintSpec(ctype.name, {"subject": subjects, "target": targets}, params, where=doc.where(vnode, vpath))
 
 

@@ -170,6 +170,7 @@ def layout_items(furniture, *, exclude=()):
     for k, c in enumerate(furniture.constraints):
         refs = {key: tuple(v) for key, v in c.refs.items()}
         p = dict(c.params)
+        w = float(p.get("weight", 1.0))
         pairs = []
         if c.type == "distance":
             pairs = [(a, b, p.get("min_m"), p.get("max_m")) for a in refs["a"] for b in refs["b"]]
@@ -178,33 +179,33 @@ def layout_items(furniture, *, exclude=()):
         elif c.type == "away":
             pairs = [(a, b, p.get("min_m", 1.5), None) for a in refs["subject"] for b in refs["target"]]
         elif c.type == "face":
-            constraints += [Facing(a, b, label=_label(c)) for a in keep(refs["subject"]) for b in keep(refs["target"])
-                            if a != b]
+            constraints += [Facing(a, b, weight=w, tolerance_rad=float(p.get("tolerance_rad", 0.0)), label=_label(c))
+                            for a in keep(refs["subject"]) for b in keep(refs["target"]) if a != b]
         elif c.type == "heat_point":
             rel = refs.get("relative_to", (None,))[0]
             subj = keep(refs["subject"])
             if subj and (rel is None or rel in kept):
-                constraints.append(HeatPoint(subj, tuple(p["xy_m"]), relative_to=rel, label=_label(c)))
+                constraints.append(HeatPoint(subj, tuple(p["xy_m"]), relative_to=rel, weight=w, label=_label(c)))
         elif c.type == "focal_point":
             (focus,) = refs["focus"]
             subj = keep(refs["subject"])
             if subj and focus in kept:
                 tol = min(float(p.get("tolerance_m", 0.1)), float(p["distance_m"]))
                 constraints.append(FocalPoint(focus, subj, float(p["distance_m"]), tol, face=bool(p.get("face", True)),
-                                              label=_label(c)))
+                                              weight=w, label=_label(c)))
         elif c.type == "traffic_lane":
             (origin,) = refs["origin"]
             subj = keep(refs["subject"])
             if subj and origin in kept:
                 constraints.append(TrafficLane(subj, origin, tuple(p["vector_m"]), 0.5 * float(p.get("width_m", 1.0)),
-                                               label=_label(c)))
+                                               weight=w, label=_label(c)))
         elif c.type == "symmetry":
             (focus,) = refs["focus"]
             subj = keep(refs["subject"])
             if subj and focus in kept:
-                constraints.append(Symmetry(subj, focus, label=_label(c)))
+                constraints.append(Symmetry(subj, focus, weight=w, label=_label(c)))
         elif c.type == "visual_balance":
-            constraints.append(VisualBalance(label=_label(c)))
+            constraints.append(VisualBalance(weight=w, label=_label(c)))
         elif c.type == "stack":
             (top,), (bottom,) = refs["subject"], refs["target"]
             if top in kept and bottom in kept:
@@ -242,7 +243,8 @@ def layout_items(furniture, *, exclude=()):
                 continue
             lo_c = 0.0 if lo is None else float(lo)
             hi_c = math.inf if hi is None else float(hi)
-            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c), between="footprints", label=_label(c)))
+            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c), between="footprints", weight=w,
+                                        label=_label(c)))
     return items, constraints, set(pins), groups
 
 

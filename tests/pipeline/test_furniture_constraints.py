@@ -197,3 +197,32 @@ def test_placed_yaws_are_wrapped_to_a_half_turn_either_way():
         for seed in range(3):
             _, p, _ = _solve(name, seed)
             assert all(-math.pi <= q.yaw_rad <= math.pi for q in p.values())
+
+
+def test_weights_and_face_tolerance_reach_the_solver():
+    from synth import Distance, Facing, FocalPoint
+
+    fl = parse_furniture_list(
+        "items: [sofa, tv_stand, armchair, plant]\nconstraints:\n"
+        "  - {type: face, subject: sofa, target: tv_stand, tolerance: 30, weight: 5}\n"
+        "  - {type: near, subject: plant, target: sofa, weight: 0.5}\n"
+        "  - {type: focal_point, subject: armchair, focus: tv_stand, distance: 2, weight: 3}\n")
+    _, cons, _, _ = layout_items(fl)
+    face = next(c for c in cons if isinstance(c, Facing))
+    assert face.weight == 5.0 and face.tolerance_rad == pytest.approx(math.radians(30))
+    assert next(c for c in cons if isinstance(c, Distance)).weight == 0.5
+    assert next(c for c in cons if isinstance(c, FocalPoint)).weight == 3.0
+    # the default tolerance of a face is the documented 15 degrees
+    _, cons, _, _ = layout_items(parse_furniture_list(
+        "items: [sofa, tv_stand]\nconstraints: [{type: face, subject: sofa, target: tv_stand}]\n"))
+    assert cons[0].tolerance_rad == pytest.approx(math.radians(15)) and cons[0].weight == 1.0
+
+
+@pytest.mark.parametrize("entry", [
+    "{type: stack, subject: book, target: ottoman, weight: 2}",
+    "{type: against_wall, subject: ottoman, weight: 2}",
+    "{type: row, subject: [book, ottoman], weight: 2}",
+])
+def test_rules_take_no_weight(entry):
+    with pytest.raises(FurnitureListError, match=r"constraints\[0\]\.weight: unknown key `weight`"):
+        parse_furniture_list(f"items: [ottoman, book]\nconstraints:\n  - {entry}\n")
