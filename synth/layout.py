@@ -823,16 +823,16 @@ def _constraint_report(constraints, source, rows, values) -> list[dict]:
     ``values`` are :func:`synth.pbd.row_values` for those rows. A constraint
     with no row (its items were not placed) has ``met`` None.
     """
-    worst = [{"m": None, "rad": None} for _ in constraints]
+    nc = len(constraints)
+    worst = {"m": np.full(nc + 1, -1.0), "rad": np.full(nc + 1, -1.0)}  # -1: no row; index nc: rows of no source
     for key, vals, unit in zip(("distance", "facing", "lane", "mc", "stack"), values, ("m", "rad", "m", "m", "m")):
-        for c, v in zip(rows[key], vals):
-            k = source.get(id(c))
-            if k is not None:
-                cur = worst[k][unit]
-                worst[k][unit] = float(v) if cur is None else max(cur, float(v))
+        src = np.array([source.get(id(c), nc) for c in rows[key]], dtype=np.int64)
+        if len(src):
+            np.maximum.at(worst[unit], src, np.asarray(vals, dtype=np.float64))
     out = []
     for k, c in enumerate(constraints):
-        m, r = worst[k]["m"], worst[k]["rad"]
+        m = float(worst["m"][k]) if worst["m"][k] >= 0.0 else None
+        r = float(worst["rad"][k]) if worst["rad"][k] >= 0.0 else None
         met = None if m is None and r is None else bool((m or 0.0) <= MET_TOL_M and (r or 0.0) <= MET_TOL_RAD)
         out.append({"index": k, "type": type(c).__name__, "label": c.label, "items": _named(c), "max_m": m,
                     "max_rad": r, "met": met})
