@@ -37,7 +37,8 @@ class InputNotOnNode(BatchError):
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".webp", ".tif", ".tiff")
 DONE_NAME = ".arlayout-done.json"
-SUMMARY_FIELDS = ("photo", "status", "error", "message", "objects", "unplaced", "collisions", "out_of_floor", "seconds", "timings")
+SUMMARY_FIELDS = ("photo", "status", "error", "message", "objects", "unplaced", "collisions", "out_of_floor",
+                  "constraints_not_met", "seconds", "timings")
 
 
 def find_photos(folder: str | Path, *, recursive: bool = False) -> list[Path]:
@@ -60,6 +61,7 @@ class PhotoOutcome:
     unplaced: list = field(default_factory=list)
     collisions: int | None = None
     out_of_floor: int | None = None
+    constraints_not_met: int | None = None
     seconds: float = 0.0
     timings: dict = field(default_factory=dict)
 
@@ -144,6 +146,7 @@ def _process_one(photo: str, furniture: str, out: str, options: RunOptions, key:
         unplaced=list(r.get("unplaced", [])),
         collisions=r.get("collisions"),
         out_of_floor=r.get("out_of_floor"),
+        constraints_not_met=sum(1 for e in r.get("constraints", []) if e.get("met") is False),
         seconds=round(time.perf_counter() - t0, 3),
         timings=res.timings_s,
     )
@@ -284,6 +287,7 @@ def run_batch(
                 unplaced=[u for u in str(prev.get("unplaced", "")).split() if u],
                 collisions=prev.get("collisions"),
                 out_of_floor=prev.get("out_of_floor"),
+                constraints_not_met=prev.get("constraints_not_met"),
                 seconds=0.0,
             )
             outcomes[i] = o
@@ -465,7 +469,9 @@ def _write_index(out: Path, outcomes: list[PhotoOutcome], rels: list[str], root:
             else:
                 cells.append('<td class="none">no picture</td>')
         status = "ok" if o.status in ("ok", "skipped") else "failed"
-        detail = html.escape(f"{o.objects} objects, {o.collisions} collisions, {o.out_of_floor} off the floor") if status == "ok" else html.escape(f"{o.error}: {o.message}")
+        unmet = f", {o.constraints_not_met} constraints not met" if o.constraints_not_met else ""
+        detail = (html.escape(f"{o.objects} objects, {o.collisions} collisions, {o.out_of_floor} off the floor{unmet}")
+                  if status == "ok" else html.escape(f"{o.error}: {o.message}"))
         link = html.escape((sub / "composite.png").as_posix())
         rows.append(
             f'<tr class="{status}"><th><a href="{link}">{html.escape(rel)}</a><br><span>{status}</span><br><small>{detail}</small></th>{"".join(cells)}</tr>'

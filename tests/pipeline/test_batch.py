@@ -90,6 +90,10 @@ def test_outputs_summary_and_index(batch_run):
     assert by["notes.jpg"]["status"] == "failed" and by["notes.jpg"]["error"] == "ImageReadError"
     assert by["room00.png"]["status"] == "ok" and int(by["room00.png"]["collisions"]) == 0
     assert json.loads(by["room00.png"]["timings"])["render"] > 0
+    scene = json.loads((out / "room00" / "scene.json").read_text())
+    unmet = sum(1 for e in scene["report"]["constraints"] if e["met"] is False)
+    assert int(by["room00.png"]["constraints_not_met"]) == unmet  # the run's own count, one column
+    assert by["notes.jpg"]["constraints_not_met"] == ""
     page = (out / "index.html").read_text()
     assert page.count("<tr class=") == 6
     assert 'class="failed"' in page and "room03/.thumbs/composite.jpg" in page
