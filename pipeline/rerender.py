@@ -9,7 +9,10 @@ in a forbidden zone) and what stands on other objects
 (:func:`check_supports`), names what fails, renders and composites the
 edited scene, and writes the run's outputs again with
 :func:`pipeline.run.write_outputs` (``composite.png``, ``plan.png``,
-``overlay.png``, ``scene.json`` with the report recomputed, ...).
+``overlay.png``, ``scene.json`` with the report recomputed, ...). What the
+layout solver measured on its own layout (energy, residuals, each
+constraint's residual, navigability) no longer describes an edited one: the
+report keeps it under ``as_solved``.
 
 The photo is found, in this order: the path given (``--photo``); the
 absolute path a batch recorded in the folder's ``.arlayout-done.json``; a
@@ -241,6 +244,10 @@ def _floor_coverings(placements: Sequence[Placement]) -> set[str]:
     return {p.id for p in placements if p.cls in cat and cat[p.cls].floor_covering}
 
 
+
+SOLVER_FIGURES = ("energy", "residuals", "unsatisfied", "constraints", "navigability", "iterations", "solves")
+"""Report keys the layout solver measured on its own layout; a re-render moves them under ``as_solved``."""
+
 def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_coverings=None) -> tuple[dict, list[str]]:
     """Hard-constraint check of edited placements, naming what fails.
 
@@ -389,6 +396,13 @@ def rerender_scene(
     timings["render"] = round(time.perf_counter() - t0, 4)
 
     report = dict(scene.report)
+    # the layout solver's own figures describe the layout as it solved it, not as edited: kept apart
+    solved = dict(report.get("as_solved", {}))
+    for k in SOLVER_FIGURES:
+        if k in report:
+            solved[k] = report.pop(k)
+    if solved:
+        report["as_solved"] = solved
     report.update(render_report)
     report.update(checked)
     report["placed"] = len(placements)
