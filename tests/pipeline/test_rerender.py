@@ -115,7 +115,8 @@ def test_moving_an_object_onto_another_reports_the_collision_then_moving_it_back
     assert "`sofa` and `armchair` overlap" in r.stderr
     edited = read_scene(work / "scene.json")
     assert edited.report["collisions"] == 1 and edited.report["edited"] is True
-    assert "constraints" not in edited.report and "energy" not in edited.report  # the solver's own figures are kept apart
+    # the solver's own figures are kept apart
+    assert "constraints" not in edited.report and "energy" not in edited.report
     assert "constraints" in edited.report["as_solved"] and "energy" in edited.report["as_solved"]
 
     # the composite changed where the armchair was and where it went, and (shadows aside) nowhere else
