@@ -56,7 +56,6 @@ desk:
   color: "#b89b72"
   against_wall: true
   surface: true
-  min_clearance_front: 0.9
   aliases: [writing_desk, computer_desk]
 
 bed:
@@ -158,7 +157,7 @@ office_chair:
   description: swivel desk chair on castors
   size: [0.65, 0.65, 1.05]
   color: "#2f2f33"
-  min_clearance_front: 0.3
+  min_clearance_back: 0.6
   aliases: [desk_chair, swivel_chair]
 
 sideboard:

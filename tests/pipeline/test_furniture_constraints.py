@@ -226,3 +226,15 @@ def test_weights_and_face_tolerance_reach_the_solver():
 def test_rules_take_no_weight(entry):
     with pytest.raises(FurnitureListError, match=r"constraints\[0\]\.weight: unknown key `weight`"):
         parse_furniture_list(f"items: [ottoman, book]\nconstraints:\n  - {entry}\n")
+
+
+def test_an_office_chair_can_be_tucked_at_its_desk():
+    """The desk keeps no free floor of its own and the chair wants its free floor behind it (room to roll back),
+    so a chair asked to be within 0.15 m of the desk, facing it, gets there (it was held 0.3 m off)."""
+    fl = parse_furniture_list("items: [desk, office_chair]\nconstraints:\n"
+                              "  - {type: near, subject: office_chair, target: desk, max: 0.15}\n"
+                              "  - {type: face, subject: office_chair, target: desk}\n")
+    for seed in range(3):
+        _, p, rep = _solve_list(fl, seed)
+        assert _poly(p["office_chair"]).distance(_poly(p["desk"])) <= 0.15 + 0.005
+        assert all(e["met"] for e in rep["constraints"])
