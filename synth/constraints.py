@@ -673,20 +673,29 @@ def project_distance_chain(pos, inv_mass, nodes, lim, k):
 # --- pairwise orientation: object i faces object j (eq. 16) -------------------
 
 
-@numba.njit(cache=True)
-def facing_value(pos, yaw, i, j):
-    """``C = wrap(yaw_i - yaw')`` where ``yaw'`` turns i's front (+y) towards ``p_j``."""
+@numba.njit(cache=True, inline="always")
+def facing_value(pos, yaw, i, j, tol=0.0):
+    """``C = wrap(yaw_i - yaw')`` where ``yaw'`` turns i's front (+y) towards ``p_j``.
+
+    With a tolerance ``tol`` (radians) the part of the angle beyond it, with
+    its sign: an item turned less than ``tol`` away counts as facing ``j``.
+    """
     dx = pos[j, 0] - pos[i, 0]
     dy = pos[j, 1] - pos[i, 1]
     if dx == 0.0 and dy == 0.0:
         return 0.0
-    return wrap_angle(yaw[i] - math.atan2(-dx, dy))
+    c = wrap_angle(yaw[i] - math.atan2(-dx, dy))
+    if c > tol:
+        return c - tol
+    if c < -tol:
+        return c + tol
+    return 0.0
 
 
-@numba.njit(cache=True)
-def project_facing(pos, yaw, inv_mass, i, j, k):
-    """Rotate ``i`` by ``-k C`` (the smallest rotation towards facing ``j``); positions stay."""
-    c = facing_value(pos, yaw, i, j)
+@numba.njit(cache=True, inline="always")
+def project_facing(pos, yaw, inv_mass, i, j, k, tol=0.0):
+    """Rotate ``i`` by ``-k C`` (the smallest rotation towards facing ``j``, within ``tol``); positions stay."""
+    c = facing_value(pos, yaw, i, j, tol)
     if inv_mass[i] > 0.0:
         yaw[i] -= k * c
     return c

@@ -772,16 +772,17 @@ def _expand_constraints(constraints, items, groups):
         if isinstance(c, VisualBalance):
             out["balance"] = c
             continue
+        refs = _named(c)
         if isinstance(c, (Distance, Facing)):
-            refs, key = [c.a, c.b], "distance" if isinstance(c, Distance) else "facing"
+            key = "distance" if isinstance(c, Distance) else "facing"
         elif isinstance(c, TrafficLane):
-            refs, key = [*c.members, c.origin], "lane"
+            key = "lane"
         elif isinstance(c, HeatPoint):
-            refs, key = [*c.members] + ([c.relative_to] if c.relative_to is not None else []), "heat"
+            key = "heat"
         elif isinstance(c, Symmetry):
-            refs, key = [*c.members, c.focus], "symmetry"
+            key = "symmetry"
         else:
-            refs, key = [c.top, c.bottom], "stack"
+            key = "stack"
             bad = [x for x in refs if x in names and x not in item_ids]
             if bad:
                 raise LayoutInputError(f"{c!r}: only items can be stacked, {bad} are groups")

@@ -82,6 +82,7 @@ from .constraints import (
     project_containment,
     project_distance,
     project_distance_chain,
+    project_facing,
     project_wall,
     project_wall_collision,
     stiffness,
@@ -440,18 +441,6 @@ def _kw(k, w):
 
 
 @numba.njit(cache=True, inline="always")
-def _facing_row(pos, yaw, P, q):
-    """Value of facing row ``q``: the angle from facing its target beyond the row's tolerance (signed)."""
-    c = facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1])
-    t = P.face_tol[q]
-    if c > t:
-        return c - t
-    if c < -t:
-        return c + t
-    return 0.0
-
-
-@numba.njit(cache=True, inline="always")
 def _distance_row(pos, yaw, half, P, q):
     """Value of distance row ``q`` of ``P``: between footprints (gap) or centres, outside its range."""
     i = P.dist_idx[q, 0]
@@ -538,7 +527,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         _add(sq, mx, cnt, T_DISTANCE, c)
         extra[T_DISTANCE] += (P.dist_w[q] - 1.0) * c * c
     for q in range(P.face_idx.shape[0]):
-        c = _facing_row(pos, yaw, P, q)
+        c = facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1], P.face_tol[q])
         _add(sq, mx, cnt, T_ORIENTATION, c)
         extra[T_ORIENTATION] += (P.face_w[q] - 1.0) * c * c
     for q in range(P.lane_idx.shape[0]):
@@ -599,7 +588,7 @@ def row_values(pos, yaw, z, P):
     nf = P.face_idx.shape[0]
     face = np.zeros(nf)
     for q in range(nf):
-        face[q] = abs(_facing_row(pos, yaw, P, q))
+        face[q] = abs(facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1], P.face_tol[q]))
     nl = P.lane_idx.shape[0]
     lane = np.zeros(nl)
     for q in range(nl):
@@ -757,9 +746,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     nf = P.face_idx.shape[0]
     for t in range(nf):
         q = t if forward else nf - 1 - t
-        i = P.face_idx[q, 0]
-        if P.inv_mass[i] > 0.0:  # project_facing with the row's tolerance and weight
-            yaw[i] -= _kw(kk[T_ORIENTATION], P.face_w[q]) * _facing_row(pos, yaw, P, q)
+        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], _kw(kk[T_ORIENTATION], P.face_w[q]),
+                       P.face_tol[q])
     nl = P.lane_idx.shape[0]
     for t in range(nl):
         q = t if forward else nl - 1 - t
