@@ -59,14 +59,16 @@ def unmet_constraints(report) -> list[str]:
     Each names where the constraint was written, its items and how far off
     it is: ``"living-room.yaml, line 23, constraints[0] (sofa, tv): off by 90 deg"``.
     """
+    from synth.layout import MET_TOL_M, MET_TOL_RAD
+
     out = []
     for e in report.get("constraints", []):
         if e.get("met") is not False:
             continue
         off = []
-        if e.get("max_m") is not None and e["max_m"] > 0.01:
+        if e.get("max_m") is not None and e["max_m"] > MET_TOL_M:
             off.append(f"{e['max_m']:.2f} m")
-        if e.get("max_rad") is not None and e["max_rad"] > math.radians(1.0):
+        if e.get("max_rad") is not None and e["max_rad"] > MET_TOL_RAD:
             off.append(f"{math.degrees(e['max_rad']):.0f} deg")
         where = e.get("label") or e.get("type", "constraint")
         out.append(f"{where} ({', '.join(e.get('items', []))}): off by {' and '.join(off) or 'a little'}")
