@@ -337,7 +337,7 @@ def _unplaceable_pins(furniture, floor: Floor, keep_clear=()) -> dict[str, str]:
         x, y = (float(v) for v in c.params["xy_m"])
         yaw = float(c.params.get("yaw_rad") or 0.0)
         fp = Placement(it.id, it.cls, it.size_m, (x, y, 0.0), yaw).footprint_m()
-        where = f"pinned at ({x:.2f}, {y:.2f}) m ({c.where})"
+        where = f"pinned at ({x:.2f}, {y:.2f}) m ({_label(c)})"
         off = fp.difference(floor.polygon).area
         if off > AREA_TOL_M2:
             out[sid] = (f"{where}, but {off:.2g} m2 of its {fp.area:.2f} m2 footprint lies off the floor found in the "
