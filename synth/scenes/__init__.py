@@ -115,15 +115,73 @@ def theater1(n_chairs: int = 200, *, tiers: int | None = None) -> PaperScene:
                       cons, [], {}, 39.50, 5852.0)
 
 
+def _tier_plan(shape: str, per: int, r: float, lanes: int, aisle_m: float, lane_rad: float,
+               front_m: float) -> tuple[list[int], list[float], tuple[float, float]]:
+    """Where a tier's ``lanes`` pathways open it: ``(gap_after, gap_m, centre)``.
+
+    Chairs 0.6 m apart (centre to centre; a chord on an arc) run along the
+    tier in their order; a pathway from the stage opens an aisle between
+    chairs ``gap_after[k]`` and ``gap_after[k] + 1``, ``gap_m[k]`` apart
+    where the lane crosses the tier. One pathway runs down the middle; two
+    run ``lane_rad`` either side of it, and the middle block is as many
+    chairs (of the right parity) as leaves the lane in the middle of its
+    aisle with the aisle closest to ``0.6 + aisle_m``. ``centre`` is the
+    centre of mass of the chairs so placed, in the tier's frame (its
+    heat point). ``front_m``: from the stage's centre to the tiers' origin
+    (an arc's centre; a segment lies ``r`` further on).
+    """
+    if shape == "seg":
+        step = 0.6
+        chord = lambda u: u  # noqa: E731 (coordinates along a segment are distances)
+        cross = (front_m + r) * math.tan(lane_rad)
+    else:  # coordinates are angles from the arc's middle
+        step = 2.0 * math.asin(0.3 / r)
+        chord = lambda u: 2.0 * r * math.sin(0.5 * u)  # noqa: E731
+        c = math.cos(lane_rad)
+        lam = front_m * c + math.sqrt(r * r - (front_m * math.sin(lane_rad)) ** 2)  # stage ray meets the arc
+        cross = math.atan2(lam * math.sin(lane_rad), lam * c - front_m)
+    aisle_u = (0.6 + aisle_m) if shape == "seg" else 2.0 * math.asin(0.5 * (0.6 + aisle_m) / r)
+    if lanes == 0:
+        u = (np.arange(per) - 0.5 * (per - 1)) * step
+        gaps: list[int] = []
+    elif lanes == 1:
+        n1 = per // 2
+        u = np.concatenate([-0.5 * aisle_u - step * np.arange(n1)[::-1], 0.5 * aisle_u + step * np.arange(per - n1)])
+        gaps = [n1 - 1]
+    else:
+        best = None
+        for n2 in range(per % 2 or 2, per - 1, 2):
+            a_u = 2.0 * (cross - 0.5 * (n2 - 1) * step)  # the aisle that centres this lane in it
+            if chord(a_u) >= 0.3 + aisle_m and (best is None or abs(chord(a_u) - 0.6 - aisle_m) < best[0]):
+                best = (abs(chord(a_u) - 0.6 - aisle_m), n2, a_u)
+        _, n2, aisle_u = best
+        n1 = (per - n2) // 2
+        mid = (np.arange(n2) - 0.5 * (n2 - 1)) * step
+        side = mid[-1] + aisle_u + step * np.arange(n1)
+        u = np.concatenate([-side[::-1], mid, side])
+        gaps = [n1 - 1, n1 + n2 - 1]
+    if shape == "seg":
+        centre = (float(u.mean()), 0.0)
+    else:
+        centre = (float(np.mean(r * np.sin(u))), float(np.mean(r - r * np.cos(u))))
+    return gaps, [float(chord(u[g + 1] - u[g])) for g in gaps], centre
+
+
 def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
     """Theater-2: chairs in tier groups (arcs or segments), grouped again as all tiers; collisions off.
 
     Approach 2 of Sec. 4.1.1: each tier is a non-rigid group along an arc
-    (or a segment) with its chairs in order and equally spaced, centred on
-    the tier by a heat point; all tiers form a rigid group (nesting) in
-    front of the stage; each tier keeps its distance to the stage; every
-    chair faces the stage; ``lanes`` (0 to 2) traffic lanes run from the
-    stage. Collision detection is disabled, as in the paper.
+    (or a segment) with its chairs in order and equally spaced (0.6 m),
+    centred on the tier by a heat point; all tiers form a rigid group
+    (nesting), centred before the stage (a symmetry about the stage's axis:
+    "tiers are constrained to be centered before the stage, or layouts like
+    that in Fig. 12 may result"); each tier keeps its distance to the
+    stage; every chair faces the stage; ``lanes`` (0 to 2) traffic lanes
+    run from the stage. A pathway opens an aisle in each tier where it
+    crosses it (:func:`_tier_plan`): the chairs either side of it are the
+    aisle apart instead of 0.6 m, and the tier's heat point is the centre
+    of its chairs so spaced. Collision detection is disabled, as in the
+    paper.
     """
     if shape not in ("arc", "seg") or lanes not in (0, 1, 2):
         raise ValueError(f"theater2: shape must be 'arc' or 'seg' and lanes 0..2, got {shape!r}, {lanes}")
@@ -135,6 +193,8 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
         tiers, per = 7, 35
     pitch = 1.0
     r0 = 5.0
+    front = 1.25  # stage centre to the tiers' origin
+    lane_rad = [0.0, 0.0, 0.35][lanes]
     w = 2 * (r0 + tiers * pitch) + 4.0 if shape == "arc" else per * 0.6 + 6.0
     d = r0 + tiers * pitch + 4.0
     room, walls = _room(w, d)
@@ -143,6 +203,7 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
     groups: list = []
     tier_ids = []
     k = 0
+    aisle = 1.5  # the aisle a pathway opens, beyond the 0.6 m spacing
     for t in range(tiers):
         r = r0 + t * pitch
         ids = []
@@ -152,27 +213,27 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
             items.append(LayoutItem(ids[-1], "chair", (0.5, 0.5, 0.9)))
         gid = f"tier-{t + 1}"
         tier_ids.append(gid)
-        aisle = 1.5 * lanes  # each pathway opens a gap this wide in every tier
+        gap_after, gap_m, centre = _tier_plan(shape, per, r, lanes, aisle, lane_rad, front)
         if shape == "arc":
-            span = min(math.pi * 0.9, (per * 0.62 + aisle) / r)
+            # room for the chairs and their aisles, plus half a spacing at either end
+            need = 2.0 * math.asin(0.3 / r) * (per - len(gap_after)) + sum(2.0 * math.asin(0.5 * g / r) for g in gap_m)
+            span = max(min(math.pi * 0.9, (per * 0.62 + aisle * lanes) / r), need)
             groups.append(ArcGroup(gid, tuple(ids), r, span, spacing_m=0.55, tolerance_m=0.02))
         else:
-            groups.append(SegmentGroup(gid, tuple(ids), per * 0.6 + aisle, spacing_m=0.55, tolerance_m=0.02))
-        # chairs centred on the tier: their centre of mass where that of chairs 0.6 m apart
-        # (chord), centred on the curve, lies (inside the arc's chord, on the segment)
-        cy = 0.0
-        if shape == "arc":
-            da = 2.0 * math.asin(0.3 / r)
-            cy = r - r * math.sin(0.5 * per * da) / (per * math.sin(0.5 * da))
-        cons.append(HeatPoint(tuple(ids), (0.0, cy), relative_to=gid))
-        cons.append(Distance(gid, "stage", r + 1.25, r + 1.45, anchor_b=True))
+            groups.append(SegmentGroup(gid, tuple(ids), per * 0.6 + aisle * lanes, spacing_m=0.55, tolerance_m=0.02))
+        cons.append(HeatPoint(tuple(ids), centre, relative_to=gid))
+        cons.append(Distance(gid, "stage", r + front, r + front + 0.2, anchor_b=True))
         cons.append(Facing(gid, "stage"))
         cons.extend(Facing(c, "stage") for c in ids)
-        for a, b in zip(ids, ids[1:]):  # equally spaced; with pathways a pair may open an aisle
-            cons.append(Distance(a, b, 0.6, 0.6 if lanes == 0 else 0.6 + aisle))
+        for q, (a, b) in enumerate(zip(ids, ids[1:])):  # equally spaced, but for the aisles
+            g = gap_m[gap_after.index(q)] if q in gap_after else 0.6
+            cons.append(Distance(a, b, g, g))
     groups.append(RigidGroup("tiers", tuple(tier_ids), tuple((0.0, -(r0 + t * pitch), 0.0) for t in range(tiers))))
-    cons += [Facing("tiers", "stage"), Distance("tiers", "stage", 1.15, 1.35, anchor_b=True)]
-    for ang in [(), (0.0,), (-0.35, 0.35)][lanes]:
+    cons += [Facing("tiers", "stage"), Distance("tiers", "stage", front - 0.1, front + 0.1, anchor_b=True),
+             # centred before the stage; weight 3: firmer than the rest, which settles the tiers before
+             # their chairs (weight 1 leaves seg-1 settled on 8 of 10 seeds, weight 3 on 10 of 10)
+             Symmetry(("tiers",), "stage", weight=3.0)]
+    for ang in [(), (0.0,), (-lane_rad, lane_rad)][lanes]:
         v = (d - 2.0) * np.array([math.sin(ang), math.cos(ang)])
         cons.append(TrafficLane(tuple(it.id for it in items[1:]), "stage", (float(v[0]), float(v[1])), 0.5))
     paper = {("arc", 0): 1.27, ("arc", 1): 1.31, ("arc", 2): 1.36, ("seg", 0): 0.48, ("seg", 1): 0.52,

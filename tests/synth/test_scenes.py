@@ -40,3 +40,25 @@ def test_small_scenes_solve_cleanly(key):
     r = solve_layout(s.items, s.container, s.walls_m, constraints=s.constraints, groups=s.groups, **s.options)
     assert r.report["collisions"] == 0 and r.report["out_of_floor"] == 0 and r.placed.all()
     assert np.all(np.isfinite(r.pos_m))
+
+
+@pytest.mark.parametrize("key", ["theater-2-arc-1", "theater-2-arc-2", "theater-2-seg-1"])
+def test_theater_2_pathways_open_an_aisle_in_every_tier(key):
+    # each pathway crosses each tier where the scene planned its aisle: the tiers settle with every
+    # lane clear, chairs 0.6 m apart but for the aisles, and the tiers on the stage's axis
+    s = build_scene(key)
+    r = solve_layout(s.items, s.container, s.walls_m, constraints=s.constraints, groups=s.groups, seed=0, starts=1,
+                     on_failure="report", **s.options)
+    assert r.energy < 1e-3 and r.report["out_of_floor"] == 0, r.report["residuals"]
+    assert r.report["residuals"]["traffic_lane"]["max"] <= 1e-6
+    ids = list(r.ids)
+    lanes = int(key[-1])
+    for g in s.groups[:-1]:
+        p = r.pos_m[[ids.index(m) for m in g.members]]
+        gaps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        assert np.sum(gaps > 1.5) == lanes, np.round(gaps, 2)
+        np.testing.assert_allclose(gaps[gaps < 1.5], 0.6, atol=0.01)
+    stage = r.pos_m[0]
+    axis = np.array([-np.sin(r.yaw_rad[0]), np.cos(r.yaw_rad[0])])  # the stage's front
+    off = np.subtract(r.groups["tiers"][:2], stage)
+    assert abs(off[0] * axis[1] - off[1] * axis[0]) < 0.01  # centred before the stage
