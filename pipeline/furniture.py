@@ -888,7 +888,7 @@ register_constraint_type(ConstraintType(
 register_constraint_type(ConstraintType(
     "parallel_to_wall",
     refs=(RefField("subject"),),
-    doc="`subject`'s sides parallel to the nearest wall",
+    doc="`subject`'s sides parallel to the nearest wall, its back or a side to it (never its front)",
     weighted=False,
 ))
 register_constraint_type(ConstraintType(

@@ -480,12 +480,19 @@ def project_wall(pos, yaw, half, inv_mass, i, walls, wall_n, w, k_dist, k_yaw, g
 
 @numba.njit(cache=True)
 def parallel_value(yaw, i, wall_n, w):
-    """Orientation-to-wall error of a free object (eq. 17): any of its four sides may face the wall.
+    """Orientation-to-wall error of a free object (eq. 17): its back or a side faces the wall, not its front.
 
     ``C = ((yaw_i - target + pi/4) mod pi/2) - pi/4``, the smallest rotation
-    that makes the footprint's edges parallel to wall ``w``; ``dC/dyaw = 1``.
+    that makes the footprint's edges parallel to wall ``w``, except that
+    the front never turns to the wall: within 45 degrees of that, ``C`` is
+    the rotation to the nearer side-on yaw instead (up to 90 degrees);
+    ``dC/dyaw = 1``. (A chair set square to a wall should not face it.)
     """
-    d = yaw[i] - wall_target_yaw(wall_n, w)
+    d = wrap_angle(yaw[i] - wall_target_yaw(wall_n, w))
+    if d > 0.75 * math.pi:
+        return d - 0.5 * math.pi
+    if d < -0.75 * math.pi:
+        return d + 0.5 * math.pi
     q = 0.5 * math.pi
     return (d + 0.25 * math.pi) % q - 0.25 * math.pi
 

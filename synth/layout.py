@@ -111,8 +111,8 @@ class LayoutItem:
         Id of another item this one turns its front towards (shorthand for
         ``Facing(id, facing)``).
     parallel_to_wall : bool
-        Turn the footprint's edges parallel to the nearest wall (eq. 17, any
-        side may face it); for items not ``against_wall``.
+        Turn the footprint's edges parallel to the nearest wall (eq. 17), its
+        back or a side towards it, never its front; for items not ``against_wall``.
     wall_gap_m : (lo, hi) or None
         For ``against_wall`` items: the range of the gap between the back
         and the wall (eq. 13 as an inequality); None: equality at the

@@ -187,8 +187,12 @@ def test_parallel_to_wall_projection_and_gradient():
         yaw = rng.uniform(-10, 10, 1)
         w = int(rng.integers(0, 2))
         c0 = parallel_value(yaw, 0, wn, w)
-        assert -math.pi / 4 <= c0 < math.pi / 4
-        if abs(c0) < math.pi / 4 - 1e-6:
+        front = np.array([-math.sin(yaw[0]), math.cos(yaw[0])])
+        if front @ wn[w] < -math.cos(math.pi / 4):  # within 45 degrees of facing the wall: to a side-on yaw
+            assert math.pi / 4 <= abs(c0) <= math.pi / 2
+        else:
+            assert -math.pi / 4 <= c0 <= math.pi / 4
+        if 1e-6 < abs(c0) < math.pi / 2 - 1e-6 and abs(abs(c0) - math.pi / 4) > 1e-6:
             y = yaw + 1e-7
             assert math.isclose((parallel_value(y, 0, wn, w) - c0) / 1e-7, 1.0, abs_tol=1e-5)
         y = yaw.copy()
@@ -198,6 +202,8 @@ def test_parallel_to_wall_projection_and_gradient():
         # an edge of the footprint is now parallel to the wall (normal along an object axis)
         u = np.array([math.cos(y[0]), math.sin(y[0])])
         assert min(abs(u @ wn[w]), abs(abs(u @ wn[w]) - 1.0)) < 1e-9
+        # ... and its front does not face the wall
+        assert np.array([-math.sin(y[0]), math.cos(y[0])]) @ wn[w] > -1e-9
 
 
 def test_nearest_wall_prefers_walls_the_back_fits_on():
