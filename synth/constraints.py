@@ -70,6 +70,7 @@ __all__ = [
     "mass_centre_value",
     "project_mass_centre",
     "stack_value",
+    "stack_yaw_value",
     "project_stack",
     "rigid_fit",
     "project_rigid",
@@ -949,9 +950,24 @@ def stack_value(pos, z, height, i, j):
 
 
 @numba.njit(cache=True, inline="always")
-def project_stack(pos, z, height, inv_mass, z_inv_mass, i, j, k):
-    """Eq. (6) on each of the three stacking constraints; ``z_inv_mass`` 0 = resting on the floor."""
+def stack_yaw_value(yaw, i, j):
+    """Object j stacked on object i lies square on it: ``C = yaw_j - yaw_i`` wrapped to [-pi/2, pi/2).
+
+    Either way round counts (a book may lie reversed on the one below, not
+    across it), so a smaller object stays within the footprint of the one
+    it stands on. Gradient +1 for j and -1 for i. Not in the paper's eq.
+    (18)-(19), which leave the yaw free: a pile of books then turns every
+    which way, and the turned ones overhang the one below.
+    """
+    return (yaw[j] - yaw[i] + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+
+
+@numba.njit(cache=True, inline="always")
+def project_stack(pos, yaw, z, height, inv_mass, z_inv_mass, i, j, k):
+    """Eq. (6) on each of the three stacking constraints and on :func:`stack_yaw_value`;
+    ``z_inv_mass`` 0 = resting on the floor."""
     cz, cx, cy = stack_value(pos, z, height, i, j)
+    cyaw = stack_yaw_value(yaw, i, j)
     wz = z_inv_mass[i] + z_inv_mass[j]
     if wz > 0.0:
         z[i] += k * cz * z_inv_mass[i] / wz
@@ -962,6 +978,8 @@ def project_stack(pos, z, height, inv_mass, z_inv_mass, i, j, k):
         pos[j, 0] -= k * cx * inv_mass[j] / w
         pos[i, 1] += k * cy * inv_mass[i] / w
         pos[j, 1] -= k * cy * inv_mass[j] / w
+        yaw[i] += k * cyaw * inv_mass[i] / w
+        yaw[j] -= k * cyaw * inv_mass[j] / w
     return cz, cx, cy
 
 

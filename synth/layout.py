@@ -821,12 +821,13 @@ def _constraint_report(constraints, source, rows, values) -> list[dict]:
     ``source`` maps the id of each expanded constraint to its index in
     ``constraints``; ``rows`` lists the constraint behind each row of the
     problem's distance, facing, lane, mass-centre and stack arrays, and
-    ``values`` are :func:`synth.pbd.row_values` for those rows. A constraint
+    ``values`` are :func:`synth.pbd.row_values` for those rows (the stack rows twice: offsets, then yaw). A constraint
     with no row (its items were not placed) has ``met`` None.
     """
     nc = len(constraints)
     worst = {"m": np.full(nc + 1, -1.0), "rad": np.full(nc + 1, -1.0)}  # -1: no row; index nc: rows of no source
-    for key, vals, unit in zip(("distance", "facing", "lane", "mc", "stack"), values, ("m", "rad", "m", "m", "m")):
+    for key, vals, unit in zip(("distance", "facing", "lane", "mc", "stack", "stack"), values,
+                               ("m", "rad", "m", "m", "m", "rad")):
         src = np.array([source.get(id(c), nc) for c in rows[key]], dtype=np.int64)
         if len(src):
             np.maximum.at(worst[unit], src, np.asarray(vals, dtype=np.float64))
@@ -1399,7 +1400,7 @@ def solve_layout(
             "traffic_lane": len(lane_rows),
             "heat_point": int(sum(r[5] == T_HEAT for r in mc)),
             "symmetry": int(sum(r[5] == T_SYMMETRY for r in mc)),
-            "stacking": 3 * len(st),
+            "stacking": 4 * len(st),
             "group": sum(len(r) for r in rg_rows) + sum(2 * len(r) - 1 for r in cg_rows if r),
         }
         rows = {"distance": dist, "facing": face, "lane": lane_of, "mc": mc_of, "stack": st}

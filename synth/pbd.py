@@ -96,6 +96,7 @@ from .constraints import (
     mass_centre_value,
     project_mass_centre,
     stack_value,
+    stack_yaw_value,
     project_stack,
     project_rigid,
     rigid_residual,
@@ -547,6 +548,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         _add(sq, mx, cnt, T_STACKING, cz)
         _add(sq, mx, cnt, T_STACKING, cx)
         _add(sq, mx, cnt, T_STACKING, cy)
+        _add(sq, mx, cnt, T_STACKING, stack_yaw_value(yaw, P.stack_idx[q, 0], P.stack_idx[q, 1]))
     for q in range(P.rg_group.shape[0]):
         a0 = P.rg_ptr[q]
         a1 = P.rg_ptr[q + 1]
@@ -572,13 +574,14 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
 def row_values(pos, yaw, z, P):
     """Each soft constraint row's absolute value in a state, for the report's per-constraint residuals.
 
-    Returns ``(dist, face, lane, mc, stack)``, one value per row of
+    Returns ``(dist, face, lane, mc, stack, stack_yaw)``, one value per row of
     ``P.dist_idx``, ``P.face_idx``, ``P.lane_idx``, the mass-centre rows
-    (``P.mc_kind``: heat point, symmetry, balance) and ``P.stack_idx``: the
+    (``P.mc_kind``: heat point, symmetry, balance) and ``P.stack_idx`` (twice): the
     distance outside its range or the lane intrusion (metres), the facing
     angle beyond its tolerance (radians), the mass centre's distance from its target (metres,
-    ``sqrt(2 C)`` of eq. 9's ``C = |e|^2 / 2``) and the largest of a stack's
-    three offsets (metres). :func:`evaluate_pairs` sums the same values.
+    ``sqrt(2 C)`` of eq. 9's ``C = |e|^2 / 2``), the largest of a stack's
+    three offsets (metres) and how far it is turned from square on the one
+    below (radians). :func:`evaluate_pairs` sums the same values.
     """
     half = P.half
     nd = P.dist_idx.shape[0]
@@ -605,10 +608,12 @@ def row_values(pos, yaw, z, P):
         mc[q] = math.sqrt(2.0 * abs(c))
     ns = P.stack_idx.shape[0]
     stack = np.zeros(ns)
+    stack_yaw = np.zeros(ns)
     for q in range(ns):
         cz, cx, cy = stack_value(pos, z, P.height, P.stack_idx[q, 0], P.stack_idx[q, 1])
         stack[q] = max(abs(cz), abs(cx), abs(cy))
-    return dist, face, lane, mc, stack
+        stack_yaw[q] = abs(stack_yaw_value(yaw, P.stack_idx[q, 0], P.stack_idx[q, 1]))
+    return dist, face, lane, mc, stack, stack_yaw
 
 
 @numba.njit(cache=True, inline="always")
@@ -761,7 +766,7 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
         project_mass_centre(pos, yaw, P.inv_mass, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
                             P.mc_par[q, 1], P.mc_ref[q], _kw(kk[P.mc_type[q]], P.mc_w[q]))
     for q in range(P.stack_idx.shape[0]):  # bottom-up: the builder lists stacks from the floor up
-        project_stack(pos, z, P.height, P.inv_mass, P.z_inv, P.stack_idx[q, 0], P.stack_idx[q, 1],
+        project_stack(pos, yaw, z, P.height, P.inv_mass, P.z_inv, P.stack_idx[q, 0], P.stack_idx[q, 1],
                       kk[T_STACKING])
     for q in range(P.cg_group.shape[0]):
         a0 = P.cg_ptr[q]

@@ -23,6 +23,7 @@ from synth.constraints import (
     rigid_residual,
     sphere_collision_value,
     stack_value,
+    stack_yaw_value,
     wall_values,
 )
 from synth.geometry import rect_corners, rect_gap_s, wall_normals
@@ -169,9 +170,21 @@ def test_stacking_equation_and_projection():
     height = np.array([0.1, 0.04])
     cz, cx, cy = stack_value(pos, z, height, 0, 1)
     assert math.isclose(cz, 0.5 - (0.05 + 0.07)) and math.isclose(cx, 0.4) and math.isclose(cy, -0.2)
-    project_stack(pos, z, height, np.array([1.0, 1.0]), np.array([0.0, 1.0]), 0, 1, 1.0)
+    yaw = np.array([0.3, 0.3 + 0.5 * math.pi - 0.2])  # turned nearly across the one below
+    assert math.isclose(stack_yaw_value(yaw, 0, 1), 0.5 * math.pi - 0.2)
+    assert math.isclose(stack_yaw_value(yaw + np.array([0.0, 0.4]), 0, 1), 0.5 * math.pi + 0.2 - math.pi)
+    y = yaw + np.array([0.0, 1e-7])  # d C / d yaw_j = 1
+    assert math.isclose((stack_yaw_value(y, 0, 1) - stack_yaw_value(yaw, 0, 1)) / 1e-7, 1.0, abs_tol=1e-6)
+    project_stack(pos, yaw, z, height, np.array([1.0, 1.0]), np.array([0.0, 1.0]), 0, 1, 1.0)
     assert np.allclose(stack_value(pos, z, height, 0, 1), 0.0)
     assert z[0] == 0.05 and np.allclose(pos[0], pos[1]) and np.allclose(pos[0], (1.2, 0.9))
+    # square on the one below, both turned half way: equal inverse masses
+    assert math.isclose(yaw[0], 0.3 + 0.5 * (0.5 * math.pi - 0.2)) and math.isclose(yaw[1], yaw[0])
+    # reversed counts as square: no turn
+    yaw = np.array([0.3, 0.3 + math.pi])
+    assert abs(stack_yaw_value(yaw, 0, 1)) < 1e-12
+    project_stack(pos, yaw, z, height, np.array([1.0, 1.0]), np.array([0.0, 1.0]), 0, 1, 1.0)
+    np.testing.assert_allclose(yaw, (0.3, 0.3 + math.pi))
 
 
 def test_wall_distance_inequality():
