@@ -339,10 +339,13 @@ def desk() -> PaperScene:
         Distance("plant", books[0][0], 0.02, 0.1, between="footprints"),
         Distance(books[0][0], "binder", 0.02, 0.1, between="footprints"),
         Distance("binder", "frame", 0.02, 0.15, between="footprints"),
-        Distance("frame", "mug", 0.1, 0.4, between="footprints"),
+        # the mug also takes the paper's Rubik's cube's place at the front left (below), 0.5 m from the
+        # frame on the back edge at the least
+        Distance("frame", "mug", 0.1, 0.6, between="footprints"),
         Distance("pencil-1", "pencil-2", 0.01, 0.03, between="footprints"),
         Distance("pencil-2", "pencil-3", 0.01, 0.03, between="footprints"),
-        FocalPoint("laptop", ("plate",), 0.35, 0.1, face=False),
+        # the plate also takes the paper's notepad's place at the front right: 0.55 m from the laptop
+        FocalPoint("laptop", ("plate",), 0.5, 0.1, face=False),
         FocalPoint("mug", ("pencil-1", "pencil-2", "pencil-3"), 0.15, 0.05),
         FocalPoint("mug", (books[1][0],), 0.3, 0.1, face=False),
     ]
