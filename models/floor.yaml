@@ -153,46 +153,46 @@ metrics:
   first_stage_synthetic_heldout_iou_mean_model_only: 0.787
   bench_segment:
     command: python bench/segment.py --n 100 --size 640x480
-    measured_utc: '2026-12-14T12:25:26Z'
+    measured_utc: '2026-12-14T17:08:08Z'
     synthetic_render_size_wh:
     - 640
     - 480
     synthetic priors | onnx:
-      iou_mean: 0.929
+      iou_mean: 0.9383
       n: 100
-      ms_per_image: 10.8
+      ms_per_image: 10.1
     synthetic no priors | onnx:
       iou_mean: 0.9291
       n: 100
-      ms_per_image: 9.6
+      ms_per_image: 10.5
     synthetic priors | grabcut:
-      iou_mean: 0.79
+      iou_mean: 0.7936
       n: 100
-      ms_per_image: 255.0
+      ms_per_image: 248.5
     synthetic no priors | grabcut:
       iou_mean: 0.6968
       n: 100
-      ms_per_image: 832.0
+      ms_per_image: 820.1
     synthetic priors | auto:
-      iou_mean: 0.9437
+      iou_mean: 0.9519
       n: 100
-      ms_per_image: 189.2
+      ms_per_image: 188.4
     synthetic no priors | auto:
       iou_mean: 0.94
       n: 100
-      ms_per_image: 185.4
+      ms_per_image: 184.0
     hypersim (no board) | onnx:
       iou_mean: 0.2465
       n: 1
-      ms_per_image: 29.4
+      ms_per_image: 24.7
     hypersim (no board) | grabcut:
       iou_mean: 0.1869
       n: 1
-      ms_per_image: 1681.9
+      ms_per_image: 1632.9
     hypersim (no board) | auto:
       iou_mean: 0.3705
       n: 1
-      ms_per_image: 2413.0
+      ms_per_image: 2531.1
     no-floor | onnx:
       floor_fraction_max: 0.3443
       n: 4
@@ -205,12 +205,14 @@ metrics:
     stage-12MP (auto, priors) | auto:
       iou_mean: 0.9947
       n: 1
-      ms_per_image: 425.3
+      ms_per_image: 426.8
 limitations: 'Trained on 6000 synthetic renders (plus about 220 pictures with no floor)
-  for 46075 CPU steps in three stages on a 2-core machine: below the issue''s targets.
-  bench/segment.py (the runner averages the photo and its mirror image, flip_average):
-  held-out synthetic IoU (100 renders, 640x480) onnx 0.93, auto 0.944 with priors (median
-  0.99), GrabCut alone 0.79. Real photos: the Hypersim bathroom IoU 0.37 with auto (tiled
+  for 46075 CPU steps in three stages on a 2-core machine: it meets the issue''s held-out
+  target, not its real-photo ones. bench/segment.py (the runner averages the photo
+  and its mirror image, flip_average): held-out synthetic IoU (100 renders, 640x480)
+  onnx 0.938, auto 0.952 with priors (median 0.993; the mask keeps all the floor found
+  when there are priors, only its largest region without: models.grabcut.resolve_keep),
+  GrabCut alone 0.79. Real photos: the Hypersim bathroom IoU 0.37 with auto (tiled
   walls and windows taken for floor); the outdoor ADE20K frames and the NYUv2 frame
   get 13-34 % ''floor'' from the model and 16-46 % with auto (target < 2 %). On the
   book''s IMG_0214 and IMG_0217 auto keeps the glossy pale lab floor (99.7 % and 100

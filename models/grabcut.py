@@ -25,9 +25,12 @@ coefficients are computed at a reduced resolution (at most
 ``refine_max_side``) and applied to the full-resolution photo, so the cost
 stays proportional to the downscaled size plus a few per-pixel operations.
 Then: threshold at 0.5, the board's polygons and the horizon are enforced,
-the connected component holding the board is kept (the largest one without
-a board), and holes smaller than ``hole_max_frac`` of the image are filled
-(decided at the refinement resolution, applied at full resolution).
+and holes smaller than ``hole_max_frac`` of the image are filled (decided
+at the refinement resolution, applied at full resolution). With priors the
+mask keeps all the floor it finds (choosing the region that holds the board
+is the floor polygon's job, :mod:`pipeline.floor`); without any, only its
+largest connected region (``keep="auto"``, :func:`resolve_keep`; ``"all"``
+and ``"component"`` force either).
 """
 
 from __future__ import annotations
@@ -41,6 +44,31 @@ import numpy as np
 from models.errors import PriorsError
 from models.segment import Priors, Segmentation, check_image
 
+#: What a floor mask keeps (see :func:`resolve_keep`).
+KEEP_MODES = ("auto", "all", "component")
+
+
+def resolve_keep(keep: str, priors: Priors | None) -> str:
+    """``"all"`` or ``"component"`` for a segmenter's ``keep`` setting and the photo's priors.
+
+    ``"auto"`` keeps all the floor found when there are priors (a board or
+    a horizon: they have already cut what cannot be floor, and the floor
+    polygon picks the region holding the board), and only the largest
+    connected region when there are none. On the 450 validation renders
+    (seeds 1,500,000 on, every one with a horizon) all the floor scores
+    IoU 0.937 against 0.931 for the board's region alone; with no priors
+    the synthetic renders also prefer all of it (0.930 against 0.923), but
+    the one real photo with a floor label (Hypersim's bathroom) does not
+    (auto 0.30 against 0.37), and on the photos with no floor all of it is
+    0.1 points more false floor.
+    """
+    if keep not in KEEP_MODES:
+        raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {keep!r}")
+    if keep != "auto":
+        return keep
+    has = priors is not None and (bool(priors.sure_floor_px) or priors.horizon is not None)
+    return "all" if has else "component"
+
 __all__ = [
     "GrabCutConfig",
     "PRESETS",
@@ -50,6 +78,8 @@ __all__ = [
     "postprocess_mask",
     "refine_full_resolution",
     "postprocess_mask_coarse",
+    "KEEP_MODES",
+    "resolve_keep",
     "labels_from_probability",
 ]
 
@@ -82,6 +112,9 @@ class GrabCutConfig:
     """Guided-filter regulariser (guide in [0, 1]); larger smooths more, smaller follows edges more."""
     hole_max_frac: float = 0.002
     """Holes in the floor mask smaller than this fraction of the image are filled."""
+    keep: str = "auto"
+    """Which floor the mask keeps: ``"all"`` of it, ``"component"``: the connected region holding the board (the
+    largest without one), or ``"auto"`` (:func:`resolve_keep`): all of it with priors, the largest region without."""
     prob_sure_erode_frac: float = 0.03
     """With an initial probability (from a model): its floor and non-floor, eroded by this fraction of the
     work image's long side, become sure floor and sure background; GrabCut decides the band between."""
@@ -91,6 +124,8 @@ class GrabCutConfig:
             raise ValueError(f"`work_max_side` must be >= 32 px, got {self.work_max_side}")
         if not 1 <= self.iterations <= 20:
             raise ValueError(f"`iterations` must be in 1..20, got {self.iterations}")
+        if self.keep not in KEEP_MODES:
+            raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {self.keep!r}")
         if self.refine_max_side < self.work_max_side:
             raise ValueError(
                 f"`refine_max_side` ({self.refine_max_side}) must be >= `work_max_side` ({self.work_max_side})"
@@ -334,7 +369,8 @@ def guided_filter(guide: np.ndarray, src: np.ndarray, radius: int, eps: float) -
     return np.einsum("hwc,hwc->hw", a, guide.astype(np.float32)) + b
 
 
-def postprocess_mask(mask: np.ndarray, seed: np.ndarray | None = None, *, max_hole_px: int = 0) -> np.ndarray:
+def postprocess_mask(mask: np.ndarray, seed: np.ndarray | None = None, *, max_hole_px: int = 0,
+                     keep: str = "component") -> np.ndarray:
     """Keep the connected component holding ``seed`` (the largest without one) and fill small holes.
 
     Parameters
@@ -346,6 +382,9 @@ def postprocess_mask(mask: np.ndarray, seed: np.ndarray | None = None, *, max_ho
     max_hole_px : int
         Holes (background components not touching the image border) with
         fewer pixels than this are filled.
+    keep : {"component", "all"}
+        ``"all"`` keeps every component (``seed`` set), only filling holes
+        (see :func:`resolve_keep`).
 
     Returns
     -------
@@ -358,19 +397,24 @@ def postprocess_mask(mask: np.ndarray, seed: np.ndarray | None = None, *, max_ho
     >>> int(out.sum()), bool(out[4, 2]), bool(out[1, 8])
     (28, True, False)
     """
+    if keep not in ("component", "all"):
+        raise ValueError(f"`keep` must be 'component' or 'all', got {keep!r}")
     m = mask.astype(np.uint8)
     if seed is not None and seed.any():
         m[seed] = 1
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
-    if n <= 1:
-        return np.zeros(mask.shape, bool)
-    if seed is not None and seed.any():
-        counts = np.bincount(lab[seed], minlength=n)
-        counts[0] = 0
-        keep = int(np.argmax(counts))
+    if keep == "all":
+        out = m.astype(bool)
     else:
-        keep = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    out = lab == keep
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        if n <= 1:
+            return np.zeros(mask.shape, bool)
+        if seed is not None and seed.any():
+            counts = np.bincount(lab[seed], minlength=n)
+            counts[0] = 0
+            k = int(np.argmax(counts))
+        else:
+            k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        out = lab == k
     if max_hole_px > 0:
         inv = (~out).astype(np.uint8)
         n2, lab2, stats2, _ = cv2.connectedComponentsWithStats(inv, connectivity=4)
@@ -479,7 +523,7 @@ def refine_full_resolution(image_rgb: np.ndarray, fg_small: np.ndarray, priors: 
 
 
 def postprocess_mask_coarse(mask: np.ndarray, seed: np.ndarray | None, coarse_wh: tuple[int, int], *,
-                            max_hole_frac: float) -> np.ndarray:
+                            max_hole_frac: float, keep: str = "component") -> np.ndarray:
     """:func:`postprocess_mask` decided at a coarser resolution and applied at full resolution.
 
     Components and holes are found on ``mask`` reduced to ``coarse_wh``
@@ -496,6 +540,8 @@ def postprocess_mask_coarse(mask: np.ndarray, seed: np.ndarray | None, coarse_wh
     coarse_wh : (int, int)
     max_hole_frac : float
         Holes smaller than this fraction of the image are filled.
+    keep : {"component", "all"}
+        As :func:`postprocess_mask`.
 
     Returns
     -------
@@ -508,10 +554,10 @@ def postprocess_mask_coarse(mask: np.ndarray, seed: np.ndarray | None, coarse_wh
     seed_r = None
     if seed is not None and seed.any():
         seed_r = cv2.resize(seed.astype(np.uint8) * np.uint8(255), (rw, rh), interpolation=cv2.INTER_AREA) > 0
-    post_r = postprocess_mask(m_r, seed_r, max_hole_px=int(max_hole_frac * rw * rh))
+    post_r = postprocess_mask(m_r, seed_r, max_hole_px=int(max_hole_frac * rw * rh), keep=keep)
     k3 = np.ones((3, 3), np.uint8)
-    keep = cv2.resize(cv2.dilate(post_r.view(np.uint8), k3), (W, H), interpolation=cv2.INTER_NEAREST)
-    out = mask & keep.view(bool)
+    kept = cv2.resize(cv2.dilate(post_r.view(np.uint8), k3), (W, H), interpolation=cv2.INTER_NEAREST)
+    out = mask & kept.view(bool)
     filled_r = post_r & ~m_r
     if filled_r.any():
         fill = cv2.resize(cv2.dilate(filled_r.view(np.uint8), k3), (W, H), interpolation=cv2.INTER_NEAREST)
@@ -617,12 +663,13 @@ class GrabCutSegmenter:
         prob[seed] = 1.0
         t3 = time.perf_counter()
 
+        keep = resolve_keep(cfg.keep, priors)
         if (rw, rh) == (W, H):
             mask = postprocess_mask(prob > 0.5, seed if seed.any() else None,
-                                    max_hole_px=int(cfg.hole_max_frac * H * W))
+                                    max_hole_px=int(cfg.hole_max_frac * H * W), keep=keep)
         else:
             mask = postprocess_mask_coarse(prob > 0.5, seed if seed.any() else None, (rw, rh),
-                                           max_hole_frac=cfg.hole_max_frac)
+                                           max_hole_frac=cfg.hole_max_frac, keep=keep)
         t4 = time.perf_counter()
         info = {
             "config": asdict(cfg),

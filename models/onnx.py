@@ -196,6 +196,11 @@ class OnnxSegmenter:
         onnxruntime intra-op threads.
     hole_max_frac : float
         Holes in the mask smaller than this fraction of the image are filled.
+    keep : {"auto", "all", "component"}
+        The mask keeps all the floor, or only the connected region holding
+        the board (the largest without one); ``"auto"``
+        (:func:`models.grabcut.resolve_keep`): all of it with priors, the
+        largest region without.
     horizon_margin_frac : float
         Probability is set to 0 beyond the horizon by this fraction of the height.
     flip_average : bool or None
@@ -210,7 +215,7 @@ class OnnxSegmenter:
 
     name = "onnx"
 
-    def __init__(self, card=DEFAULT_CARD, *, threads: int = 2, hole_max_frac: float = 0.002,
+    def __init__(self, card=DEFAULT_CARD, *, threads: int = 2, hole_max_frac: float = 0.002, keep: str = "auto",
                  horizon_margin_frac: float = 0.02, flip_average: bool | None = None):
         self.card = load_card(card)
         if not self.card.model_path.is_file():
@@ -235,6 +240,11 @@ class OnnxSegmenter:
         # a batch dimension that is not a fixed number takes the photo and its mirror image in one run
         self._batch_of_two = bool(batch) and not isinstance(batch[0], int)
         self.hole_max_frac = float(hole_max_frac)
+        from models.grabcut import KEEP_MODES
+
+        if keep not in KEEP_MODES:
+            raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {keep!r}")
+        self.keep = keep
         self.horizon_margin_frac = float(horizon_margin_frac)
 
     def _input(self, small_rgb: np.ndarray) -> np.ndarray:
@@ -305,11 +315,11 @@ class OnnxSegmenter:
         Segmentation
             ``probability`` (H, W) float32 (the network's output brought to
             full size bilinearly, zero beyond the horizon, one on the board),
-            ``mask`` (H, W) bool (the component holding the board, or the
-            largest; small holes filled), ``info`` with ``model``,
+            ``mask`` (H, W) bool (``prob > 0.5``, small holes filled; see
+            ``keep``), ``info`` with ``model``,
             ``input_size_wh``, ``flip_average``, ``model_floor_fraction`` and ``seconds``.
         """
-        from models.grabcut import postprocess_mask, postprocess_mask_coarse
+        from models.grabcut import postprocess_mask, postprocess_mask_coarse, resolve_keep
 
         t0 = time.perf_counter()
         img = check_image(image_rgb)
@@ -324,12 +334,13 @@ class OnnxSegmenter:
             prob[dist < -self.horizon_margin_frac * H] = 0.0
         prob[board] = 1.0
         seed = board if board.any() else None
+        keep = resolve_keep(self.keep, priors)
         scale = min(1.0, 1024 / max(H, W))
         rw, rh = max(8, int(round(W * scale))), max(8, int(round(H * scale)))
         if (rw, rh) == (W, H):
-            mask = postprocess_mask(prob > 0.5, seed, max_hole_px=int(self.hole_max_frac * H * W))
+            mask = postprocess_mask(prob > 0.5, seed, max_hole_px=int(self.hole_max_frac * H * W), keep=keep)
         else:
-            mask = postprocess_mask_coarse(prob > 0.5, seed, (rw, rh), max_hole_frac=self.hole_max_frac)
+            mask = postprocess_mask_coarse(prob > 0.5, seed, (rw, rh), max_hole_frac=self.hole_max_frac, keep=keep)
         t2 = time.perf_counter()
         info = {
             "model": str(self.card.model_path.name),

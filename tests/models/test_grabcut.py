@@ -13,6 +13,7 @@ from models.grabcut import (
     guided_filter,
     initial_labels,
     postprocess_mask,
+    resolve_keep,
     postprocess_mask_coarse,
     refine_full_resolution,
 )
@@ -207,6 +208,22 @@ def test_postprocess_keeps_the_board_component_and_fills_small_holes():
     assert not out[38, 48]
     out2 = postprocess_mask(m, None)
     assert not out2[10, 10] and out2.sum() == 25 * 25 - 4 - 80  # the largest component, holes left alone
+    # "all" keeps the floor away from the board too
+    out3 = postprocess_mask(m, seed, max_hole_px=10, keep="all")
+    assert out3[10, 10] and out3[41, 41] and not out3[38, 48] and (out3 | m).sum() == out3.sum()
+    assert postprocess_mask(m, None, keep="all")[10, 10]
+    with pytest.raises(ValueError, match="keep"):
+        postprocess_mask(m, seed, keep="auto")  # segmenters resolve "auto" first
+
+
+def test_auto_keeps_all_the_floor_only_with_priors():
+    horizon = Priors(horizon=(0.0, 1.0, -40.0))
+    board = Priors(sure_floor_px=[np.array([[10.0, 50.0], [20.0, 50.0], [20.0, 55.0]])])
+    assert resolve_keep("auto", None) == "component" and resolve_keep("auto", Priors()) == "component"
+    assert resolve_keep("auto", horizon) == "all" and resolve_keep("auto", board) == "all"
+    assert resolve_keep("component", board) == "component" and resolve_keep("all", None) == "all"
+    with pytest.raises(ValueError, match="keep"):
+        resolve_keep("largest", None)
 
 
 def test_coarse_postprocessing_matches_the_exact_one():
@@ -227,6 +244,10 @@ def test_coarse_postprocessing_matches_the_exact_one():
     assert coarse[700, 400] and exact[700, 400]
     assert not coarse[500, 600] and not coarse[150, 1000]
     assert (coarse != exact).mean() < 1e-3
+    exact_all = postprocess_mask(m, seed, max_hole_px=int(0.002 * H * W), keep="all")
+    coarse_all = postprocess_mask_coarse(m, seed, (400, 300), max_hole_frac=0.002, keep="all")
+    assert coarse_all[150, 1000] and exact_all[150, 1000] and coarse_all[700, 400]
+    assert (coarse_all != exact_all).mean() < 1e-3
 
 
 def test_large_image_runs_on_a_small_copy(room, segmenter):

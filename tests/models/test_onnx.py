@@ -191,8 +191,8 @@ def test_heldout_synthetic_iou_holds_the_shipped_level(heldout_ious):
     assert np.median(auto) >= 0.90, np.round(auto, 3)
 
 
-@pytest.mark.xfail(reason="issue 4 target (mean IoU >= 0.95) not reached: the shipped model had 46075 CPU steps; "
-                          "auto reaches about 0.85 on 20 (0.944 on bench/segment.py's 100)", strict=False)
+@pytest.mark.xfail(reason="issue 4's target (mean IoU >= 0.95) is met on bench/segment.py's 100 held-out renders at "
+                          "640x480 (auto 0.952), not on these 20 smaller ones (about 0.85)", strict=False)
 def test_heldout_synthetic_iou_reaches_the_issue_target(heldout_ious):
     auto, _ = heldout_ious
     assert auto.mean() >= 0.95
