@@ -116,8 +116,8 @@ def theater1(n_chairs: int = 200, *, tiers: int | None = None) -> PaperScene:
 
 
 def _tier_plan(shape: str, per: int, r: float, lanes: int, aisle_m: float, lane_rad: float,
-               front_m: float) -> tuple[list[int], list[float], tuple[float, float]]:
-    """Where a tier's ``lanes`` pathways open it: ``(gap_after, gap_m, centre)``.
+               front_m: float) -> tuple[list[int], list[float], tuple[float, float], float]:
+    """Where a tier's ``lanes`` pathways open it: ``(gap_after, gap_m, centre, reach)``.
 
     Chairs 0.6 m apart (centre to centre; a chord on an arc) run along the
     tier in their order; a pathway from the stage opens an aisle between
@@ -127,8 +127,10 @@ def _tier_plan(shape: str, per: int, r: float, lanes: int, aisle_m: float, lane_
     chairs (of the right parity) as leaves the lane in the middle of its
     aisle with the aisle closest to ``0.6 + aisle_m``. ``centre`` is the
     centre of mass of the chairs so placed, in the tier's frame (its
-    heat point). ``front_m``: from the stage's centre to the tiers' origin
-    (an arc's centre; a segment lies ``r`` further on).
+    heat point), ``reach`` the farthest chair from the tier's middle (metres
+    along a segment, radians round an arc). ``front_m``: from the stage's
+    centre to the tiers' origin (an arc's centre; a segment lies ``r``
+    further on).
     """
     if shape == "seg":
         step = 0.6
@@ -164,7 +166,7 @@ def _tier_plan(shape: str, per: int, r: float, lanes: int, aisle_m: float, lane_
         centre = (float(u.mean()), 0.0)
     else:
         centre = (float(np.mean(r * np.sin(u))), float(np.mean(r - r * np.cos(u))))
-    return gaps, [float(chord(u[g + 1] - u[g])) for g in gaps], centre
+    return gaps, [float(chord(u[g + 1] - u[g])) for g in gaps], centre, float(np.abs(u).max())
 
 
 def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
@@ -213,14 +215,14 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
             items.append(LayoutItem(ids[-1], "chair", (0.5, 0.5, 0.9)))
         gid = f"tier-{t + 1}"
         tier_ids.append(gid)
-        gap_after, gap_m, centre = _tier_plan(shape, per, r, lanes, aisle, lane_rad, front)
+        gap_after, gap_m, centre, reach = _tier_plan(shape, per, r, lanes, aisle, lane_rad, front)
+        # the curve holds the chairs as planned, plus half a spacing beyond the outermost
         if shape == "arc":
-            # room for the chairs and their aisles, plus half a spacing at either end
-            need = 2.0 * math.asin(0.3 / r) * (per - len(gap_after)) + sum(2.0 * math.asin(0.5 * g / r) for g in gap_m)
-            span = max(min(math.pi * 0.9, (per * 0.62 + aisle * lanes) / r), need)
+            span = max(min(math.pi * 0.9, (per * 0.62 + aisle * lanes) / r), 2.0 * reach + 2.0 * math.asin(0.3 / r))
             groups.append(ArcGroup(gid, tuple(ids), r, span, spacing_m=0.55, tolerance_m=0.02))
         else:
-            groups.append(SegmentGroup(gid, tuple(ids), per * 0.6 + aisle * lanes, spacing_m=0.55, tolerance_m=0.02))
+            length = max(per * 0.6 + aisle * lanes, 2.0 * reach + 0.6)
+            groups.append(SegmentGroup(gid, tuple(ids), length, spacing_m=0.55, tolerance_m=0.02))
         cons.append(HeatPoint(tuple(ids), centre, relative_to=gid))
         cons.append(Distance(gid, "stage", r + front, r + front + 0.2, anchor_b=True))
         cons.append(Facing(gid, "stage"))
