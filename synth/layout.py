@@ -821,8 +821,9 @@ def _constraint_report(constraints, source, rows, values) -> list[dict]:
     ``source`` maps the id of each expanded constraint to its index in
     ``constraints``; ``rows`` lists the constraint behind each row of the
     problem's distance, facing, lane, mass-centre and stack arrays, and
-    ``values`` are :func:`synth.pbd.row_values` for those rows (the stack rows twice: offsets, then yaw). A constraint
-    with no row (its items were not placed) has ``met`` None.
+    ``values`` are :func:`synth.pbd.row_values` for those rows (the stack
+    rows twice: offsets, then yaw). A constraint with no row (its items were
+    not placed) has ``met`` None.
     """
     nc = len(constraints)
     worst = {"m": np.full(nc + 1, -1.0), "rad": np.full(nc + 1, -1.0)}  # -1: no row; index nc: rows of no source
