@@ -44,8 +44,30 @@ import numpy as np
 from models.errors import PriorsError
 from models.segment import Priors, Segmentation, check_image
 
+__all__ = [
+    "GrabCutConfig",
+    "PRESETS",
+    "GrabCutSegmenter",
+    "initial_labels",
+    "guided_filter",
+    "postprocess_mask",
+    "refine_full_resolution",
+    "postprocess_mask_coarse",
+    "KEEP_MODES",
+    "check_keep",
+    "resolve_keep",
+    "labels_from_probability",
+]
+
 #: What a floor mask keeps (see :func:`resolve_keep`).
 KEEP_MODES = ("auto", "all", "component")
+
+
+def check_keep(keep: str) -> str:
+    """``keep`` itself when it is one of :data:`KEEP_MODES`; a ValueError naming them otherwise."""
+    if keep not in KEEP_MODES:
+        raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {keep!r}")
+    return keep
 
 
 def resolve_keep(keep: str, priors: Priors | None) -> str:
@@ -62,26 +84,10 @@ def resolve_keep(keep: str, priors: Priors | None) -> str:
     (auto 0.30 against 0.37), and on the photos with no floor all of it is
     0.1 points more false floor.
     """
-    if keep not in KEEP_MODES:
-        raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {keep!r}")
-    if keep != "auto":
+    if check_keep(keep) != "auto":
         return keep
     has = priors is not None and (bool(priors.sure_floor_px) or priors.horizon is not None)
     return "all" if has else "component"
-
-__all__ = [
-    "GrabCutConfig",
-    "PRESETS",
-    "GrabCutSegmenter",
-    "initial_labels",
-    "guided_filter",
-    "postprocess_mask",
-    "refine_full_resolution",
-    "postprocess_mask_coarse",
-    "KEEP_MODES",
-    "resolve_keep",
-    "labels_from_probability",
-]
 
 
 @dataclass(frozen=True)
@@ -124,8 +130,7 @@ class GrabCutConfig:
             raise ValueError(f"`work_max_side` must be >= 32 px, got {self.work_max_side}")
         if not 1 <= self.iterations <= 20:
             raise ValueError(f"`iterations` must be in 1..20, got {self.iterations}")
-        if self.keep not in KEEP_MODES:
-            raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {self.keep!r}")
+        check_keep(self.keep)
         if self.refine_max_side < self.work_max_side:
             raise ValueError(
                 f"`refine_max_side` ({self.refine_max_side}) must be >= `work_max_side` ({self.work_max_side})"

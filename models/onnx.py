@@ -240,11 +240,9 @@ class OnnxSegmenter:
         # a batch dimension that is not a fixed number takes the photo and its mirror image in one run
         self._batch_of_two = bool(batch) and not isinstance(batch[0], int)
         self.hole_max_frac = float(hole_max_frac)
-        from models.grabcut import KEEP_MODES
+        from models.grabcut import check_keep
 
-        if keep not in KEEP_MODES:
-            raise ValueError(f"`keep` must be one of {KEEP_MODES}, got {keep!r}")
-        self.keep = keep
+        self.keep = check_keep(keep)
         self.horizon_margin_frac = float(horizon_margin_frac)
 
     def _input(self, small_rgb: np.ndarray) -> np.ndarray:

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Callable
 
 from pipeline.errors import ArlayoutError
+from pipeline.layout import unmet_constraints
 from pipeline.run import OUTPUT_FILES, RunOptions
 
 __all__ = ["IMAGE_SUFFIXES", "find_photos", "run_batch", "BatchResult", "PhotoOutcome", "DONE_NAME", "BatchError", "InputNotOnNode"]
@@ -146,7 +147,7 @@ def _process_one(photo: str, furniture: str, out: str, options: RunOptions, key:
         unplaced=list(r.get("unplaced", [])),
         collisions=r.get("collisions"),
         out_of_floor=r.get("out_of_floor"),
-        constraints_not_met=sum(1 for e in r.get("constraints", []) if e.get("met") is False),
+        constraints_not_met=len(unmet_constraints(r)),
         seconds=round(time.perf_counter() - t0, 3),
         timings=res.timings_s,
     )

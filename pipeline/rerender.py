@@ -244,9 +244,9 @@ def _floor_coverings(placements: Sequence[Placement]) -> set[str]:
     return {p.id for p in placements if p.cls in cat and cat[p.cls].floor_covering}
 
 
-
+#: Report keys the layout solver measured on its own layout; a re-render moves them under ``as_solved``.
 SOLVER_FIGURES = ("energy", "residuals", "unsatisfied", "constraints", "navigability", "iterations", "solves")
-"""Report keys the layout solver measured on its own layout; a re-render moves them under ``as_solved``."""
+
 
 def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_coverings=None) -> tuple[dict, list[str]]:
     """Hard-constraint check of edited placements, naming what fails.

@@ -118,7 +118,9 @@ class RunResult:
         if r.get("unplaced"):
             s += f" ({len(r['unplaced'])} did not fit: {', '.join(r['unplaced'])})"
         s += f", {r.get('collisions')} collisions, {r.get('out_of_floor')} off the floor"
-        unmet = sum(1 for e in r.get("constraints", []) if e.get("met") is False)
+        from pipeline.layout import unmet_constraints
+
+        unmet = len(unmet_constraints(r))
         if unmet:
             s += f", {unmet} constraint{'s' if unmet > 1 else ''} not met"
         if self.out_dir is not None:
