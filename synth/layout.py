@@ -933,16 +933,42 @@ class _Groups:
         return out
 
 
-def _warm_start(p, y, index, free, pinned, heats, focals, region, rng):
+def _ring_runs(ok) -> list[tuple[int, int]]:
+    """The runs of True in a circular boolean array, as ``(first index, length)`` in circular order."""
+    n = len(ok)
+    k = np.flatnonzero(~ok)
+    if len(k) == 0:
+        return [(0, n)]
+    okr = np.roll(ok, -int(k[0]) - 1)  # ends with a False: no run wraps around
+    edges = np.diff(np.concatenate([[0], okr.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return [((int(s) + int(k[0]) + 1) % n, int(e - s)) for s, e in zip(starts, ends)]
+
+
+def _spread(m: int, lengths) -> list[int]:
+    """``m`` members over runs of these lengths, in proportion (largest remainder; ties to the earlier run)."""
+    lengths = np.asarray(lengths, dtype=np.float64)
+    share = m * lengths / lengths.sum()
+    cnt = np.floor(share).astype(int)
+    for j in sorted(range(len(share)), key=lambda j: (-(share[j] - cnt[j]), j))[: m - int(cnt.sum())]:
+        cnt[j] += 1
+    return [int(c) for c in cnt]
+
+
+def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None):
     """Initial poses that already meet the placement constraints roughly (in place).
 
     Free top-level particles (not pinned, grouped or stacked) named by a
     :class:`HeatPoint` with a floor target start near it (within 0.5 m);
     the members of each :class:`FocalPoint` whose focus is pinned or was
-    just placed so start evenly spaced, in their order, on the longest arc
-    of the circle around the focus that lies on the floor, facing the focus (the ring its distance constraint asks
-    for), with a random phase. A particle is placed by the first
-    constraint naming it; random starts stay for the rest.
+    just placed so start on the circle around the focus (the ring its
+    distance constraint asks for), facing the focus, with a random phase:
+    spread evenly, in their order, over the arcs of the ring that lie on
+    the floor and where a member would stand clear of the focus's own
+    footprint (``half``: half sizes of the items, indexed like ``p``),
+    each arc taking members in proportion to its length. A particle is
+    placed by the first constraint naming it; random starts stay for the
+    rest.
     """
     done: set = set()
     for c in heats:
@@ -952,34 +978,40 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng):
             if shapely.contains_xy(region, q[0], q[1]):
                 p[index[m]] = q
                 done.add(m)
+    n_ang = 720
+    ang = np.linspace(0.0, 2.0 * np.pi, n_ang, endpoint=False)
     for c in focals:
         ms = [m for m in c.members if m in free and m not in done and m != c.focus]
         if not ms or c.focus not in done | pinned:
             continue
-        f = p[index[c.focus]]
-        ang = np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False)
+        fi = index[c.focus]
+        f = p[fi]
         ring = f + c.distance_m * np.column_stack([np.cos(ang), np.sin(ang)])
         ok = shapely.contains_xy(region, ring[:, 0], ring[:, 1])
+        if half is not None and fi < len(half):
+            # clear of the focus: outside its footprint grown by the members' largest half size
+            grow = max(float(half[index[m]].max()) if index[m] < len(half) else 0.0 for m in ms)
+            cf, sf = math.cos(y[fi]), math.sin(y[fi])
+            d = ring - f
+            u, v = cf * d[:, 0] + sf * d[:, 1], -sf * d[:, 0] + cf * d[:, 1]
+            clear = (np.abs(u) >= half[fi, 0] + grow) | (np.abs(v) >= half[fi, 1] + grow)
+            if (ok & clear).any():
+                ok &= clear
         if not ok.any():
             continue
-        # the longest run of angles on the floor (circularly), members spread over it
-        k = np.flatnonzero(~ok)
-        if len(k) == 0:
-            a0, run = 0, 720
-        else:
-            okr = np.roll(ok, -int(k[0]) - 1)  # ends with a False: no run wraps around
-            edges = np.diff(np.concatenate([[0], okr.astype(np.int8), [0]]))
-            starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-            longest = int(np.argmax(ends - starts))  # the first of the longest runs
-            a0, run = (int(starts[longest]) + int(k[0]) + 1) % 720, int(ends[longest] - starts[longest])
-        step = run / len(ms)
+        runs = _ring_runs(ok)
         phase = rng.uniform(0.0, 1.0)
-        for t, m in enumerate(ms):
-            a = ang[(a0 + int((t + 0.5 * phase + 0.25) * step)) % 720]
-            q = f + c.distance_m * np.array([math.cos(a), math.sin(a)])
-            p[index[m]] = q
-            y[index[m]] = math.atan2(-(f[0] - q[0]), f[1] - q[1])
-            done.add(m)
+        t_all = 0
+        for (a0, run), k in zip(runs, _spread(len(ms), [r for _, r in runs])):
+            step = run / max(k, 1)
+            for t in range(k):
+                m = ms[t_all + t]
+                a = ang[(a0 + int((t + 0.5 * phase + 0.25) * step)) % n_ang]
+                q = f + c.distance_m * np.array([math.cos(a), math.sin(a)])
+                p[index[m]] = q
+                y[index[m]] = math.atan2(-(f[0] - q[0]), f[1] - q[1])
+                done.add(m)
+            t_all += k
 
 
 def _curve_of(g):
@@ -1006,6 +1038,7 @@ def solve_layout(
     groups: Sequence = (),
     rel_tol: float = 1e-2,
     abs_tol: float = 1e-4,
+    rel_tol_infeasible: float = 0.5,
     energy_every: int = 2,
     polish_iters: int = 0,
     wall_merge_m: float = 0.05,
@@ -1019,7 +1052,7 @@ def solve_layout(
     sa_iters: int = 20000,
     sa_window: int = 1500,
     sa_tol: float = 1e-3,
-    stop_residual: float = 1e-4,
+    stop_residual: float = 1e-3,
     warm_start: bool = True,
     distance_chains: bool = True,
     chebyshev_rho: float = 0.95,
@@ -1048,11 +1081,18 @@ def solve_layout(
     rel_tol, abs_tol : float
         What counts as an improvement: the solve ends when the best energy
         has not dropped by more than ``rel_tol`` (1 %) of its value
-        ``patience`` iterations earlier plus ``abs_tol`` (1e-4, the scale of
-        ``stop_residual``) within those ``patience`` iterations (a creep of
-        under 1 % per 50 iterations is a plateau: the decreasing stiffnesses
-        make the energy fall roughly as 1/l late in a solve, never flat);
+        ``patience`` iterations earlier plus ``abs_tol`` (1e-4) within those
+        ``patience`` iterations (a creep of under 1 % per 50 iterations is a
+        plateau: the decreasing stiffnesses make the energy fall roughly as
+        1/l late in a solve, never flat);
         0 and 0 count any decrease (the paper's rule as written).
+    rel_tol_infeasible : float
+        ``rel_tol`` for a PBD solve that has not yet met the hard constraints
+        (an overlap or an object off the floor) when a fresh start will
+        follow its failure (``restarts`` left): unless its best energy
+        halves every ``patience`` iterations (0.5) it is given up for the
+        fresh start, since a jam that creeps out costs more iterations than
+        a new start takes. The last try always uses ``rel_tol``.
     energy_every : int
         PBD evaluates the energy, and considers the state for the best
         layout, before every ``energy_every``-th iteration (2: every other
@@ -1141,7 +1181,9 @@ def solve_layout(
         on the floor, clearances free) and no constraint's residual exceeds this many metres
         (or radians; for heat point, symmetry and balance the distance of the centre of mass
         from its target); 0 keeps only the paper's rule (no improvement for
-        ``patience`` iterations).
+        ``patience`` iterations). The default, 1 mm (1 mrad), is ten times
+        tighter than what the report counts as met (``MET_TOL_M`` 1 cm,
+        ``MET_TOL_RAD`` 1 degree).
 
     Returns
     -------
@@ -1179,6 +1221,8 @@ def solve_layout(
         raise LayoutInputError(f"`stop_residual` must be a finite number >= 0 (metres), got {stop_residual}")
     if not (math.isfinite(rel_tol) and 0 <= rel_tol < 1):
         raise LayoutInputError(f"`rel_tol` must be in [0, 1), got {rel_tol}")
+    if not (math.isfinite(rel_tol_infeasible) and 0 <= rel_tol_infeasible < 1):
+        raise LayoutInputError(f"`rel_tol_infeasible` must be in [0, 1), got {rel_tol_infeasible}")
     if isinstance(energy_every, bool) or not isinstance(energy_every, (int, np.integer)) or energy_every < 1:
         raise LayoutInputError(f"`energy_every` must be an integer >= 1 (iterations), got {energy_every!r}")
     if isinstance(polish_iters, bool) or not isinstance(polish_iters, (int, np.integer)) or polish_iters < 0:
@@ -1422,7 +1466,8 @@ def solve_layout(
             p[:n] = np.asarray(init[0], dtype=np.float64).reshape(n, 2)
             y[:n] = np.asarray(init[1], dtype=np.float64).reshape(n)
         elif warm_start:
-            _warm_start(p, y, gb.index, free_top, pinned_ids, heat_init, focal_init, solver_region, rng)
+            _warm_start(p, y, gb.index, free_top, pinned_ids, heat_init, focal_init, solver_region, rng,
+                        0.5 * size[:, :2])
         for g in sorted(gb.groups, key=lambda g: gb.depth[g.id]):  # outer first: members from their group
             gi = gb.index[g.id]
             c, s = math.cos(y[gi]), math.sin(y[gi])
@@ -1515,6 +1560,7 @@ def solve_layout(
                 np.ascontiguousarray(pos0[part]), np.ascontiguousarray(yaw0[part]), np.ascontiguousarray(z0[part]),
                 P, int(max_iters), int(patience), float(rel_tol), float(stop_residual), float(abs_tol),
                 int(energy_every), int(polish_iters), float(chebyshev_rho), int(chebyshev_delay),
+                float(rel_tol_infeasible) if tries_left > 0 else float(rel_tol),
             )
         else:
             units, sub_ptr, sub_mem = sa_units(P)

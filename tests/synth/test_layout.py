@@ -488,3 +488,38 @@ def test_bad_constraints_raise():
         LayoutItem("x", "box", (1.0, 1.0, 1.0), clearance_m=(0.1, 0.2, 0.3))
     with pytest.raises(LayoutInputError, match=r"`facing` must name another item, not itself"):
         LayoutItem("x", "box", (1.0, 1.0, 1.0), facing="x")
+
+
+def test_ring_runs_and_spread_split_a_circular_ring_in_order():
+    from synth.layout import _ring_runs, _spread
+
+    ok = np.array([1, 1, 0, 0, 1, 1, 1, 0, 1, 1], dtype=bool)  # the last run wraps into the first
+    assert _ring_runs(ok) == [(4, 3), (8, 4)]
+    assert _ring_runs(np.ones(6, dtype=bool)) == [(0, 6)]
+    assert _spread(4, [3, 4]) == [2, 2] and _spread(5, [1, 1, 2]) == [1, 1, 3] and sum(_spread(7, [5, 1, 3])) == 7
+
+
+def test_focal_members_start_on_the_ring_clear_of_a_long_focus():
+    """Four chairs on a 0.85 m ring round a 1.8 x 0.8 table start two by two along its long sides, where the
+    ring is clear of the table: at its ends a chair would stand inside the table and be pushed off the ring."""
+    from synth.layout import _warm_start
+
+    room = shapely.geometry.box(0, 0, 8, 6)
+    chairs = [f"c{k}" for k in range(4)]
+    index = {"table": 0, **{c: k + 1 for k, c in enumerate(chairs)}}
+    half = np.array([[0.9, 0.4]] + [[0.225, 0.225]] * 4)
+    fp = FocalPoint("table", tuple(chairs), 0.85, 0.25)
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        p = np.zeros((5, 2))
+        y = np.zeros(5)
+        p[0] = (4.0, 3.0)
+        y[0] = rng.uniform(0, 2 * np.pi)
+        _warm_start(p, y, index, set(chairs), {"table"}, [], [fp], room, rng, half)
+        c, s = math.cos(y[0]), math.sin(y[0])
+        d = p[1:] - p[0]
+        u, v = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]
+        assert np.allclose(np.hypot(u, v), 0.85)
+        assert np.all(np.abs(v) >= 0.4 + 0.225) and sorted(np.sign(v)) == [-1, -1, 1, 1]
+        for k in range(4):  # facing the table
+            assert _front(y[k + 1]) @ (-d[k]) / 0.85 > 0.999
