@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -264,6 +265,19 @@ class Facing:
         object.__setattr__(self, "tolerance_rad", t)
 
 
+_DEFAULTS: dict = {}
+
+
+def _unchecked(cls, **values):
+    """An instance of the frozen dataclass ``cls`` from values already checked, without ``__post_init__``."""
+    if cls not in _DEFAULTS:
+        _DEFAULTS[cls] = {f.name: f.default for f in dataclasses.fields(cls)}
+    obj = object.__new__(cls)
+    obj.__dict__.update(_DEFAULTS[cls])
+    obj.__dict__.update(values)
+    return obj
+
+
 @dataclass(frozen=True)
 class FocalPoint:
     """``members`` gather at ``distance_m`` (+- ``tolerance_m``) around ``focus`` and face it (Sec. 3.3.2).
@@ -289,15 +303,19 @@ class FocalPoint:
                 f"got {self.distance_m}, {self.tolerance_m}"
             )
         _check_weight(self, f"FocalPoint({self.focus!r})")
+        if self.focus in self.members:
+            raise LayoutInputError(f"FocalPoint({self.focus!r}): the focus cannot be one of its own members")
 
     def expand(self) -> list:
         """The Distance and Facing constraints this stands for (with its weight)."""
+        lo = float(self.distance_m) - float(self.tolerance_m)
+        hi = float(self.distance_m) + float(self.tolerance_m)
         out: list = []
-        for m in self.members:
-            out.append(Distance(m, self.focus, self.distance_m - self.tolerance_m,
-                                self.distance_m + self.tolerance_m, anchor_b=True, weight=self.weight))
+        for m in self.members:  # checked by __post_init__, built unchecked (a Theater's 200 chairs: 0.3 ms, not 2)
+            out.append(_unchecked(Distance, a=m, b=self.focus, min_m=lo, max_m=hi, anchor_b=True,
+                                  weight=self.weight))
             if self.face:
-                out.append(Facing(m, self.focus, weight=self.weight))
+                out.append(_unchecked(Facing, a=m, b=self.focus, weight=self.weight))
         return out
 
 
@@ -990,7 +1008,9 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
         ok = shapely.contains_xy(region, ring[:, 0], ring[:, 1])
         if half is not None and fi < len(half):
             # clear of the focus: outside its footprint grown by the members' largest half size
-            grow = max(float(half[index[m]].max()) if index[m] < len(half) else 0.0 for m in ms)
+            mi = np.array([index[m] for m in ms])
+            mi = mi[mi < len(half)]
+            grow = float(half[mi].max()) if len(mi) else 0.0
             cf, sf = math.cos(y[fi]), math.sin(y[fi])
             d = ring - f
             u, v = cf * d[:, 0] + sf * d[:, 1], -sf * d[:, 0] + cf * d[:, 1]
@@ -1001,17 +1021,12 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
             continue
         runs = _ring_runs(ok)
         phase = rng.uniform(0.0, 1.0)
-        t_all = 0
-        for (a0, run), k in zip(runs, _spread(len(ms), [r for _, r in runs])):
-            step = run / max(k, 1)
-            for t in range(k):
-                m = ms[t_all + t]
-                a = ang[(a0 + int((t + 0.5 * phase + 0.25) * step)) % n_ang]
-                q = f + c.distance_m * np.array([math.cos(a), math.sin(a)])
-                p[index[m]] = q
-                y[index[m]] = math.atan2(-(f[0] - q[0]), f[1] - q[1])
-                done.add(m)
-            t_all += k
+        slot = np.concatenate([(a0 + ((np.arange(k) + 0.5 * phase + 0.25) * (run / k)).astype(int)) % n_ang
+                               for (a0, run), k in zip(runs, _spread(len(ms), [r for _, r in runs])) if k])
+        mi = np.array([index[m] for m in ms])
+        p[mi] = ring[slot]
+        y[mi] = ang[slot] + 0.5 * np.pi  # the front (+y turned by yaw) points back at the focus
+        done.update(ms)
 
 
 def _curve_of(g):

@@ -482,6 +482,8 @@ def test_bad_constraints_raise():
         Distance("a", "a", 1.0, 2.0)
     with pytest.raises(LayoutInputError, match=r"an item cannot face itself"):
         Facing("a", "a")
+    with pytest.raises(LayoutInputError, match=r"the focus cannot be one of its own members"):
+        FocalPoint("tv", ("sofa", "tv"), 2.0)
     with pytest.raises(LayoutInputError, match=r"need distance_m > 0 and 0 <= tolerance_m <= distance_m"):
         FocalPoint("tv", ("sofa",), 1.0, 2.0)
     with pytest.raises(LayoutInputError, match=r"`clearance_m` must be four numbers >= 0"):
