@@ -1024,8 +1024,11 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
         slot = np.concatenate([(a0 + ((np.arange(k) + 0.5 * phase + 0.25) * (run / k)).astype(int)) % n_ang
                                for (a0, run), k in zip(runs, _spread(len(ms), [r for _, r in runs])) if k])
         mi = np.array([index[m] for m in ms])
-        p[mi] = ring[slot]
-        y[mi] = ang[slot] + 0.5 * np.pi  # the front (+y turned by yaw) points back at the focus
+        a = ang[slot].tolist()
+        q = f + c.distance_m * np.array([[math.cos(t), math.sin(t)] for t in a]).reshape(-1, 2)
+        p[mi] = q
+        # the front (+y turned by yaw) points at the focus
+        y[mi] = [math.atan2(-(f[0] - qx), f[1] - qy) for qx, qy in q.tolist()]
         done.update(ms)
 
 
