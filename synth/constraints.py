@@ -987,7 +987,7 @@ def project_stack(pos, yaw, z, height, inv_mass, z_inv_mass, i, j, k):
 
 
 @numba.njit(cache=True)
-def rigid_fit(pos, yaw, inv_mass, g, mem, local):
+def rigid_fit(pos, yaw, inv_mass, g, mem, local, solid):
     """Best rigid pose ``(x, y, yaw)`` of group particle ``g`` for its members (2D shape matching).
 
     Members ``mem`` sit at ``local (m, 3)`` = ``(x, y, yaw)`` in the group
@@ -1013,6 +1013,16 @@ def rigid_fit(pos, yaw, inv_mass, g, mem, local):
         py[a] = pos[mem[a], 1]
         lx[a] = local[a, 0]
         ly[a] = local[a, 1]
+    # an item the sweep's constraints moved off its place in the group weighs as much as all the members:
+    # a wall pushing one member moves the group as one body, not by that member's share of the mass
+    cg = math.cos(yaw[g])
+    sg = math.sin(yaw[g])
+    for a in range(m):
+        if solid[mem[a]] and wts[a] < 1e11:
+            ex = pos[mem[a], 0] - (pos[g, 0] + cg * local[a, 0] - sg * local[a, 1])
+            ey = pos[mem[a], 1] - (pos[g, 1] + sg * local[a, 0] + cg * local[a, 1])
+            if ex * ex + ey * ey > 1e-12:
+                wts[a] = max(wts[a], msum)
     wts[m] = msum if inv_mass[g] > 0.0 else 1e15
     px[m] = pos[g, 0]
     py[m] = pos[g, 1]
@@ -1050,7 +1060,7 @@ def rigid_fit(pos, yaw, inv_mass, g, mem, local):
 
 
 @numba.njit(cache=True)
-def project_rigid(pos, yaw, inv_mass, g, mem, local, k):
+def project_rigid(pos, yaw, inv_mass, g, mem, local, k, solid):
     """Rigid group: fit the group pose (:func:`rigid_fit`) and move every member towards its place in it.
 
     Constraint per member: ``C = |p_k - (p_g + R(yaw_g) l_k)|`` (and the yaw
@@ -1059,7 +1069,7 @@ def project_rigid(pos, yaw, inv_mass, g, mem, local, k):
     Returns the sum of squared member errors before the move (metres^2 plus
     radians^2).
     """
-    gx, gy, th = rigid_fit(pos, yaw, inv_mass, g, mem, local)
+    gx, gy, th = rigid_fit(pos, yaw, inv_mass, g, mem, local, solid)
     c = math.cos(th)
     s = math.sin(th)
     err = 0.0

@@ -1056,7 +1056,6 @@ def solve_layout(
     groups: Sequence = (),
     rel_tol: float = 1e-2,
     abs_tol: float = 1e-4,
-    rel_tol_infeasible: float = 0.5,
     energy_every: int = 2,
     polish_iters: int = 0,
     wall_merge_m: float = 0.05,
@@ -1104,13 +1103,6 @@ def solve_layout(
         plateau: the decreasing stiffnesses make the energy fall roughly as
         1/l late in a solve, never flat);
         0 and 0 count any decrease (the paper's rule as written).
-    rel_tol_infeasible : float
-        ``rel_tol`` for a PBD solve that has not yet met the hard constraints
-        (an overlap or an object off the floor) when a fresh start will
-        follow its failure (``restarts`` left): unless its best energy
-        halves every ``patience`` iterations (0.5) it is given up for the
-        fresh start, since a jam that creeps out costs more iterations than
-        a new start takes. The last try always uses ``rel_tol``.
     energy_every : int
         PBD evaluates the energy, and considers the state for the best
         layout, before every ``energy_every``-th iteration (2: every other
@@ -1239,8 +1231,6 @@ def solve_layout(
         raise LayoutInputError(f"`stop_residual` must be a finite number >= 0 (metres), got {stop_residual}")
     if not (math.isfinite(rel_tol) and 0 <= rel_tol < 1):
         raise LayoutInputError(f"`rel_tol` must be in [0, 1), got {rel_tol}")
-    if not (math.isfinite(rel_tol_infeasible) and 0 <= rel_tol_infeasible < 1):
-        raise LayoutInputError(f"`rel_tol_infeasible` must be in [0, 1), got {rel_tol_infeasible}")
     if isinstance(energy_every, bool) or not isinstance(energy_every, (int, np.integer)) or energy_every < 1:
         raise LayoutInputError(f"`energy_every` must be an integer >= 1 (iterations), got {energy_every!r}")
     if isinstance(polish_iters, bool) or not isinstance(polish_iters, (int, np.integer)) or polish_iters < 0:
@@ -1578,7 +1568,6 @@ def solve_layout(
                 np.ascontiguousarray(pos0[part]), np.ascontiguousarray(yaw0[part]), np.ascontiguousarray(z0[part]),
                 P, int(max_iters), int(patience), float(rel_tol), float(stop_residual), float(abs_tol),
                 int(energy_every), int(polish_iters), float(chebyshev_rho), int(chebyshev_delay),
-                float(rel_tol_infeasible) if tries_left > 0 else float(rel_tol),
             )
         else:
             units, sub_ptr, sub_mem = sa_units(P)

@@ -786,12 +786,13 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     for q in range(P.rg_group.shape[0]):  # inner groups first (the builder's order)
         a0 = P.rg_ptr[q]
         a1 = P.rg_ptr[q + 1]
-        project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1], kk[T_GROUP])
+        project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1], kk[T_GROUP],
+                      P.solid)
 
 
 @numba.njit(cache=True)
 def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs_tol=0.0, energy_every=1,
-            polish=0, cheby_rho=0.0, cheby_delay=10, rel_tol_infeasible=-1.0):
+            polish=0, cheby_rho=0.0, cheby_delay=10):
     """Iterate Algorithm 1 from ``(pos, yaw, z)``; return the best state seen.
 
     Parameters
@@ -838,10 +839,6 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
         as they see any other (rigid groups are projected again after the
         relaxation, so that every state has them exact); the polish sweeps
         are never relaxed.
-    rel_tol_infeasible : float
-        ``rel_tol`` while no state has met the hard constraints (a jam that
-        creeps is given up sooner when a fresh start will follow); negative:
-        ``rel_tol`` throughout.
 
     Returns
     -------
@@ -926,9 +923,8 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
         hist_any[l] = any_e
         if l > patience:
             w = l - patience
-            rt = rel_tol if best_feasible or rel_tol_infeasible < 0.0 else rel_tol_infeasible
-            if (hist_f[w] == best_feasible and best_e >= hist_e[w] * (1.0 - rt) - abs_tol
-                    and any_e >= hist_any[w] * (1.0 - rt) - abs_tol):
+            if (hist_f[w] == best_feasible and best_e >= hist_e[w] * (1.0 - rel_tol) - abs_tol
+                    and any_e >= hist_any[w] * (1.0 - rel_tol) - abs_tol):
                 break
         iters = l
         for t in range(N_TYPES):
@@ -958,7 +954,7 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
                     a0 = P.rg_ptr[q]
                     a1 = P.rg_ptr[q + 1]
                     project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1],
-                                  kk[T_GROUP])
+                                  kk[T_GROUP], P.solid)
             prev_pos[:, :] = cur_pos
             prev_yaw[:] = cur_yaw
             prev_z[:] = cur_z

@@ -218,7 +218,7 @@ def test_rigid_group_projection_restores_the_shape():
         assert rigid_residual(pos, yaw, inv, 3, mem, local) < 1e-20
         pos[:3] += rng.normal(0, 0.1, (3, 2))  # disturb: one projection makes the group rigid again
         yaw[:3] += rng.normal(0, 0.05, 3)
-        project_rigid(pos, yaw, inv, 3, mem, local, 1.0)
+        project_rigid(pos, yaw, inv, 3, mem, local, 1.0, np.array([True, True, True, False]))
         assert rigid_residual(pos, yaw, inv, 3, mem, local) < 1e-20
         assert np.linalg.norm(pos[3] - g) < 0.2
 
@@ -228,10 +228,25 @@ def test_rigid_group_moves_as_a_whole_when_one_member_is_pushed():
     pos = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
     yaw = np.zeros(3)
     pos[0, 1] += 0.3  # push one member
-    project_rigid(pos, yaw, np.array([1.0, 1.0, 0.5]), 2, np.array([0, 1]), local, 1.0)
+    project_rigid(pos, yaw, np.array([1.0, 1.0, 0.5]), 2, np.array([0, 1]), local, 1.0, np.array([True, True, False]))
     # the group takes the push as a rigid motion: its centre rises, it turns, the pushed one gives way
     assert pos[2, 1] > 0.0 and yaw[2] < 0.0 and pos[0, 1] < 0.3 and math.isclose(yaw[0], yaw[2])
     assert math.isclose(np.linalg.norm(pos[0] - pos[1]), 2.0)
+
+
+def test_a_pushed_light_member_moves_its_heavy_group_as_one_body():
+    # a 0.1 kg nightstand beside a 2 kg bed, pushed 0.3 m by a wall: the group follows as a body (the pushed
+    # item weighs as much as the whole group in the fit); members that are groups themselves keep their mass
+    local = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    inv = np.array([10.0, 0.5, 1.0 / 2.1])
+    rise = {}
+    for items in (True, False):
+        pos = np.array([[-1.0, 0.3], [1.0, 0.0], [0.0, 0.0]])
+        yaw = np.zeros(3)
+        project_rigid(pos, yaw, inv, 2, np.array([0, 1]), local, 1.0, np.array([items, items, False]))
+        assert math.isclose(np.linalg.norm(pos[0] - pos[1]), 2.0)
+        rise[items] = pos[2, 1]
+    assert rise[True] > 0.09 and rise[False] < 0.02
 
 
 @pytest.mark.parametrize("kind,par", [(0, (-2.0, 0.0, 2.0, 0.0, 0.0)),

@@ -149,8 +149,8 @@ def test_polish_clears_a_millimetre_violation_instead_of_a_restart():
     from synth.scenes import tp_picnic
 
     s = tp_picnic()
-    # plain sweeps: this start ends a hair off with them (the Chebyshev-accelerated one ends valid)
-    kw = dict(constraints=s.constraints, groups=s.groups, seed=0, starts=1, restarts=0, on_failure="report",
+    # plain sweeps, no restart: this start ends a hair off (one overlap), which 3 polish sweeps clear
+    kw = dict(constraints=s.constraints, groups=s.groups, seed=2, starts=1, restarts=0, on_failure="report",
               chebyshev_rho=0.0)
     plain = solve_layout(s.items, s.container, s.walls_m, **kw)
     polished = solve_layout(s.items, s.container, s.walls_m, polish_iters=20, **kw)
