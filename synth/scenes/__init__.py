@@ -271,7 +271,9 @@ def picnic() -> PaperScene:
         items.append(LayoutItem(g, "bbq_grill", (0.9, 0.6, 1.0)))
     for a, b in zip(grills, grills[1:]):
         cons.append(Distance(a, b, 1.2, 1.8, between="footprints"))
-    cons.append(HeatPoint(grills, (26.0, 4.0)))
+    # the grills get an area of their own: (26, 4) was beside table-5's area (24, 4), and the chain of
+    # six pushed that table and its chairs off their places
+    cons.append(HeatPoint(grills, (25.5, 16.5)))
     spots = [(2.0, 2.0), (28.0, 2.0), (2.0, 20.0), (28.0, 12.0)]
     for p in range(4):
         pair = (f"trash-{2 * p + 1}", f"trash-{2 * p + 2}")
