@@ -666,12 +666,23 @@ def _length_signed(doc: _Doc, node: Node, path: str) -> float | None:
     return v
 
 
+_SIDES = {"left": 1, "right": -1, "either": 0}
+
+
+def _kind_side(doc: _Doc, node: Node, path: str) -> int:
+    name = _string(doc, node, path, what="left, right or either")
+    if name.lower() not in _SIDES:
+        raise doc.error(node, path, f"must be left, right or either, got {doc.show(node)}")
+    return _SIDES[name.lower()]
+
+
 PARAM_KINDS: dict[str, tuple[str, Callable[[_Doc, Node, str], Any]]] = {
     "length": ("_m", _kind_length),
     "angle": ("_rad", _kind_angle),
     "positive": ("", _kind_positive),
     "xy": ("_m", _kind_xy),
     "bool": ("", lambda doc, node, path: _bool(doc, node, path)),
+    "side": ("", _kind_side),
 }
 """Parameter kinds: ``kind -> (suffix added to the params key, parser)``.
 
@@ -870,7 +881,10 @@ register_constraint_type(ConstraintType(
     "traffic_lane",
     refs=(RefField("subject"), RefField("origin", single=True)),
     params=(ParamField("vector", "xy", required=True, doc="[x, y] of the lane in `origin`'s frame (y = its front), metres"),
-            ParamField("width", "length", default=1.0, doc="width of the free lane, metres (default 1)")),
+            ParamField("width", "length", default=1.0, doc="width of the free lane, metres (default 1)"),
+            ParamField("side", "side", default="either",
+                       doc="left or right: `subject` in the lane leaves it by that side (looking along it "
+                           "from `origin`), crossing it if need be; either (default): by the nearer side")),
     distinct=(("subject", "origin"),),
     doc="`subject` keeps out of a lane of `width` along `vector` from `origin`",
 ))
@@ -1475,6 +1489,8 @@ def _default_si(p: ParamField) -> Any:
         return math.radians(p.default)
     if p.kind in ("length", "positive"):
         return float(p.default)
+    if p.kind == "side":
+        return _SIDES[p.default]
     return p.default
 
 

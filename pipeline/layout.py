@@ -199,8 +199,9 @@ def layout_items(furniture, *, exclude=()):
             (origin,) = refs["origin"]
             subj = keep(refs["subject"])
             if subj and origin in kept:
+                side = int(p.get("side", 0))
                 constraints.append(TrafficLane(subj, origin, tuple(p["vector_m"]), 0.5 * float(p.get("width_m", 1.0)),
-                                               weight=w, label=_label(c)))
+                                               sides=(side,) * len(subj) if side else (), weight=w, label=_label(c)))
         elif c.type == "symmetry":
             (focus,) = refs["focus"]
             subj = keep(refs["subject"])

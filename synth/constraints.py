@@ -814,7 +814,7 @@ def project_sphere_collision(pos, radius, inv_mass, i, j, k):
 
 
 @numba.njit(cache=True, inline="always")
-def lane_value(pos, yaw, half, i, j, vx, vy, width):
+def lane_value(pos, yaw, half, i, j, vx, vy, width, side=0.0):
     """Traffic lane: object i keeps clear of the lane along ``v`` from particle j (eq. 7-8).
 
     ``v = (vx, vy)`` is given in j's frame (x right, y front) and rotates
@@ -824,6 +824,10 @@ def lane_value(pos, yaw, half, i, j, vx, vy, width):
     is the half extent of i's footprint across the lane, so ``width`` is the
     lane's half width. Inequality ``C = |p_i - p_vproj| - d >= 0``: returns
     ``(C, ux, uy)`` with ``C`` 0 when clear and ``u = grad_{p_i} C``.
+    ``side`` +1 (-1): i belongs left (right) of the lane, along the normal
+    ``n = (-w_y, w_x) / |w|``; inside the lane on the other side (beside
+    the segment, not beyond its ends), ``C = -(|(p_i - p_vproj) . n| + d)``
+    with ``u = side n``: the way out is across the lane.
     """
     c = math.cos(yaw[j])
     s = math.sin(yaw[j])
@@ -851,13 +855,17 @@ def lane_value(pos, yaw, half, i, j, vx, vy, width):
     si = math.sin(yaw[i])
     r = half[i, 0] * abs(ci * nx + si * ny) + half[i, 1] * abs(-si * nx + ci * ny)
     v = d - (width + r)
+    if v < 0.0 and side != 0.0 and 0.0 < t < 1.0:
+        lat = dx * nx + dy * ny
+        if lat * side < 0.0:
+            return -(abs(lat) + width + r), side * nx, side * ny
     return (v if v < 0.0 else 0.0), ux, uy
 
 
 @numba.njit(cache=True, inline="always")
-def project_lane(pos, yaw, half, inv_mass, i, j, vx, vy, width, anchor_j, k):
+def project_lane(pos, yaw, half, inv_mass, i, j, vx, vy, width, side, anchor_j, k):
     """Push i out of the lane; the ghost point is rigidly attached to j (inverse mass ``w_j``, 0 with ``anchor_j``)."""
-    c, ux, uy = lane_value(pos, yaw, half, i, j, vx, vy, width)
+    c, ux, uy = lane_value(pos, yaw, half, i, j, vx, vy, width, side)
     wi = inv_mass[i]
     wj = 0.0 if anchor_j else inv_mass[j]
     if c >= 0.0 or wi + wj <= 0.0:

@@ -362,7 +362,13 @@ class TrafficLane:
     ``vector_m`` is in ``origin``'s frame (x right, y front; it turns with
     it) and the lane is the segment from ``origin``'s centre to its tip;
     ``half_width_m`` is the half width of the free lane. With ``anchor``
-    (default) the origin does not move for this constraint.
+    (default) the origin does not move for this constraint. ``sides``
+    (one per member, or empty) says by which side each member leaves the
+    lane: +1 its left (looking along ``vector_m`` from the origin), -1 its
+    right, 0 the nearer side (the paper's rule, and the default for all).
+    A member inside the lane nearer its other side is pushed on across it,
+    not back: the lane does not keep a chair from reaching its place in a
+    row the lane cuts.
     """
 
     members: tuple[str, ...]
@@ -370,6 +376,7 @@ class TrafficLane:
     vector_m: tuple[float, float]
     half_width_m: float = 0.5
     anchor: bool = True
+    sides: tuple[int, ...] = ()
     weight: float = 1.0  # multiplies its share of the energy and strengthens its projection (k -> 1 - (1 - k)^w)
     label: str = field(default="", compare=False)  # shown with its residual in the report (e.g. where it was written)
 
@@ -382,6 +389,11 @@ class TrafficLane:
             raise LayoutInputError(f"{owner}: need `half_width_m` >= 0 and a non-zero `vector_m`, "
                                    f"got {self.half_width_m}, {self.vector_m}")
         object.__setattr__(self, "half_width_m", w)
+        sides = tuple(self.sides)
+        if sides and (len(sides) != len(self.members) or any(x not in (-1, 0, 1) for x in sides)):
+            raise LayoutInputError(f"{owner}: `sides` must be empty or give -1, 0 or +1 for each of the "
+                                   f"{len(self.members)} members, got {self.sides!r}")
+        object.__setattr__(self, "sides", tuple(int(x) for x in sides))
         _check_weight(self, owner)
 
 
@@ -1362,8 +1374,9 @@ def solve_layout(
 
         dist = [c for c in cons["distance"] if c.a in local and c.b in local]
         face = [c for c in cons["facing"] if c.a in local and c.b in local]
-        lane_rows = [(local[mm], local[c.origin], c.vector_m[0], c.vector_m[1], c.half_width_m, c.anchor)
-                     for c in cons["lane"] if c.origin in local for mm in c.members if mm in local]
+        lane_rows = [(local[mm], local[c.origin], c.vector_m[0], c.vector_m[1], c.half_width_m,
+                      float(c.sides[a]) if c.sides else 0.0, c.anchor)
+                     for c in cons["lane"] if c.origin in local for a, mm in enumerate(c.members) if mm in local]
         lane_of = [c for c in cons["lane"] if c.origin in local for mm in c.members if mm in local]
         mc = []  # (members, weights, kind, par, ref, type)
         mc_of = []  # the constraint of each row of mc
@@ -1414,8 +1427,8 @@ def solve_layout(
             face_w=np.array([c.weight for c in face], dtype=np.float64),
             face_tol=np.array([c.tolerance_rad for c in face], dtype=np.float64),
             lane_idx=np.array([r[:2] for r in lane_rows], dtype=np.int64).reshape(-1, 2),
-            lane_par=np.array([r[2:5] for r in lane_rows], dtype=np.float64).reshape(-1, 3),
-            lane_anchor=np.array([r[5] for r in lane_rows], dtype=bool),
+            lane_par=np.array([r[2:6] for r in lane_rows], dtype=np.float64).reshape(-1, 4),
+            lane_anchor=np.array([r[6] for r in lane_rows], dtype=bool),
             lane_w=np.array([c.weight for c in lane_of], dtype=np.float64),
             mc_ptr=mc_ptr,
             mc_mem=np.array([x for r in mc for x in r[0]], dtype=np.int64),

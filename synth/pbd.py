@@ -319,7 +319,7 @@ PROBLEM_FIELDS = (
     ("face_w", "(f,) float64: weight of each facing row"),
     ("face_tol", "(f,) float64: angle from facing j that still counts as facing it, radians"),
     ("lane_idx", "(L, 2) int64: object i keeps out of the lane from particle j"),
-    ("lane_par", "(L, 3) float64: lane vector (x, y) in j's frame, lane half width"),
+    ("lane_par", "(L, 4) float64: lane vector (x, y) in j's frame, half width, side i leaves by (+1 left, -1 right)"),
     ("lane_anchor", "(L,) bool: j does not move"),
     ("lane_w", "(L,) float64: weight of each lane row"),
     ("mc_ptr", "(H + 1,) int64: CSR offsets into mc_mem of each mass-centre constraint"),
@@ -533,7 +533,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         extra[T_ORIENTATION] += (P.face_w[q] - 1.0) * c * c
     for q in range(P.lane_idx.shape[0]):
         c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                               P.lane_par[q, 1], P.lane_par[q, 2])
+                               P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
         _add(sq, mx, cnt, T_LANE, c)
         extra[T_LANE] += (P.lane_w[q] - 1.0) * c * c
     for q in range(P.mc_kind.shape[0]):
@@ -596,7 +596,7 @@ def row_values(pos, yaw, z, P):
     lane = np.zeros(nl)
     for q in range(nl):
         c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                               P.lane_par[q, 1], P.lane_par[q, 2])
+                               P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
         lane[q] = abs(c)
     nm = P.mc_kind.shape[0]
     mc = np.zeros(nm)
@@ -757,7 +757,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     for t in range(nl):
         q = t if forward else nl - 1 - t
         project_lane(pos, yaw, half, P.inv_mass, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                     P.lane_par[q, 1], P.lane_par[q, 2], P.lane_anchor[q], _kw(kk[T_LANE], P.lane_w[q]))
+                     P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3], P.lane_anchor[q],
+                     _kw(kk[T_LANE], P.lane_w[q]))
     nh = P.mc_kind.shape[0]
     for t in range(nh):
         q = t if forward else nh - 1 - t

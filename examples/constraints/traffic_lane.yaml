@@ -1,4 +1,6 @@
 # traffic_lane: keep a lane `width` wide free along `vector` (in the origin's frame) from the origin.
+# With `side: left` (or right) a subject inside the lane leaves it by that side (looking along it from
+# the origin), crossing it if need be, instead of by the nearer side.
 items:
   - tv_stand
   - {class: chair, count: 3}

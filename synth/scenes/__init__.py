@@ -182,8 +182,10 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
     run from the stage. A pathway opens an aisle in each tier where it
     crosses it (:func:`_tier_plan`): the chairs either side of it are the
     aisle apart instead of 0.6 m, and the tier's heat point is the centre
-    of its chairs so spaced. Collision detection is disabled, as in the
-    paper.
+    of its chairs so spaced. A chair inside a pathway leaves it by the side
+    its place in the tier is on (``TrafficLane.sides``), so that a lane
+    never holds a chair on the wrong side of its aisle. Collision detection
+    is disabled, as in the paper.
     """
     if shape not in ("arc", "seg") or lanes not in (0, 1, 2):
         raise ValueError(f"theater2: shape must be 'arc' or 'seg' and lanes 0..2, got {shape!r}, {lanes}")
@@ -204,6 +206,7 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
     cons: list = [HeatPoint(("stage",), (w / 2, d - 1.255))]
     groups: list = []
     tier_ids = []
+    tier_gaps = []  # per tier: the chair after which each planned aisle opens
     k = 0
     aisle = 1.5  # the aisle a pathway opens, beyond the 0.6 m spacing
     for t in range(tiers):
@@ -216,6 +219,7 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
         gid = f"tier-{t + 1}"
         tier_ids.append(gid)
         gap_after, gap_m, centre, reach = _tier_plan(shape, per, r, lanes, aisle, lane_rad, front)
+        tier_gaps.append(gap_after)
         # the curve holds the chairs as planned, plus half a spacing beyond the outermost
         if shape == "arc":
             span = max(min(math.pi * 0.9, (per * 0.62 + aisle * lanes) / r), 2.0 * reach + 2.0 * math.asin(0.3 / r))
@@ -235,9 +239,15 @@ def theater2(shape: str = "arc", lanes: int = 0) -> PaperScene:
              # centred before the stage; weight 3: firmer than the rest, which settles the tiers before
              # their chairs (weight 1 leaves seg-1 settled on 8 of 10 seeds, weight 3 on 10 of 10)
              Symmetry(("tiers",), "stage", weight=3.0)]
-    for ang in [(), (0.0,), (-lane_rad, lane_rad)][lanes]:
+    for q, ang in enumerate([(), (0.0,), (-lane_rad, lane_rad)][lanes]):
         v = (d - 2.0) * np.array([math.sin(ang), math.cos(ang)])
-        cons.append(TrafficLane(tuple(it.id for it in items[1:]), "stage", (float(v[0]), float(v[1])), 0.5))
+        # each chair keeps the side of the pathway its place in the tier is on: the chairs up to the aisle
+        # this pathway opens sit right of it (seen from the stage), the rest left (the lane at -lane_rad
+        # opens a tier's second aisle)
+        aisle_q = q if lanes == 1 else 1 - q
+        sides = tuple(-1 if c <= tier_gaps[t][aisle_q] else 1 for t in range(tiers) for c in range(per))
+        cons.append(TrafficLane(tuple(it.id for it in items[1:]), "stage", (float(v[0]), float(v[1])), 0.5,
+                                sides=sides))
     paper = {("arc", 0): 1.27, ("arc", 1): 1.31, ("arc", 2): 1.36, ("seg", 0): 0.48, ("seg", 1): 0.52,
              ("seg", 2): 0.73}[(shape, lanes)]
     # uniform random starts, as the paper: the warm start (stage at its heat point first) traps the

@@ -91,6 +91,14 @@ def test_pins_heat_focal_symmetry_lane_balance():
     lane = shapely.geometry.LineString([(1.5, 0.3), (1.5, 2.8)]).buffer(0.4 - 0.02, cap_style="flat")
     for k in (1, 2, 3):
         assert not lane.intersects(_poly(p[f"chair-{k}"]))
+    # side: left makes every chair that finds itself in the lane leave it by its left side
+    from synth import TrafficLane
+
+    for side, want in (("left", (1, 1, 1)), ("right", (-1, -1, -1)), ("either", ())):
+        fl = parse_furniture_list((EXAMPLES / "traffic_lane.yaml").read_text().replace(
+            "width: 0.8}", f"width: 0.8, side: {side}}}"))
+        _, cons, _, _ = layout_items(fl)
+        assert [c.sides for c in cons if isinstance(c, TrafficLane)] == [want]
     _, _, rep = _solve("visual_balance")
     assert rep["residuals"]["visual_balance"]["count"] == 1
 
@@ -137,6 +145,8 @@ def test_free_items_turn_parallel_to_walls_but_round_ones_do_not():
     ("{type: heat_point, subject: sofa}", r"`heat_point` needs `xy`"),
     ("{type: focal_point, subject: sofa, focus: sofa, distance: 1}", r"`subject` and `focus` both name `sofa`"),
     ("{type: traffic_lane, subject: sofa, origin: [sofa, plant], vector: [0, 1]}", r"takes one item in `origin`"),
+    ("{type: traffic_lane, subject: sofa, origin: plant, vector: [0, 1], side: up}",
+     r"must be left, right or either, got 'up'"),
     ("{type: stack, subject: plant, target: plant}", r"`subject` and `target` both name `plant`"),
     ("{type: arc, subject: sofa}", r"`arc` needs `radius`"),
     ("{type: around, subject: plant, target: sofa, gap: -1}", r"gap"),

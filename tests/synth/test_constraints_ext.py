@@ -118,12 +118,36 @@ def test_traffic_lane_equation_gradient_and_projection():
             assert math.isclose((lane_value(p, yaw, half, 0, 1, v[0], v[1], width)[0] - c0) / h,
                                 (ux, uy)[ax], abs_tol=1e-4)
         p = pos.copy()
-        project_lane(p, yaw, half, np.ones(2), 0, 1, v[0], v[1], width, True, 1.0)
+        project_lane(p, yaw, half, np.ones(2), 0, 1, v[0], v[1], width, 0.0, True, 1.0)
         np.testing.assert_array_equal(p[1], pos[1])
         assert lane_value(p, yaw, half, 0, 1, v[0], v[1], width)[0] > c0
         for _ in range(5):
-            project_lane(p, yaw, half, np.ones(2), 0, 1, v[0], v[1], width, True, 1.0)
+            project_lane(p, yaw, half, np.ones(2), 0, 1, v[0], v[1], width, 0.0, True, 1.0)
         assert lane_value(p, yaw, half, 0, 1, v[0], v[1], width)[0] > -1e-9
+
+
+def test_a_lane_with_sides_pushes_a_member_on_across_to_its_side():
+    # lane along floor +y from j at the origin, half width 0.5; its left normal is -x
+    pos = np.array([[0.2, 1.0], [0.0, 0.0]])  # i inside, right of the lane's axis
+    yaw = np.zeros(2)
+    half = np.array([[0.25, 0.25], [0.5, 0.5]])
+    assert lane_value(pos, yaw, half, 0, 1, 0.0, 3.0, 0.5, 0.0) == lane_value(pos, yaw, half, 0, 1, 0.0, 3.0, 0.5)
+    right = lane_value(pos, yaw, half, 0, 1, 0.0, 3.0, 0.5, -1.0)  # it belongs right: out the near side
+    left, ux, uy = lane_value(pos, yaw, half, 0, 1, 0.0, 3.0, 0.5, 1.0)  # it belongs left: on across
+    assert math.isclose(right[0], 0.2 - 0.75) and right[1] > 0.0
+    assert math.isclose(left, -(0.2 + 0.75)) and (ux, uy) == (-1.0, 0.0)
+    h = 1e-7  # the gradient, by finite differences
+    for ax in range(2):
+        p = pos.copy()
+        p[0, ax] += h
+        assert math.isclose((lane_value(p, yaw, half, 0, 1, 0.0, 3.0, 0.5, 1.0)[0] - left) / h, (ux, uy)[ax],
+                            abs_tol=1e-4)
+    p = pos.copy()
+    project_lane(p, yaw, half, np.ones(2), 0, 1, 0.0, 3.0, 0.5, 1.0, True, 1.0)
+    assert math.isclose(p[0, 0], -0.75) and lane_value(p, yaw, half, 0, 1, 0.0, 3.0, 0.5, 1.0)[0] == 0.0
+    beyond = np.array([[0.2, -0.3], [0.0, 0.0]])  # behind the origin: the lane's round end pushes it away
+    assert lane_value(beyond, yaw, half, 0, 1, 0.0, 3.0, 0.5, 1.0) == lane_value(beyond, yaw, half, 0, 1, 0.0,
+                                                                                  3.0, 0.5)
 
 
 def test_lane_distance_term_matches_the_segment_distance():

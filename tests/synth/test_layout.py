@@ -14,6 +14,7 @@ from synth import (
     FocalPoint,
     LayoutInputError,
     LayoutItem,
+    TrafficLane,
     VisualBalance,
     check_layout,
     footprints,
@@ -484,6 +485,10 @@ def test_bad_constraints_raise():
         Facing("a", "a")
     with pytest.raises(LayoutInputError, match=r"the focus cannot be one of its own members"):
         FocalPoint("tv", ("sofa", "tv"), 2.0)
+    with pytest.raises(LayoutInputError, match=r"`sides` must be empty or give -1, 0 or \+1 for each of the 2"):
+        TrafficLane(("a", "b"), "door", (0.0, 2.0), sides=(1,))
+    with pytest.raises(LayoutInputError, match=r"`sides` must be empty"):
+        TrafficLane(("a", "b"), "door", (0.0, 2.0), sides=(1, 2))
     with pytest.raises(LayoutInputError, match=r"need distance_m > 0 and 0 <= tolerance_m <= distance_m"):
         FocalPoint("tv", ("sofa",), 1.0, 2.0)
     with pytest.raises(LayoutInputError, match=r"`clearance_m` must be four numbers >= 0"):

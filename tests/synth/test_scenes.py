@@ -42,7 +42,7 @@ def test_small_scenes_solve_cleanly(key):
     assert np.all(np.isfinite(r.pos_m))
 
 
-@pytest.mark.parametrize("key", ["theater-2-arc-1", "theater-2-arc-2", "theater-2-seg-1"])
+@pytest.mark.parametrize("key", ["theater-2-arc-1", "theater-2-arc-2", "theater-2-seg-1", "theater-2-seg-2"])
 def test_theater_2_pathways_open_an_aisle_in_every_tier(key):
     # each pathway crosses each tier where the scene planned its aisle: the tiers settle with every
     # lane clear, chairs 0.6 m apart but for the aisles, and the tiers on the stage's axis
