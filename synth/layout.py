@@ -26,10 +26,10 @@ list) until it does not.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -269,7 +269,8 @@ _DEFAULTS: dict = {}
 
 
 def _unchecked(cls, **values):
-    """An instance of the frozen dataclass ``cls`` from values already checked, without ``__post_init__``."""
+    """An instance of the frozen dataclass ``cls`` (plain defaults only) from values already checked, without
+    ``__post_init__``."""
     if cls not in _DEFAULTS:
         _DEFAULTS[cls] = {f.name: f.default for f in dataclasses.fields(cls)}
     obj = object.__new__(cls)
@@ -1203,8 +1204,8 @@ def solve_layout(
         on the floor, clearances free) and no constraint's residual exceeds this many metres
         (or radians; for heat point, symmetry and balance the distance of the centre of mass
         from its target); 0 keeps only the paper's rule (no improvement for
-        ``patience`` iterations). The default, 1 mm (1 mrad), is ten times
-        tighter than what the report counts as met (``MET_TOL_M`` 1 cm,
+        ``patience`` iterations). The default, 1 mm (1 mrad), is at least ten
+        times tighter than what the report counts as met (``MET_TOL_M`` 1 cm,
         ``MET_TOL_RAD`` 1 degree).
 
     Returns
