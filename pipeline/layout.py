@@ -314,10 +314,13 @@ def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[f
 LAYOUT_RESTARTS = 12
 
 #: Independent random starts of the floor solver whose valid layouts compete on energy (synth.solve_layout's
-#: ``starts``; its own default is 3 below 50 objects). The first three are the same as with 3, so the energy
-#: can only drop: on examples/room.jpg, seeds 0-5, bedroom.yaml's worst seed went from 2.13 to 0.96 and
-#: bookshelf-room.yaml's from 3.43 to 0, for 0.03-0.07 s more of layout.
-LAYOUT_STARTS = 8
+#: ``starts``; its own default is 3 below 50 objects). The first ones are the same as with fewer, so the
+#: energy can only drop: on examples/room.jpg, seeds 0-5, 3 -> 8 took bedroom.yaml's worst seed from 2.13 to
+#: 0.96 and bookshelf-room.yaml's from 3.43 to 0; seeds 0-7, 8 -> 16 took bedroom.yaml's worst from 10.85 to
+#: 0.96 and living-room.yaml's median from 1.09 to 0.70, for 0.02-0.09 s more of layout (median). 32 starts
+#: lower living-room.yaml's median to 0.30 but add 0.14 s to bench/pipeline.py's 12 MP run (2.72 -> 2.96 s
+#: warm, against its 3 s target).
+LAYOUT_STARTS = 16
 
 
 def _unplaceable_pins(furniture, floor: Floor, keep_clear=()) -> dict[str, str]:
