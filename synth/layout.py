@@ -49,7 +49,8 @@ from .constraints import (
 )
 from .geometry import convex_overlap_areas, merge_walls, region_arrays, wall_normals
 from .sa import run_sa, sa_units
-from .pbd import COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, row_values, run_pbd
+from .pbd import (COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, Problem, bounding_radius, evaluate, row_values, run_pbd,
+                  worst_residual)
 from .pbd import distance_chains as find_distance_chains
 
 __all__ = [
@@ -1142,6 +1143,8 @@ def solve_layout(
     starts : int or None
         Independent random starts whose valid results compete on energy
         (before any object is dropped); the lowest-energy valid one wins.
+        A valid start that meets every constraint to ``stop_residual`` ends
+        the search (later starts could win by less than that).
         None: 3 below 50 objects, 2 below 200, 1 from 200 on (each start is
         a whole solve, and large scenes gain least from more).
     weights : dict, optional
@@ -1607,6 +1610,12 @@ def solve_layout(
             viol = ((chk["outside_m2"] > AREA_TOL_M2) + (chk["forbidden_m2"] > AREA_TOL_M2)).astype(np.int64)
         if not viol.any() and (best_ok is None or e_run < best_ok[0]):
             best_ok = (e_run, bp, by, bz, part, chk_key)
+            # a start that meets every constraint to stop_residual leaves later ones nothing to win
+            settled = stop_residual > 0.0 and starts_left > 0 and worst_residual(
+                evaluate(np.ascontiguousarray(bp), np.ascontiguousarray(by), np.ascontiguousarray(bz), P)[2],
+                P.weights) <= stop_residual
+            if settled:
+                starts_left = 0
         if best_ok is not None:
             if starts_left > 0:  # more independent starts, keep the lowest energy
                 starts_left -= 1

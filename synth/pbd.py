@@ -792,6 +792,27 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
 
 
 @numba.njit(cache=True)
+def worst_residual(mx, weights):
+    """The largest residual of a state's per-type maxima ``mx`` (:func:`evaluate_pairs`), as a distance.
+
+    Types of zero weight are left out; for the quadratic heat point, symmetry
+    and balance (``C = |e|^2 / 2``, eq. 9) the distance ``|e|`` counts. An
+    accessibility violation counts as infinite (its clearances must be
+    free). This is what ``stop_residual`` is compared with.
+    """
+    if mx[T_ACCESSIBILITY] > 1e-9:
+        return np.inf
+    worst = 0.0
+    for t in range(N_TYPES):
+        if weights[t] > 0.0:
+            v = mx[t]
+            if t == T_HEAT or t == T_SYMMETRY or t == T_BALANCE:
+                v = math.sqrt(2.0 * v)
+            worst = max(worst, v)
+    return worst
+
+
+@numba.njit(cache=True)
 def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs_tol=0.0, energy_every=1,
             polish=0, cheby_rho=0.0, cheby_delay=10):
     """Iterate Algorithm 1 from ``(pos, yaw, z)``; return the best state seen.
@@ -909,16 +930,8 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
                 best_z[:] = z
             if e <= 1e-9 or l > max_iters:
                 break
-            if stored and feasible and stop_residual > 0.0 and mx[T_ACCESSIBILITY] <= 1e-9:
-                worst = 0.0
-                for t in range(N_TYPES):
-                    if P.weights[t] > 0.0:
-                        v = mx[t]
-                        if t == T_HEAT or t == T_SYMMETRY or t == T_BALANCE:
-                            v = math.sqrt(2.0 * v)  # C = |e|^2 / 2 (eq. 9): compare the distance |e|
-                        worst = max(worst, v)
-                if worst <= stop_residual:
-                    break
+            if stored and feasible and stop_residual > 0.0 and worst_residual(mx, P.weights) <= stop_residual:
+                break
         hist_f[l] = best_feasible
         hist_e[l] = best_e
         hist_any[l] = any_e

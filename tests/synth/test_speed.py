@@ -122,9 +122,18 @@ def test_warm_started_theater_is_deterministic_and_valid():
 
 def test_default_starts_follow_the_scene_size():
     s = theater1(60)  # 61 objects: two starts
-    kw = dict(constraints=s.constraints, seed=2)
+    kw = dict(constraints=s.constraints, seed=2, stop_residual=0.0)  # no start settles: all are run
     auto = solve_layout(s.items, s.container, s.walls_m, **kw)
     two = solve_layout(s.items, s.container, s.walls_m, starts=2, **kw)
     three = solve_layout(s.items, s.container, s.walls_m, starts=3, **kw)
     assert np.array_equal(auto.pos_m, two.pos_m) and auto.iterations == two.iterations
     assert auto.report["solves"] == 2 and three.report["solves"] == 3
+
+
+def test_a_start_that_settles_ends_the_search():
+    s = theater1(60)  # settles (every residual under stop_residual) from its first start
+    kw = dict(constraints=s.constraints, seed=2)
+    one = solve_layout(s.items, s.container, s.walls_m, starts=1, **kw)
+    five = solve_layout(s.items, s.container, s.walls_m, starts=5, **kw)
+    assert five.report["solves"] == 1 and np.array_equal(one.pos_m, five.pos_m)
+    assert max(r["max"] for r in five.report["residuals"].values()) <= 1e-3
