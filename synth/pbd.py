@@ -675,6 +675,15 @@ def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_cl
                 pos[i, 1] += 1.2 * dp[i, 1] / dcnt[i]
 
 
+@numba.njit(cache=True, inline="always")
+def project_rigid_groups(pos, yaw, P, k):
+    """Project every rigid group of ``P`` with stiffness ``k``, inner groups first (the builder's order)."""
+    for q in range(P.rg_group.shape[0]):
+        a0 = P.rg_ptr[q]
+        a1 = P.rg_ptr[q + 1]
+        project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1], k, P.solid)
+
+
 @numba.njit(cache=True)
 def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
     """One iteration of constraint projections (Algorithm 1, lines 6-9), in place; see :func:`project_all_pairs`."""
@@ -784,11 +793,7 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
         if P.solid[i]:
             project_containment(pos, yaw, half, P.inv_mass, i, P.segs, P.reflex, kk[T_CONTAINMENT], P.margin,
                                 not P.against[i])
-    for q in range(P.rg_group.shape[0]):  # inner groups first (the builder's order)
-        a0 = P.rg_ptr[q]
-        a1 = P.rg_ptr[q + 1]
-        project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1], kk[T_GROUP],
-                      P.solid)
+    project_rigid_groups(pos, yaw, P, kk[T_GROUP])
 
 
 @numba.njit(cache=True)
@@ -964,11 +969,7 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
                     if P.z_inv[i] > 0.0:
                         z[i] = omega * (z[i] - prev_z[i]) + prev_z[i]
                 # the relaxation moves a rigid group's members apart from it: put them back
-                for q in range(P.rg_group.shape[0]):
-                    a0 = P.rg_ptr[q]
-                    a1 = P.rg_ptr[q + 1]
-                    project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1],
-                                  kk[T_GROUP], P.solid)
+                project_rigid_groups(pos, yaw, P, kk[T_GROUP])
             prev_pos[:, :] = cur_pos
             prev_yaw[:] = cur_yaw
             prev_z[:] = cur_z
