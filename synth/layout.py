@@ -1018,13 +1018,13 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
             continue
         fi = index[c.focus]
         f = p[fi]
+        mi = np.array([index[m] for m in ms])
         ring = f + c.distance_m * np.column_stack([np.cos(ang), np.sin(ang)])
         ok = shapely.contains_xy(region, ring[:, 0], ring[:, 1])
         if half is not None and fi < len(half):
             # clear of the focus: outside its footprint grown by the members' largest half size
-            mi = np.array([index[m] for m in ms])
-            mi = mi[mi < len(half)]
-            grow = float(half[mi].max()) if len(mi) else 0.0
+            items_in = mi[mi < len(half)]  # group members have no size of their own
+            grow = float(half[items_in].max()) if len(items_in) else 0.0
             cf, sf = math.cos(y[fi]), math.sin(y[fi])
             d = ring - f
             u, v = cf * d[:, 0] + sf * d[:, 1], -sf * d[:, 0] + cf * d[:, 1]
@@ -1037,7 +1037,6 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
         phase = rng.uniform(0.0, 1.0)
         slot = np.concatenate([(a0 + ((np.arange(k) + 0.5 * phase + 0.25) * (run / k)).astype(int)) % n_ang
                                for (a0, run), k in zip(runs, _spread(len(ms), [r for _, r in runs])) if k])
-        mi = np.array([index[m] for m in ms])
         a = ang[slot].tolist()
         q = f + c.distance_m * np.array([[math.cos(t), math.sin(t)] for t in a]).reshape(-1, 2)
         p[mi] = q
