@@ -45,6 +45,7 @@ __all__ = [
     "collision_value",
     "project_containment",
     "containment_value",
+    "deep_inside",
     "nearest_wall",
     "wall_target_yaw",
     "wall_values",
@@ -66,7 +67,9 @@ __all__ = [
     "sphere_collision_value",
     "project_sphere_collision",
     "lane_value",
+    "lane_value_cs",
     "project_lane",
+    "project_lane_cs",
     "mass_centre_value",
     "project_mass_centre",
     "stack_value",
@@ -278,7 +281,7 @@ def _probe(c, s, hx, hy, k):
 
 
 @numba.njit(cache=True, inline="always")
-def _deep_inside(pos, half, i, segs, margin):
+def deep_inside(pos, half, i, segs, margin):
     """True when footprint ``i`` grown by ``margin`` certainly lies inside the region.
 
     Its centre is inside and farther from every boundary edge than the
@@ -301,7 +304,7 @@ def containment_value(pos, yaw, half, i, segs, reflex, margin):
     the region (``max(0, margin - signed distance)``), and how deep each
     reflex vertex of the region pokes into the footprint.
     """
-    if _deep_inside(pos, half, i, segs, margin):
+    if deep_inside(pos, half, i, segs, margin):
         return 0.0, 0.0
     c = math.cos(yaw[i])
     s = math.sin(yaw[i])
@@ -337,7 +340,7 @@ def project_containment(pos, yaw, half, inv_mass, i, segs, reflex, k, margin, ro
     shallowest axis. Gauss-Seidel over the probes. Returns the largest
     violation before the move.
     """
-    if inv_mass[i] <= 0.0 or _deep_inside(pos, half, i, segs, margin):
+    if inv_mass[i] <= 0.0 or deep_inside(pos, half, i, segs, margin):
         return 0.0
     c_max = 0.0
     # rotational inertia over mass of a w x d rectangle: (w^2 + d^2) / 12
@@ -829,10 +832,20 @@ def lane_value(pos, yaw, half, i, j, vx, vy, width, side=0.0):
     the segment, not beyond its ends), ``C = -(|(p_i - p_vproj) . n| + d)``
     with ``u = side n``: the way out is across the lane.
     """
-    c = math.cos(yaw[j])
-    s = math.sin(yaw[j])
-    wx = c * vx - s * vy
-    wy = s * vx + c * vy
+    return lane_value_cs(pos, yaw, math.cos(yaw[j]), math.sin(yaw[j]), half, i, j, vx, vy, width, side)
+
+
+@numba.njit(cache=True, inline="always")
+def lane_value_cs(pos, yaw, cj, sj, half, i, j, vx, vy, width, side=0.0):
+    """:func:`lane_value` with the cosine and sine of ``yaw[j]`` given (the loops over a lane's rows
+    compute them once per origin), the same floats.
+
+    A footprint whose centre is farther from the segment than the lane's
+    half width plus ``hx + hy`` (at least its half extent across the lane,
+    whatever its yaw) is clear without its own yaw being looked at.
+    """
+    wx = cj * vx - sj * vy
+    wy = sj * vx + cj * vy
     vv = wx * wx + wy * wy
     rx = pos[i, 0] - pos[j, 0]
     ry = pos[i, 1] - pos[j, 1]
@@ -844,6 +857,10 @@ def lane_value(pos, yaw, half, i, j, vx, vy, width, side=0.0):
     dx = pos[i, 0] - qx
     dy = pos[i, 1] - qy
     d = math.sqrt(dx * dx + dy * dy)
+    # clear for any yaw (the factor covers the rounding of the extent below, which can exceed
+    # hx + hy by a few ulps): the same value and gradient as the full computation
+    if d >= 1e-12 and d >= width + (half[i, 0] + half[i, 1]) * (1.0 + 1e-9):
+        return 0.0, dx / d, dy / d
     vl = math.sqrt(vv) if vv > 0.0 else 1.0
     nx = -wy / vl
     ny = wx / vl
@@ -865,7 +882,14 @@ def lane_value(pos, yaw, half, i, j, vx, vy, width, side=0.0):
 @numba.njit(cache=True, inline="always")
 def project_lane(pos, yaw, half, inv_mass, i, j, vx, vy, width, side, anchor_j, k):
     """Push i out of the lane; the ghost point is rigidly attached to j (inverse mass ``w_j``, 0 with ``anchor_j``)."""
-    c, ux, uy = lane_value(pos, yaw, half, i, j, vx, vy, width, side)
+    return project_lane_cs(pos, yaw, math.cos(yaw[j]), math.sin(yaw[j]), half, inv_mass, i, j, vx, vy, width, side,
+                           anchor_j, k)
+
+
+@numba.njit(cache=True, inline="always")
+def project_lane_cs(pos, yaw, cj, sj, half, inv_mass, i, j, vx, vy, width, side, anchor_j, k):
+    """:func:`project_lane` with the cosine and sine of ``yaw[j]`` given (see :func:`lane_value_cs`)."""
+    c, ux, uy = lane_value_cs(pos, yaw, cj, sj, half, i, j, vx, vy, width, side)
     wi = inv_mass[i]
     wj = 0.0 if anchor_j else inv_mass[j]
     if c >= 0.0 or wi + wj <= 0.0:
@@ -1220,9 +1244,21 @@ def project_curve(pos, yaw, inv_mass, g, kind, par, mem, tol, gap, k, measure=Tr
     wg = inv_mass[g]
     cg = math.cos(yaw[g])  # the projections below move positions only: the group's yaw holds
     sg = math.sin(yaw[g])
-    for a in range(mem.shape[0]):
+    m = mem.shape[0]
+    # each member's arc length and tangent, kept for the ordering loop while neither the member nor
+    # the group has moved since (the same floats as computing them again there)
+    arc_s = np.empty(m)
+    tan_x = np.empty(m)
+    tan_y = np.empty(m)
+    fresh = np.empty(m, dtype=np.bool_)
+    group_moved = False
+    for a in range(m):
         q = mem[a]
         x, y, sv, tx, ty, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q, 0], pos[q, 1])
+        arc_s[a] = sv
+        tan_x[a] = tx
+        tan_y[a] = ty
+        fresh[a] = True
         dx = pos[q, 0] - x
         dy = pos[q, 1] - y
         d = math.sqrt(dx * dx + dy * dy)
@@ -1234,18 +1270,27 @@ def project_curve(pos, yaw, inv_mass, g, kind, par, mem, tol, gap, k, measure=Tr
             pos[q, 1] -= s * wq * dy
             pos[g, 0] += s * wg * dx
             pos[g, 1] += s * wg * dy
-    for a in range(mem.shape[0] - 1):
+            fresh[a] = False
+            group_moved = group_moved or wg > 0.0  # every curve point kept so far has moved with it
+    if group_moved:
+        fresh[:] = False
+    for a in range(m - 1):
         q0 = mem[a]
         q1 = mem[a + 1]
-        x0, y0, s0, tx0, ty0, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q0, 0], pos[q0, 1])
-        x1, y1, s1, tx1, ty1, length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[q1, 0], pos[q1, 1])
-        o = s1 - s0 - gap
+        for b in range(a, a + 2):
+            if not fresh[b]:
+                qb = mem[b]
+                x, y, arc_s[b], tan_x[b], tan_y[b], length = _curve_point_cs(pos, g, cg, sg, kind, par, pos[qb, 0],
+                                                                             pos[qb, 1])
+                fresh[b] = True
+        o = arc_s[a + 1] - arc_s[a] - gap
         w0 = inv_mass[q0]
         w1 = inv_mass[q1]
         if o < 0.0 and w0 + w1 > 0.0:
             sc = k * o / (w0 + w1)
-            pos[q0, 0] += sc * w0 * tx0
-            pos[q0, 1] += sc * w0 * ty0
-            pos[q1, 0] -= sc * w1 * tx1
-            pos[q1, 1] -= sc * w1 * ty1
+            pos[q0, 0] += sc * w0 * tan_x[a]
+            pos[q0, 1] += sc * w0 * tan_y[a]
+            pos[q1, 0] -= sc * w1 * tan_x[a + 1]
+            pos[q1, 1] -= sc * w1 * tan_y[a + 1]
+            fresh[a + 1] = False  # q1 moved: measured again as the next pair's first
     return sq, mx

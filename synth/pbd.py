@@ -71,6 +71,7 @@ from .constraints import (
     balance_value,
     collision_value,
     containment_value,
+    deep_inside,
     distance_value,
     facing_value,
     nearest_wall,
@@ -91,8 +92,8 @@ from .constraints import (
     project_gap,
     sphere_collision_value,
     project_sphere_collision,
-    lane_value,
-    project_lane,
+    lane_value_cs,
+    project_lane_cs,
     mass_centre_value,
     project_mass_centre,
     stack_value,
@@ -423,6 +424,13 @@ def _add(sq, mx, cnt, t, c):
         cnt[t] += 1
 
 
+@numba.njit(cache=True, inline="always")
+def _acc(s, m, k, c):
+    """:func:`_add` on scalars: ``(s + c^2, max(m, |c|), k + (|c| > 1e-6))``, the same floats."""
+    a = abs(c)
+    return s + c * c, (a if a > m else m), (k + 1 if a > 1e-6 else k)
+
+
 @numba.njit(cache=True)
 def _asks_clearance(clear, i):
     return clear[i, 0] > 0.0 or clear[i, 1] > 0.0 or clear[i, 2] > 0.0 or clear[i, 3] > 0.0
@@ -459,6 +467,16 @@ def evaluate(pos, yaw, z, P):
     return evaluate_pairs(pos, yaw, z, P, candidate_pairs(pos, P.radius))
 
 
+@numba.njit(cache=True, inline="always")
+def _origin_trig(yaw, j, lj, cj, sj):
+    """``(j, cos yaw_j, sin yaw_j)``, reusing ``(cj, sj)`` when ``j`` is ``lj``: consecutive rows of a
+    lane share its origin, whose yaw nothing changes within one loop over the lanes (one cosine and
+    sine per lane, not per row)."""
+    if j != lj:
+        return j, math.cos(yaw[j]), math.sin(yaw[j])
+    return j, cj, sj
+
+
 @numba.njit(cache=True)
 def evaluate_pairs(pos, yaw, z, P, pairs):
     """Energy (eq. 1) of a state and its per-type residuals, given the broad phase's ``pairs``.
@@ -488,6 +506,10 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
     cnt = np.zeros(N_TYPES, dtype=np.int64)
     extra = np.zeros(N_TYPES)  # (w - 1) C^2 of the rows whose weight is not 1: energy only, not the residuals
     half = P.half
+    # each loop sums into local scalars, stored once after it (summing into the arrays row by row
+    # cost more than the rows' values on the theatres); the sums run in the same order either way
+    s_c, m_c, k_c = sq[T_COLLISION], mx[T_COLLISION], cnt[T_COLLISION]
+    s_a, m_a, k_a = sq[T_ACCESSIBILITY], mx[T_ACCESSIBILITY], cnt[T_ACCESSIBILITY]
     for p in range(pairs.shape[0]):
         i = pairs[p, 0]
         j = pairs[p, 1]
@@ -496,7 +518,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         if P.collide != COLLIDE_OFF:
             c, nx_, ny_ = collision_value(pos, yaw, half, i, j, 0.0)
             if c > 0.0:
-                _add(sq, mx, cnt, T_COLLISION, c)
+                s_c, m_c, k_c = _acc(s_c, m_c, k_c, c)
         if not (_asks_clearance(P.clear, i) or _asks_clearance(P.clear, j)):
             continue  # no clearance box on either: nothing to measure
         for a in range(2):
@@ -505,37 +527,54 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
             for f in range(4):
                 c, nx_, ny_ = accessibility_value(pos, yaw, half, P.clear, jj, ii, f)
                 if c > 0.0:
-                    _add(sq, mx, cnt, T_ACCESSIBILITY, c)
+                    s_a, m_a, k_a = _acc(s_a, m_a, k_a, c)
+    sq[T_COLLISION], mx[T_COLLISION], cnt[T_COLLISION] = s_c, m_c, k_c
+    sq[T_ACCESSIBILITY], mx[T_ACCESSIBILITY], cnt[T_ACCESSIBILITY] = s_a, m_a, k_a
     walls = P.walls
+    s_k, m_k, k_k = sq[T_CONTAINMENT], mx[T_CONTAINMENT], cnt[T_CONTAINMENT]
+    s_d, m_d, k_d = sq[T_WALL_DISTANCE], mx[T_WALL_DISTANCE], cnt[T_WALL_DISTANCE]
+    s_o, m_o, k_o = sq[T_WALL_ORIENTATION], mx[T_WALL_ORIENTATION], cnt[T_WALL_ORIENTATION]
     for i in range(n):
         if not P.solid[i]:
             continue
-        c_sq, c_mx = containment_value(pos, yaw, half, i, P.segs, P.reflex, 0.0)
-        sq[T_CONTAINMENT] += c_sq
-        mx[T_CONTAINMENT] = max(mx[T_CONTAINMENT], c_mx)
-        cnt[T_CONTAINMENT] += c_mx > 1e-6
+        if not deep_inside(pos, half, i, P.segs, 0.0):  # as in project_all_pairs
+            c_sq, c_mx = containment_value(pos, yaw, half, i, P.segs, P.reflex, 0.0)
+            s_k += c_sq
+            m_k = max(m_k, c_mx)
+            k_k += c_mx > 1e-6
         if P.against[i] and walls.shape[0] > 0:
             w = nearest_wall(pos[i], walls, 2.0 * half[i, 0])
             cd, ce, cy = wall_values(pos, yaw, half, i, walls, P.wall_n, w, P.wall_gap[i, 0], P.wall_gap[i, 1])
-            _add(sq, mx, cnt, T_WALL_DISTANCE, cd)
-            _add(sq, mx, cnt, T_WALL_DISTANCE, ce)
-            _add(sq, mx, cnt, T_WALL_ORIENTATION, cy)
+            s_d, m_d, k_d = _acc(s_d, m_d, k_d, cd)
+            s_d, m_d, k_d = _acc(s_d, m_d, k_d, ce)
+            s_o, m_o, k_o = _acc(s_o, m_o, k_o, cy)
         elif P.parallel[i] and walls.shape[0] > 0:
             w = nearest_wall(pos[i], walls, 0.0)
-            _add(sq, mx, cnt, T_WALL_ORIENTATION, parallel_value(yaw, i, P.wall_n, w))
+            s_o, m_o, k_o = _acc(s_o, m_o, k_o, parallel_value(yaw, i, P.wall_n, w))
+    sq[T_CONTAINMENT], mx[T_CONTAINMENT], cnt[T_CONTAINMENT] = s_k, m_k, k_k
+    sq[T_WALL_DISTANCE], mx[T_WALL_DISTANCE], cnt[T_WALL_DISTANCE] = s_d, m_d, k_d
+    sq[T_WALL_ORIENTATION], mx[T_WALL_ORIENTATION], cnt[T_WALL_ORIENTATION] = s_o, m_o, k_o
+    s_, m_, k_, x_ = sq[T_DISTANCE], mx[T_DISTANCE], cnt[T_DISTANCE], extra[T_DISTANCE]
     for q in range(P.dist_idx.shape[0]):
         c = _distance_row(pos, yaw, half, P, q)
-        _add(sq, mx, cnt, T_DISTANCE, c)
-        extra[T_DISTANCE] += (P.dist_w[q] - 1.0) * c * c
+        s_, m_, k_ = _acc(s_, m_, k_, c)
+        x_ += (P.dist_w[q] - 1.0) * c * c
+    sq[T_DISTANCE], mx[T_DISTANCE], cnt[T_DISTANCE], extra[T_DISTANCE] = s_, m_, k_, x_
+    s_, m_, k_, x_ = sq[T_ORIENTATION], mx[T_ORIENTATION], cnt[T_ORIENTATION], extra[T_ORIENTATION]
     for q in range(P.face_idx.shape[0]):
         c = facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1], P.face_tol[q])
-        _add(sq, mx, cnt, T_ORIENTATION, c)
-        extra[T_ORIENTATION] += (P.face_w[q] - 1.0) * c * c
+        s_, m_, k_ = _acc(s_, m_, k_, c)
+        x_ += (P.face_w[q] - 1.0) * c * c
+    sq[T_ORIENTATION], mx[T_ORIENTATION], cnt[T_ORIENTATION], extra[T_ORIENTATION] = s_, m_, k_, x_
+    s_, m_, k_, x_ = sq[T_LANE], mx[T_LANE], cnt[T_LANE], extra[T_LANE]
+    lj, cj, sj = -1, 1.0, 0.0
     for q in range(P.lane_idx.shape[0]):
-        c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                               P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
-        _add(sq, mx, cnt, T_LANE, c)
-        extra[T_LANE] += (P.lane_w[q] - 1.0) * c * c
+        lj, cj, sj = _origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
+        c, ux, uy = lane_value_cs(pos, yaw, cj, sj, half, P.lane_idx[q, 0], lj, P.lane_par[q, 0],
+                                  P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
+        s_, m_, k_ = _acc(s_, m_, k_, c)
+        x_ += (P.lane_w[q] - 1.0) * c * c
+    sq[T_LANE], mx[T_LANE], cnt[T_LANE], extra[T_LANE] = s_, m_, k_, x_
     for q in range(P.mc_kind.shape[0]):
         a0 = P.mc_ptr[q]
         a1 = P.mc_ptr[q + 1]
@@ -594,9 +633,11 @@ def row_values(pos, yaw, z, P):
         face[q] = abs(facing_value(pos, yaw, P.face_idx[q, 0], P.face_idx[q, 1], P.face_tol[q]))
     nl = P.lane_idx.shape[0]
     lane = np.zeros(nl)
+    lj, cj, sj = -1, 1.0, 0.0
     for q in range(nl):
-        c, ux, uy = lane_value(pos, yaw, half, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                               P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
+        lj, cj, sj = _origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
+        c, ux, uy = lane_value_cs(pos, yaw, cj, sj, half, P.lane_idx[q, 0], lj, P.lane_par[q, 0],
+                                  P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
         lane[q] = abs(c)
     nm = P.mc_kind.shape[0]
     mc = np.zeros(nm)
@@ -763,11 +804,13 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
         project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], _kw(kk[T_ORIENTATION], P.face_w[q]),
                        P.face_tol[q])
     nl = P.lane_idx.shape[0]
+    lj, cj, sj = -1, 1.0, 0.0  # lane projections move positions only: an origin's yaw holds over the loop
     for t in range(nl):
         q = t if forward else nl - 1 - t
-        project_lane(pos, yaw, half, P.inv_mass, P.lane_idx[q, 0], P.lane_idx[q, 1], P.lane_par[q, 0],
-                     P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3], P.lane_anchor[q],
-                     _kw(kk[T_LANE], P.lane_w[q]))
+        lj, cj, sj = _origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
+        project_lane_cs(pos, yaw, cj, sj, half, P.inv_mass, P.lane_idx[q, 0], lj, P.lane_par[q, 0],
+                        P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3], P.lane_anchor[q],
+                        _kw(kk[T_LANE], P.lane_w[q]))
     nh = P.mc_kind.shape[0]
     for t in range(nh):
         q = t if forward else nh - 1 - t
@@ -790,7 +833,9 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, hc)
     for t in range(n):
         i = t if forward else n - 1 - t
-        if P.solid[i]:
+        # the deep-inside test here as well as inside: measured, it makes this loop faster (most
+        # footprints are deep inside; with the test only inside, the probes' code slows every one)
+        if P.solid[i] and P.inv_mass[i] > 0.0 and not deep_inside(pos, half, i, P.segs, P.margin):
             project_containment(pos, yaw, half, P.inv_mass, i, P.segs, P.reflex, kk[T_CONTAINMENT], P.margin,
                                 not P.against[i])
     project_rigid_groups(pos, yaw, P, kk[T_GROUP])
