@@ -53,6 +53,16 @@ def _setup_logging(verbose: int, quiet: bool) -> None:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
 
 
+def _note_cold_solver(quiet: bool) -> None:
+    """Say on stderr, before a long silence, that the layout solver is compiled on this first run."""
+    from pipeline.layout import solver_compiled
+
+    if not quiet and not solver_compiled():
+        print("note: first run on this machine: the layout solver is compiled before its first use (a minute or "
+              "two, once; numba keeps it for the next runs; `bash .ci/setup.sh` does it ahead of time)",
+              file=sys.stderr)
+
+
 def _fail(exc: BaseException) -> int:
     print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
     return 1
@@ -152,6 +162,7 @@ def _main_batch(argv: list[str]) -> int:
     from pipeline.batch import run_batch
     from pipeline.errors import USER_ERRORS
 
+    _note_cold_solver(args.quiet)
     try:
         res = run_batch(
             args.folder, args.furniture, args.out, options=_options(args), workers=args.workers,
@@ -468,6 +479,7 @@ def _main(argv: list[str] | None = None) -> int:
     from pipeline.errors import USER_ERRORS
     from pipeline.run import run_photo
 
+    _note_cold_solver(args.quiet)
     try:
         result = run_photo(args.photo, args.furniture, out_dir=args.out, options=_options(args))
     except USER_ERRORS as e:

@@ -30,3 +30,10 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e "$extra"
+
+# numba compiles the layout solver on its first use and caches it beside the sources: do it now, once,
+# so that the first photo runs as fast as the rest
+if ! .venv/bin/python -c "import sys, synth; sys.exit(0 if synth.solver_compiled() else 1)"; then
+    echo "compiling the layout solver (once per install: a minute or two)"
+    .venv/bin/python -c "import synth; print(f'compiled in {synth.warm_up():.0f} s')"
+fi

@@ -20,7 +20,7 @@ import shapely.geometry
 from pipeline.errors import FurnitureListError
 from pipeline.scene import Floor, Placement
 
-__all__ = ["solve_furniture_layout", "layout_items"]
+__all__ = ["solve_furniture_layout", "layout_items", "solver_compiled"]
 
 
 #: Classes whose yaw is free even when nothing else fixes it (round, or turned by whoever uses them).
@@ -51,6 +51,14 @@ def _label(c) -> str:
     """
     head, sep, tail = c.where.partition(", line ")
     return (head.replace("\\", "/").rsplit("/", 1)[-1] + sep + tail) if sep else c.where
+
+
+def solver_compiled() -> bool:
+    """Whether the floor solver is compiled on this machine already (:func:`synth.solver_compiled`): False
+    on a fresh install, whose first layout then waits a minute or two for numba."""
+    import synth
+
+    return synth.solver_compiled()
 
 
 def unmet_constraints(report) -> list[str]:

@@ -3,7 +3,9 @@
 Public entry point: :func:`solve_layout` with :class:`LayoutItem` requests,
 returning a :class:`LayoutResult`; :func:`solve_variants` for several
 suggestions; :func:`solve_layout_sa` for the simulated-annealing baseline
-over the same energy. Imports only numpy, shapely and numba.
+over the same energy; :func:`warm_up` compiles the solver ahead of the first
+solve (:func:`solver_compiled` tells whether that is needed). Imports only
+numpy, shapely and numba.
 """
 
 from .layout import (
@@ -27,6 +29,8 @@ from .layout import (
     solve_layout,
     solve_layout_sa,
     solve_variants,
+    solver_compiled,
+    warm_up,
 )
 
 __all__ = [
@@ -50,4 +54,6 @@ __all__ = [
     "solve_layout",
     "solve_layout_sa",
     "solve_variants",
+    "solver_compiled",
+    "warm_up",
 ]
