@@ -54,12 +54,12 @@ def _setup_logging(verbose: int, quiet: bool) -> None:
 
 
 def _note_cold_solver(quiet: bool) -> None:
-    """Say on stderr, before a long silence, that the layout solver is compiled on this first run."""
+    """Say on stderr, before a long silence, that numba compiles on this first run."""
     from pipeline.layout import solver_compiled
 
     if not quiet and not solver_compiled():
-        print("note: first run on this machine: the layout solver is compiled before its first use (a minute or "
-              "two, once; numba keeps it for the next runs; `bash .ci/setup.sh` does it ahead of time)",
+        print("note: first run on this machine: numba compiles the layout solver and the renderer before they run "
+              "(a minute or two, once; it keeps them for the next runs; `bash .ci/setup.sh` does it ahead of time)",
               file=sys.stderr)
 
 

@@ -31,9 +31,12 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e "$extra"
 
-# numba compiles the layout solver on its first use and caches it beside the sources: do it now, once,
-# so that the first photo runs as fast as the rest
-if ! .venv/bin/python -c "import sys, synth; sys.exit(0 if synth.solver_compiled() else 1)"; then
-    echo "compiling the layout solver (once per install: a minute or two)"
-    .venv/bin/python -c "import synth; print(f'compiled in {synth.warm_up():.0f} s')"
+# numba compiles the layout solver and the renderer's kernels on their first use and caches them beside
+# the sources: run the shipped example once now (into a scratch folder), so that the first photo of the
+# user's runs as fast as the rest
+if ! .venv/bin/python -c "import sys; from pipeline.layout import solver_compiled; sys.exit(0 if solver_compiled() else 1)"; then
+    echo "compiling arlayout's numba code on the shipped example (once per install: about two minutes)"
+    scratch=$(mktemp -d)
+    .venv/bin/arlayout examples/room.jpg --furniture examples/living-room.yaml --out "$scratch/room" -q
+    rm -rf "$scratch"
 fi

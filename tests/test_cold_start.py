@@ -16,7 +16,7 @@ def test_cli_says_so_when_the_solver_is_not_compiled_yet(tmp_path):
     args = [tmp_path / "missing.jpg", "--furniture", LIVING]
     # an empty numba cache folder is what a fresh install has (the photo is missing: the run stops at once)
     cold = run_cli(args, env=cli_env(NUMBA_CACHE_DIR=str(tmp_path / "empty-cache")))
-    assert "note: first run on this machine: the layout solver is compiled" in cold.stderr
+    assert "note: first run on this machine: numba compiles the layout solver" in cold.stderr
     assert cold.rc == 1 and "error: " in cold.stderr  # the note adds to the input check, it does not replace it
     quiet = run_cli([*args, "-q"], env=cli_env(NUMBA_CACHE_DIR=str(tmp_path / "empty-cache")))
     assert "note:" not in quiet.stderr
