@@ -37,6 +37,6 @@ fi
 if ! .venv/bin/python -c "import sys; from pipeline.layout import solver_compiled; sys.exit(0 if solver_compiled() else 1)"; then
     echo "compiling arlayout's numba code on the shipped example (once per install: about two minutes)"
     scratch=$(mktemp -d)
+    trap 'rm -rf "$scratch"' EXIT
     .venv/bin/arlayout examples/room.jpg --furniture examples/living-room.yaml --out "$scratch/room" -q
-    rm -rf "$scratch"
 fi

@@ -3,9 +3,8 @@
 Public entry point: :func:`solve_layout` with :class:`LayoutItem` requests,
 returning a :class:`LayoutResult`; :func:`solve_variants` for several
 suggestions; :func:`solve_layout_sa` for the simulated-annealing baseline
-over the same energy; :func:`warm_up` compiles the solver ahead of the first
-solve (:func:`solver_compiled` tells whether that is needed). Imports only
-numpy, shapely and numba.
+over the same energy; :func:`solver_compiled` tells whether numba still has
+to compile the solver. Imports only numpy, shapely and numba.
 """
 
 from .layout import (
@@ -30,7 +29,6 @@ from .layout import (
     solve_layout_sa,
     solve_variants,
     solver_compiled,
-    warm_up,
 )
 
 __all__ = [
@@ -55,5 +53,4 @@ __all__ = [
     "solve_layout_sa",
     "solve_variants",
     "solver_compiled",
-    "warm_up",
 ]

@@ -1752,7 +1752,7 @@ def solver_compiled() -> bool:
     """Whether numba's on-disk cache already holds the PBD solver for this source.
 
     False means the next solve compiles it first (a minute or two on a
-    2-core machine, once per install; :func:`warm_up` does it ahead of
+    2-core machine, once per install; ``.ci/setup.sh`` does it ahead of
     time). Best effort: True when the cache cannot be inspected, so that
     nothing warns without cause.
     """
@@ -1765,19 +1765,3 @@ def solver_compiled() -> bool:
     except Exception:  # noqa: BLE001 (any failure to look means: do not claim it is cold)
         return True
 
-
-def warm_up() -> float:
-    """Compile (or load from numba's cache) everything a layout solve runs, on a two-item room; returns seconds.
-
-    Every solve passes the solver arrays of the same types, so one small
-    solve with walls, a facing constraint, an accessibility clearance and
-    a focal point compiles what any furniture list needs.
-    """
-    t0 = time.perf_counter()
-    room = shapely.geometry.box(0.0, 0.0, 4.0, 3.0)
-    walls = np.array([[[0.0, 0.0], [4.0, 0.0]], [[4.0, 0.0], [4.0, 3.0]]])
-    items = [LayoutItem("sofa", "sofa", (2.0, 0.9, 0.8), against_wall=True, clearance_m=(0.5, 0.0, 0.0, 0.0)),
-             LayoutItem("table", "table", (1.0, 0.6, 0.4))]
-    solve_layout(items, room, walls, constraints=[Facing("sofa", "table"), FocalPoint("table", ("sofa",), 1.2)],
-                 starts=1, restarts=0, max_iters=20)
-    return time.perf_counter() - t0

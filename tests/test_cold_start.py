@@ -2,17 +2,28 @@
 
 from __future__ import annotations
 
+import numpy as np
+import shapely.geometry
+
 import synth
 from tests.bad_input_helpers import LIVING, cli_env, run_cli
 
 
-def test_warm_up_leaves_the_solver_compiled():
-    assert synth.warm_up() > 0.0
+def _solve_once():
+    """A two-item solve: compiles the solver into numba's cache (or loads it)."""
+    walls = np.array([[[0.0, 0.0], [4.0, 0.0]]])
+    synth.solve_layout([synth.LayoutItem("sofa", "sofa", (2.0, 0.9, 0.8), against_wall=True),
+                        synth.LayoutItem("table", "table", (1.0, 0.6, 0.4))], shapely.geometry.box(0, 0, 4, 3), walls,
+                       starts=1, max_iters=20)
+
+
+def test_a_solve_leaves_the_solver_compiled():
+    _solve_once()
     assert synth.solver_compiled()
 
 
 def test_cli_says_so_when_the_solver_is_not_compiled_yet(tmp_path):
-    synth.warm_up()
+    _solve_once()
     args = [tmp_path / "missing.jpg", "--furniture", LIVING]
     # an empty numba cache folder is what a fresh install has (the photo is missing: the run stops at once)
     cold = run_cli(args, env=cli_env(NUMBA_CACHE_DIR=str(tmp_path / "empty-cache")))
