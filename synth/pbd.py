@@ -50,6 +50,8 @@ import numpy as np
 
 from collections import namedtuple
 
+from .borrow import borrowed
+
 from .constraints import (
     CONSTRAINT_TYPES,
     MODE_DECREASE,
@@ -921,43 +923,46 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
     iterations : int
         Number of projection sweeps run.
     """
-    pos = pos.copy()
-    yaw = yaw.copy()
-    z = z.copy()
     n = pos.shape[0]
-    wall_of = np.full(n, -1, dtype=np.int64)
-    dp = np.zeros((n, 2))
-    dcnt = np.zeros(n)
-    best_pos = pos.copy()
-    best_yaw = yaw.copy()
-    best_z = z.copy()
+    # every array the loop works on is allocated here and lent to it as a borrowed view (see
+    # synth.borrow): ``work`` holds them until the loop has returned
+    work = (pos.copy(), yaw.copy(), z.copy(), pos.copy(), yaw.copy(), z.copy(), np.full(n, -1, dtype=np.int64),
+            np.zeros((n, 2)), np.zeros(n), np.zeros(max_iters + 2, dtype=np.bool_), np.zeros(max_iters + 2),
+            np.zeros(max_iters + 2), np.empty(N_TYPES), P.radius.copy(), _has_clearance(P.clear), pos.copy(),
+            yaw.copy(), z.copy(), pos.copy(), yaw.copy(), z.copy())
+    best_e, iters = _pbd_loop(borrowed(work), borrowed(P), max_iters, patience, rel_tol, stop_residual, abs_tol,
+                              energy_every, polish, cheby_rho, cheby_delay)
+    return work[3], work[4], work[5], best_e, iters
+
+
+@numba.njit(cache=True)
+def _pbd_loop(work, P, max_iters, patience, rel_tol, stop_residual, abs_tol, energy_every, polish, cheby_rho,
+              cheby_delay):
+    """The loop of :func:`run_pbd` on its work arrays (borrowed views); returns ``(best_energy, iterations)``.
+
+    ``work``: the state ``(pos, yaw, z)`` (copies of the initial state), the best state (likewise), then
+    ``wall_of``, ``dp``, ``dcnt``, the plateau test's histories ``hist_f``, ``hist_e``, ``hist_any``,
+    ``kk``, ``broad`` (a copy of ``P.radius``), ``has_clear``, and the previous and current states
+    of the Chebyshev acceleration (copies of the initial state).
+    """
+    (pos, yaw, z, best_pos, best_yaw, best_z, wall_of, dp, dcnt, hist_f, hist_e, hist_any, kk, broad, has_clear,
+     prev_pos, prev_yaw, prev_z, cur_pos, cur_yaw, cur_z) = work
+    n = pos.shape[0]
     best_e = np.inf
     iters = 0
     best_feasible = False
     any_e = np.inf
-    # the best (feasibility, energy) and the best energy of any state after each iteration,
-    # for the plateau test against the window's start
-    hist_f = np.zeros(max_iters + 2, dtype=np.bool_)
-    hist_e = np.zeros(max_iters + 2)
-    hist_any = np.zeros(max_iters + 2)
-    kk = np.empty(N_TYPES)
-    # one broad phase per iteration, shared by the energy and the projections; the skin
+    # hist_*: the best (feasibility, energy) and the best energy of any state after each iteration,
+    # for the plateau test against the window's start.
+    # One broad phase per iteration, shared by the energy and the projections; the skin
     # covers what the standing projections move before the pair projections run
     r90 = typical_radius(P.radius)
-    broad = P.radius.copy()
     for i in range(n):
         if broad[i] > 0.0:
             broad[i] += 0.25 * r90
-    has_clear = _has_clearance(P.clear)
     # without collisions and clearances no pair constraint exists: no broad phase at all
     need_pairs = P.collide != COLLIDE_OFF or has_clear.any()
     no_pairs = np.zeros((0, 2), dtype=np.int64)
-    prev_pos = pos.copy()
-    prev_yaw = yaw.copy()
-    prev_z = z.copy()
-    cur_pos = pos.copy()
-    cur_yaw = yaw.copy()
-    cur_z = z.copy()
     omega = 1.0
     for l in range(1, max_iters + 2):
         pairs = grid_pairs(pos, broad, r90 + 0.25 * r90) if need_pairs else no_pairs
@@ -1039,4 +1044,4 @@ def run_pbd(pos, yaw, z, P, max_iters, patience, rel_tol, stop_residual=0.0, abs
                 break
             iters += 1
             project_all_pairs(pos, yaw, z, P, kk, iters, wall_of, dp, dcnt, pairs, has_clear)
-    return best_pos, best_yaw, best_z, best_e, iters
+    return best_e, iters

@@ -27,6 +27,7 @@ import math
 import numba
 import numpy as np
 
+from .borrow import borrowed
 from .pbd import evaluate
 
 __all__ = ["sa_units", "run_sa"]
@@ -92,21 +93,29 @@ def run_sa(pos, yaw, z, P, units, sub_ptr, sub_mem, scale, t0, max_iters, window
         Stop when the best energy improved by less than this fraction over ``window`` steps.
     seed : int
     """
+    # the arrays the loop works on, lent to it as borrowed views (see synth.borrow), as in run_pbd;
+    # ``work`` holds them until the loop has returned
+    work = (pos.copy(), yaw.copy(), pos.copy(), yaw.copy(), np.full(window, np.inf), np.empty_like(pos),
+            np.empty_like(yaw))
+    best_e, it, accepted = _sa_loop(borrowed(work), borrowed(z), borrowed(P), borrowed(units), borrowed(sub_ptr),
+                                    borrowed(sub_mem), scale, t0, max_iters, window, tol, seed)
+    return work[2], work[3], best_e, it, accepted
+
+
+@numba.njit(cache=True)
+def _sa_loop(work, z, P, units, sub_ptr, sub_mem, scale, t0, max_iters, window, tol, seed):
+    """The loop of :func:`run_sa` on its work arrays ``(pos, yaw, best_pos, best_yaw, hist, save_p, save_y)``
+    (borrowed views; the state and the best state start as copies of the initial state); returns
+    ``(best_energy, iterations, accepted)``."""
+    pos, yaw, best_pos, best_yaw, hist, save_p, save_y = work
     np.random.seed(seed)
-    pos = pos.copy()
-    yaw = yaw.copy()
     nu = units.shape[0]
     e, sq, mx, cnt = evaluate(pos, yaw, z, P)
     best_e = e
-    best_pos = pos.copy()
-    best_yaw = yaw.copy()
-    hist = np.full(window, np.inf)
-    save_p = np.empty_like(pos)
-    save_y = np.empty_like(yaw)
     accepted = 0
     it = 0
     if nu == 0:
-        return best_pos, best_yaw, best_e, 0, 0
+        return best_e, 0, 0
     for it in range(1, max_iters + 1):
         frac = 1.0 - (it - 1) / max_iters
         temp = t0 * frac
@@ -168,4 +177,4 @@ def run_sa(pos, yaw, z, P, units, sub_ptr, sub_mem, scale, t0, max_iters, window
             break
         if best_e <= 1e-9:
             break
-    return best_pos, best_yaw, best_e, it, accepted
+    return best_e, it, accepted
