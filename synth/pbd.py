@@ -371,10 +371,12 @@ def distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode, enabled=True):
     d = dist_idx.shape[0]
     chained = np.zeros(d, dtype=bool)
     ptr, mem, rows = [0], [], []
-    ok = [q for q in range(d) if dist_mode[q] == 0 and not dist_anchor[q] and dist_idx[q, 0] != dist_idx[q, 1]]
+    idx = np.asarray(dist_idx, dtype=np.int64).reshape(-1, 2).tolist()  # Python ints: no array indexing per row
+    mode, anchor = np.asarray(dist_mode).tolist(), np.asarray(dist_anchor).tolist()
+    ok = [q for q in range(d) if mode[q] == 0 and not anchor[q] and idx[q][0] != idx[q][1]]
     adj: dict = {}
     for q in ok if enabled else ():
-        i, j = int(dist_idx[q, 0]), int(dist_idx[q, 1])
+        i, j = idx[q]
         adj.setdefault(i, []).append((j, q))
         adj.setdefault(j, []).append((i, q))
     seen = set()
@@ -390,7 +392,7 @@ def distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode, enabled=True):
         seen |= comp
         edges = {q for v in comp for _, q in adj[v]}
         ends = [v for v in comp if len(adj[v]) == 1]
-        pairs = {tuple(sorted((int(dist_idx[q, 0]), int(dist_idx[q, 1])))) for q in edges}
+        pairs = {tuple(sorted(idx[q])) for q in edges}
         if len(edges) < 2 or len(edges) != len(comp) - 1 or len(pairs) != len(edges) or len(ends) != 2 \
                 or any(len(adj[v]) > 2 for v in comp):
             continue
