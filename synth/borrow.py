@@ -38,6 +38,9 @@ def _borrow(context, builder, ty, val):
         for k, t in enumerate(ty.types):
             out = builder.insert_value(out, _borrow(context, builder, t, builder.extract_value(val, k)), k)
         return out
+    # anything else is passed on as a new reference, as numba expects of a function's result (a
+    # no-op for scalars; for a string or a list in a tuple it keeps the count right)
+    context.nrt.incref(builder, ty, val)
     return val
 
 

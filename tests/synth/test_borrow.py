@@ -32,6 +32,33 @@ def _same_data(a):
     return borrowed(a).ctypes.data == a.ctypes.data
 
 
+@numba.njit
+def _tuple_with_a_string(reps):
+    t = (np.ones(2), "abc" * 3)  # a string numba allocated itself: reference counted
+    n = 0
+    for _ in range(reps):
+        b = borrowed(t)
+        n += len(b[1]) + b[0].shape[0]
+    return n
+
+
+def test_other_members_of_a_tuple_are_passed_on_without_a_leak():
+    from numba.core.runtime import _nrt_python as nrt, rtsys
+
+    _tuple_with_a_string(1)
+    was_on = nrt.memsys_stats_enabled()
+    nrt.memsys_enable_stats()
+    try:
+        before = rtsys.get_allocation_stats()
+        assert _tuple_with_a_string(10_000) == 10_000 * 11
+        after = rtsys.get_allocation_stats()
+    finally:
+        if not was_on:
+            nrt.memsys_disable_stats()
+    # what was allocated was freed: the reference the string gains in each round is given back
+    assert after.mi_alloc - before.mi_alloc == after.mi_free - before.mi_free
+
+
 def test_writes_through_a_borrowed_view_reach_the_owner():
     a = np.arange(5.0)
     assert _scale_through_view(a, 2.0) == 20.0
