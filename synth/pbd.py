@@ -529,6 +529,8 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
             jj = j if a == 0 else i
             ii = i if a == 0 else j
             for f in range(4):
+                if P.clear[jj, f] <= 0.0:
+                    continue  # no clearance on this face: value 0 (as accessibility_value says), not counted
                 c, nx_, ny_ = accessibility_value(pos, yaw, half, P.clear, jj, ii, f)
                 if c > 0.0:
                     s_a, m_a, k_a = _acc(s_a, m_a, k_a, c)
@@ -674,8 +676,12 @@ def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_cl
         if not (P.solid[i] and P.solid[j]) or not _vertical_overlap(z, P.height, i, j):
             continue
         for f in range(4):
-            project_accessibility(pos, yaw, half, P.clear, P.inv_mass, j, i, f, kk[T_ACCESSIBILITY])
-            project_accessibility(pos, yaw, half, P.clear, P.inv_mass, i, j, f, kk[T_ACCESSIBILITY])
+            # a face with no clearance has nothing to project: tested here, the call (and its
+            # arguments' reference counting) is skipped for it
+            if P.clear[j, f] > 0.0:
+                project_accessibility(pos, yaw, half, P.clear, P.inv_mass, j, i, f, kk[T_ACCESSIBILITY])
+            if P.clear[i, f] > 0.0:
+                project_accessibility(pos, yaw, half, P.clear, P.inv_mass, i, j, f, kk[T_ACCESSIBILITY])
     if P.collide == COLLIDE_OFF:
         return
     if P.jacobi:
