@@ -44,7 +44,9 @@ __all__ = [
     "project_wall_collision",
     "collision_value",
     "project_containment",
+    "project_containment_probes",
     "containment_value",
+    "containment_probes",
     "deep_inside",
     "nearest_wall",
     "wall_target_yaw",
@@ -306,6 +308,12 @@ def containment_value(pos, yaw, half, i, segs, reflex, margin):
     """
     if deep_inside(pos, half, i, segs, margin):
         return 0.0, 0.0
+    return containment_probes(pos, yaw, half, i, segs, reflex, margin)
+
+
+@numba.njit(cache=True, inline="always")
+def containment_probes(pos, yaw, half, i, segs, reflex, margin):
+    """:func:`containment_value` without its :func:`deep_inside` test, for loops that made it already."""
     c = math.cos(yaw[i])
     s = math.sin(yaw[i])
     c_sq = 0.0
@@ -342,6 +350,13 @@ def project_containment(pos, yaw, half, inv_mass, i, segs, reflex, k, margin, ro
     """
     if inv_mass[i] <= 0.0 or deep_inside(pos, half, i, segs, margin):
         return 0.0
+    return project_containment_probes(pos, yaw, half, i, segs, reflex, k, margin, rotate)
+
+
+@numba.njit(cache=True, inline="always")
+def project_containment_probes(pos, yaw, half, i, segs, reflex, k, margin, rotate):
+    """:func:`project_containment` of a movable footprint, without its :func:`deep_inside` test, for
+    loops that made it already."""
     c_max = 0.0
     # rotational inertia over mass of a w x d rectangle: (w^2 + d^2) / 12
     inertia = (half[i, 0] ** 2 + half[i, 1] ** 2) / 3.0

@@ -72,7 +72,7 @@ from .constraints import (
     accessibility_value,
     balance_value,
     collision_value,
-    containment_value,
+    containment_probes,
     deep_inside,
     distance_value,
     facing_value,
@@ -82,7 +82,7 @@ from .constraints import (
     project_accessibility,
     project_balance,
     project_collision,
-    project_containment,
+    project_containment_probes,
     project_distance,
     project_distance_chain,
     project_facing,
@@ -544,7 +544,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         if not P.solid[i]:
             continue
         if not deep_inside(pos, half, i, P.segs, 0.0):  # as in project_all_pairs
-            c_sq, c_mx = containment_value(pos, yaw, half, i, P.segs, P.reflex, 0.0)
+            c_sq, c_mx = containment_probes(pos, yaw, half, i, P.segs, P.reflex, 0.0)
             s_k += c_sq
             m_k = max(m_k, c_mx)
             k_k += c_mx > 1e-6
@@ -843,11 +843,11 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, hc)
     for t in range(n):
         i = t if forward else n - 1 - t
-        # the deep-inside test here as well as inside: measured, it makes this loop faster (most
-        # footprints are deep inside; with the test only inside, the probes' code slows every one)
+        # the deep-inside test here, then the probes alone: measured, this loop is faster than with
+        # the test inside the projection (most footprints are deep inside)
         if P.solid[i] and P.inv_mass[i] > 0.0 and not deep_inside(pos, half, i, P.segs, P.margin):
-            project_containment(pos, yaw, half, P.inv_mass, i, P.segs, P.reflex, kk[T_CONTAINMENT], P.margin,
-                                not P.against[i])
+            project_containment_probes(pos, yaw, half, i, P.segs, P.reflex, kk[T_CONTAINMENT], P.margin,
+                                       not P.against[i])
     project_rigid_groups(pos, yaw, P, kk[T_GROUP])
 
 
