@@ -39,6 +39,7 @@ __all__ = [
     "STIFFNESS",
     "stiffness",
     "schedule_arrays",
+    "mod_tau",
     "wrap_angle",
     "project_collision",
     "project_wall_collision",
@@ -190,10 +191,30 @@ def schedule_arrays(schedules: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return k0, m, mode
 
 
+@numba.njit(cache=True, inline="always")
+def mod_tau(x):
+    """``x % (2 pi)`` (Python's modulo, the same float) without the call numba makes for a float modulo.
+
+    On ``[-2 pi, 4 pi)``, where every angle the solver wraps lies, one
+    subtraction or addition gives the same float: ``fmod`` is exact, and
+    ``x - 2 pi`` is exact for ``x`` in ``[2 pi, 4 pi)`` (Sterbenz), while
+    below 0 Python's modulo is ``fmod(x, 2 pi) + 2 pi = x + 2 pi``.
+    Anything else (zeros, NaN) takes the modulo itself.
+    """
+    tau = 2.0 * math.pi
+    if 0.0 < x < tau:  # not 0: Python's modulo gives +0.0 for -0.0
+        return x
+    if tau <= x < 2.0 * tau:
+        return x - tau
+    if -tau <= x < 0.0:
+        return x + tau
+    return x % tau
+
+
 @numba.njit(cache=True)
 def wrap_angle(a):
     """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return mod_tau(a + math.pi) - math.pi
 
 
 # --- collision (oriented footprints, SAT) -------------------------------------
@@ -1195,7 +1216,7 @@ def _curve_point_cs(pos, g, c, s, kind, par, qx, qy):
         a0 = par[3]
         span = par[4] - par[3]
         a = math.atan2(ly - par[1], lx - par[0])
-        da = (a - a0) % (2.0 * math.pi)
+        da = mod_tau(a - a0)
         if da > span:  # outside the arc: nearest end
             if da - span < 2.0 * math.pi - da:
                 da = span

@@ -29,6 +29,7 @@ from synth.constraints import (
     schedule_arrays,
     stiffness,
     wall_values,
+    mod_tau,
     wrap_angle,
 )
 from synth.geometry import region_arrays, wall_normals
@@ -321,3 +322,19 @@ def test_wrap_angle(a):
     assert -math.pi <= w < math.pi
     assert math.isclose(math.cos(w), math.cos(a), abs_tol=1e-12)
     assert math.isclose(math.sin(w), math.sin(a), abs_tol=1e-12)
+
+
+def test_mod_tau_is_pythons_modulo_to_the_bit():
+    tau = 2.0 * math.pi
+    rng = np.random.default_rng(0)
+    edges = [0.0, -0.0, tau, -tau, 2.0 * tau, 3.0 * tau, -2.0 * tau, math.pi, -math.pi, 1e-300, -1e-300,
+             np.nextafter(tau, 0.0), np.nextafter(tau, 10.0), np.nextafter(2.0 * tau, 0.0),
+             np.nextafter(-tau, 0.0), np.nextafter(-tau, -10.0), np.nextafter(0.0, -1.0), 1e6, -1e6, math.inf,
+             -math.inf, math.nan]
+    xs = np.concatenate([edges, rng.uniform(-3.0 * tau, 5.0 * tau, 20000)])
+    for x in xs:
+        got, want = mod_tau(float(x)), float(x) % tau
+        if math.isnan(want):
+            assert math.isnan(got)
+        else:
+            assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), x
