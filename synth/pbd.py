@@ -364,54 +364,114 @@ def distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode, enabled=True):
     (neither end anchored) forming a simple path: every particle in at most
     two of them, no cycle, no pair constrained twice. Branched or cyclic
     sets stay with the one-at-a-time projection, as everything does when
-    ``enabled`` is False.
+    ``enabled`` is False. Chains come in the order of their smallest
+    particle, each walked from the smaller of its two ends.
 
     Returns the Problem fields ``(dist_chained, chain_ptr, chain_mem, chain_lim)``.
     """
-    d = dist_idx.shape[0]
-    chained = np.zeros(d, dtype=bool)
-    ptr, mem, rows = [0], [], []
-    idx = np.asarray(dist_idx, dtype=np.int64).reshape(-1, 2).tolist()  # Python ints: no array indexing per row
-    mode, anchor = np.asarray(dist_mode).tolist(), np.asarray(dist_anchor).tolist()
-    ok = [q for q in range(d) if mode[q] == 0 and not anchor[q] and idx[q][0] != idx[q][1]]
-    adj: dict = {}
-    for q in ok if enabled else ():
-        i, j = idx[q]
-        adj.setdefault(i, []).append((j, q))
-        adj.setdefault(j, []).append((i, q))
-    seen = set()
-    for start in sorted(adj):
-        if start in seen:
+    idx = np.ascontiguousarray(np.asarray(dist_idx, dtype=np.int64).reshape(-1, 2))
+    lim = np.ascontiguousarray(np.asarray(dist_lim, dtype=np.float64).reshape(-1, 2))
+    mode = np.ascontiguousarray(np.asarray(dist_mode, dtype=np.int64).reshape(-1))
+    anchor = np.ascontiguousarray(np.asarray(dist_anchor, dtype=np.bool_).reshape(-1))
+    return _distance_chains(idx, lim, anchor, mode, bool(enabled))
+
+
+@numba.njit(cache=True)
+def _distance_chains(idx, lim, anchor, mode, enabled):
+    """:func:`distance_chains` on typed arrays: adjacency in CSR form, components by breadth-first search."""
+    d = idx.shape[0]
+    chained = np.zeros(d, dtype=np.bool_)
+    nn = 0
+    for q in range(d):
+        nn = max(nn, idx[q, 0] + 1, idx[q, 1] + 1)
+    ok = np.zeros(d, dtype=np.bool_)
+    deg = np.zeros(nn + 1, dtype=np.int64)
+    if enabled:
+        for q in range(d):
+            if mode[q] == 0 and not anchor[q] and idx[q, 0] != idx[q, 1]:
+                ok[q] = True
+                deg[idx[q, 0]] += 1
+                deg[idx[q, 1]] += 1
+    start = np.zeros(nn + 1, dtype=np.int64)  # CSR: the links of particle v are adj[start[v]:start[v + 1]]
+    for v in range(nn):
+        start[v + 1] = start[v] + deg[v]
+    fill = start[:nn].copy()
+    adj_v = np.empty(start[nn], dtype=np.int64)
+    adj_q = np.empty(start[nn], dtype=np.int64)
+    for q in range(d):
+        if ok[q]:
+            for e in range(2):
+                v, u = idx[q, e], idx[q, 1 - e]
+                adj_v[fill[v]] = u
+                adj_q[fill[v]] = q
+                fill[v] += 1
+    seen = np.zeros(nn, dtype=np.bool_)
+    comp = np.empty(nn, dtype=np.int64)
+    ptr = np.zeros(nn + 1, dtype=np.int64)
+    mem = np.empty(nn, dtype=np.int64)
+    rows = np.empty(nn, dtype=np.int64)
+    n_chains = 0
+    n_mem = 0
+    for s0 in range(nn):
+        if deg[s0] == 0 or seen[s0]:
             continue
-        comp, stack = {start}, [start]
-        while stack:
-            for v, _ in adj[stack.pop()]:
-                if v not in comp:
-                    comp.add(v)
-                    stack.append(v)
-        seen |= comp
-        edges = {q for v in comp for _, q in adj[v]}
-        ends = [v for v in comp if len(adj[v]) == 1]
-        pairs = {tuple(sorted(idx[q])) for q in edges}
-        if len(edges) < 2 or len(edges) != len(comp) - 1 or len(pairs) != len(edges) or len(ends) != 2 \
-                or any(len(adj[v]) > 2 for v in comp):
+        # the component of s0 (its smallest particle: every smaller one with links is seen already)
+        seen[s0] = True
+        comp[0] = s0
+        size = 1
+        top = 0
+        while top < size:
+            v = comp[top]
+            top += 1
+            for e in range(start[v], start[v + 1]):
+                u = adj_v[e]
+                if not seen[u]:
+                    seen[u] = True
+                    comp[size] = u
+                    size += 1
+        links = 0
+        ends = 0
+        first_end = nn
+        branched = False
+        for a in range(size):
+            v = comp[a]
+            links += deg[v]
+            if deg[v] == 1:
+                ends += 1
+                first_end = min(first_end, v)
+            elif deg[v] > 2:
+                branched = True
+        links //= 2
+        # connected with one link fewer than particles: a tree (no cycle, no pair twice); two ends and
+        # no particle in three links: a path
+        if links < 2 or links != size - 1 or ends != 2 or branched:
             continue
-        v, prev = min(ends), -1
+        v = first_end
+        prev = -1
         while True:
-            mem.append(v)
-            nxt = [(u, q) for u, q in adj[v] if u != prev]
-            if not nxt:
-                rows.append(-1)  # the chain's last particle: no link onwards
+            mem[n_mem] = v
+            nxt = -1
+            for e in range(start[v], start[v + 1]):
+                if adj_v[e] != prev:
+                    nxt = e
+                    break
+            if nxt < 0:
+                rows[n_mem] = -1  # the chain's last particle: no link onwards
+                n_mem += 1
                 break
-            u, q = nxt[0]
-            rows.append(q)
-            chained[q] = True
-            prev, v = v, u
-        ptr.append(len(mem))
-    rows = np.array(rows, dtype=np.int64)
-    lim = np.zeros((len(rows), 2))
-    lim[rows >= 0] = np.asarray(dist_lim, dtype=np.float64).reshape(-1, 2)[rows[rows >= 0]]
-    return chained, np.array(ptr, dtype=np.int64), np.array(mem, dtype=np.int64), lim
+            rows[n_mem] = adj_q[nxt]
+            chained[adj_q[nxt]] = True
+            n_mem += 1
+            prev = v
+            v = adj_v[nxt]
+        n_chains += 1
+        ptr[n_chains] = n_mem
+    chain_lim = np.zeros((n_mem, 2))
+    for a in range(n_mem):
+        if rows[a] >= 0:
+            chain_lim[a, 0] = lim[rows[a], 0]
+            chain_lim[a, 1] = lim[rows[a], 1]
+    return chained, ptr[: n_chains + 1].copy(), mem[:n_mem].copy(), chain_lim
 
 
 Problem = namedtuple("Problem", [f for f, _ in PROBLEM_FIELDS])

@@ -121,6 +121,68 @@ def test_only_simple_paths_of_free_centre_distances_become_chains():
     assert not off[0].any() and list(off[1]) == [0] and len(off[2]) == 0 and off[3].shape == (0, 2)
 
 
+def _chains_by_the_rule(idx, lim, anchor, mode):
+    """The chain rule written out on Python sets and lists: the reference for the compiled search."""
+    idx = idx.tolist()
+    adj: dict = {}
+    for q, (i, j) in enumerate(idx):
+        if mode[q] == 0 and not anchor[q] and i != j:
+            adj.setdefault(i, []).append((j, q))
+            adj.setdefault(j, []).append((i, q))
+    seen, chains, rows = set(), [], []
+    for start in sorted(adj):
+        if start in seen:
+            continue
+        comp, stack = {start}, [start]
+        while stack:
+            for v, _ in adj[stack.pop()]:
+                if v not in comp:
+                    comp.add(v)
+                    stack.append(v)
+        seen |= comp
+        edges = {q for v in comp for _, q in adj[v]}
+        ends = [v for v in comp if len(adj[v]) == 1]
+        pairs = {tuple(sorted(idx[q])) for q in edges}
+        if len(edges) < 2 or len(edges) != len(comp) - 1 or len(pairs) != len(edges) or len(ends) != 2 \
+                or any(len(adj[v]) > 2 for v in comp):
+            continue
+        v, prev, chain = min(ends), -1, []
+        while True:
+            chain.append(v)
+            nxt = [(u, q) for u, q in adj[v] if u != prev]
+            if not nxt:
+                rows.append(-1)
+                break
+            rows.append(nxt[0][1])
+            prev, v = v, nxt[0][0]
+        chains.append(chain)
+    rows = np.array(rows, dtype=np.int64)
+    chain_lim = np.zeros((len(rows), 2))
+    chain_lim[rows >= 0] = lim[rows[rows >= 0]]
+    return chains, sorted(int(q) for q in rows if q >= 0), chain_lim
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_chains_match_the_rule_on_random_graphs(seed):
+    # sparse random graphs over a few particles: paths, cycles, stars, repeated pairs, self links, anchors, gaps
+    rng = np.random.default_rng(seed)
+    nodes = int(rng.integers(2, 30))
+    d = int(rng.integers(0, 2 * nodes))
+    idx = rng.integers(0, nodes, (d, 2)).astype(np.int64)
+    if seed % 2:  # plus a long path through shuffled particles, so that chains are common
+        perm = rng.permutation(nodes)
+        idx = np.concatenate([idx, np.column_stack([perm[:-1], perm[1:]])]).astype(np.int64)
+    anchor = rng.random(len(idx)) < 0.1
+    mode = (rng.random(len(idx)) < 0.1).astype(np.int64)
+    lim = rng.uniform(0.0, 2.0, (len(idx), 2))
+    chained, ptr, mem, chain_lim = distance_chains(idx, lim, anchor, mode)
+    want_chains, want_rows, want_lim = _chains_by_the_rule(idx, lim, anchor, mode)
+    assert [mem[a:b].tolist() for a, b in zip(ptr[:-1], ptr[1:])] == want_chains
+    assert np.flatnonzero(chained).tolist() == want_rows
+    np.testing.assert_array_equal(chain_lim, want_lim)
+    assert chained.dtype == bool and ptr.dtype == mem.dtype == np.int64
+
+
 def test_a_rope_of_chairs_settles_in_fewer_sweeps_and_to_a_lower_energy_with_chains():
     # 20 chairs 0.6 m apart between two pinned ones 11.4 m apart: the one layout is a straight row
     items, room, walls, cons = rope_of_chairs()
