@@ -966,15 +966,26 @@ class _Groups:
 
 
 def _ring_runs(ok) -> list[tuple[int, int]]:
-    """The runs of True in a circular boolean array, as ``(first index, length)`` in circular order."""
+    """The runs of True in a circular boolean array, as ``(first index, length)`` in circular order.
+
+    The order starts after the first False (so a run that wraps round the
+    end comes last); all True is one run from 0, all False none.
+    """
+    ok = np.asarray(ok, dtype=bool)
     n = len(ok)
-    k = np.flatnonzero(~ok)
-    if len(k) == 0:
+    off = np.flatnonzero(~ok)
+    if len(off) == 0:
         return [(0, n)]
-    okr = np.roll(ok, -int(k[0]) - 1)  # ends with a False: no run wraps around
-    edges = np.diff(np.concatenate([[0], okr.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    return [((int(s) + int(k[0]) + 1) % n, int(e - s)) for s, e in zip(starts, ends)]
+    before = np.empty(n, dtype=bool)  # ok of the previous index, circularly
+    before[0] = ok[-1]
+    before[1:] = ok[:-1]
+    # first index of each run and the index just past it, both in circular order from the first False
+    starts = np.flatnonzero(ok & ~before)
+    ends = np.flatnonzero(~ok & before)
+    k0 = int(off[0]) + 1
+    starts = starts[np.argsort((starts - k0) % n, kind="stable")]
+    ends = ends[np.argsort((ends - k0) % n, kind="stable")]
+    return [(int(a), int(b)) for a, b in zip(starts.tolist(), ((ends - starts) % n).tolist())]
 
 
 def _spread(m: int, lengths) -> list[int]:
@@ -985,6 +996,13 @@ def _spread(m: int, lengths) -> list[int]:
     for j in sorted(range(len(share)), key=lambda j: (-(share[j] - cnt[j]), j))[: m - int(cnt.sum())]:
         cnt[j] += 1
     return [int(c) for c in cnt]
+
+
+#: The ring of a focal point's warm start: 720 directions and their (cos, sin), computed once.
+_RING_ANG = np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False)
+_RING_CS = np.column_stack([np.cos(_RING_ANG), np.sin(_RING_ANG)])
+_RING_ANG.setflags(write=False)
+_RING_CS.setflags(write=False)
 
 
 def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None):
@@ -1005,13 +1023,17 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
     done: set = set()
     for c in heats:
         ms = [m for m in c.members if m in free and m not in done]
-        for m in ms:
-            q = np.asarray(c.target_m) + rng.uniform(-0.5, 0.5, 2) * (len(ms) > 1)
-            if shapely.contains_xy(region, q[0], q[1]):
-                p[index[m]] = q
+        if not ms:
+            continue
+        # one draw of (len(ms), 2): the same numbers as one (2,) draw per member in turn
+        q = np.asarray(c.target_m, dtype=np.float64) + rng.uniform(-0.5, 0.5, (len(ms), 2)) * (len(ms) > 1)
+        inside = shapely.contains_xy(region, q[:, 0], q[:, 1])
+        for m, qm, ok_m in zip(ms, q, inside.tolist()):
+            if ok_m:
+                p[index[m]] = qm
                 done.add(m)
-    n_ang = 720
-    ang = np.linspace(0.0, 2.0 * np.pi, n_ang, endpoint=False)
+    n_ang = len(_RING_ANG)
+    ang = _RING_ANG
     for c in focals:
         ms = [m for m in c.members if m in free and m not in done and m != c.focus]
         if not ms or c.focus not in done | pinned:
@@ -1019,7 +1041,7 @@ def _warm_start(p, y, index, free, pinned, heats, focals, region, rng, half=None
         fi = index[c.focus]
         f = p[fi]
         mi = np.array([index[m] for m in ms])
-        ring = f + c.distance_m * np.column_stack([np.cos(ang), np.sin(ang)])
+        ring = f + c.distance_m * _RING_CS
         ok = shapely.contains_xy(region, ring[:, 0], ring[:, 1])
         if half is not None and fi < len(half):
             # clear of the focus: outside its footprint grown by the members' largest half size

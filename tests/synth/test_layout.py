@@ -504,6 +504,39 @@ def test_ring_runs_and_spread_split_a_circular_ring_in_order():
     assert _ring_runs(ok) == [(4, 3), (8, 4)]
     assert _ring_runs(np.ones(6, dtype=bool)) == [(0, 6)]
     assert _spread(4, [3, 4]) == [2, 2] and _spread(5, [1, 1, 2]) == [1, 1, 3] and sum(_spread(7, [5, 1, 3])) == 7
+    assert _ring_runs(np.zeros(5, dtype=bool)) == []
+
+
+def _runs_by_walking(ok):
+    """The circular runs of True found by walking the ring from just after its first False."""
+    ok = [bool(v) for v in ok]
+    n = len(ok)
+    if all(ok):
+        return [(0, n)]
+    k0 = ok.index(False) + 1
+    runs, a = [], None
+    for t in range(n):
+        i = (k0 + t) % n
+        if ok[i] and a is None:
+            a = [i, 0]
+        if ok[i]:
+            a[1] += 1
+        elif a is not None:
+            runs.append(tuple(a))
+            a = None
+    if a is not None:
+        runs.append(tuple(a))
+    return runs
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_ring_runs_match_a_walk_round_the_ring(seed):
+    from synth.layout import _ring_runs
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 60))
+    ok = rng.random(n) < rng.uniform(0.1, 0.95)
+    assert _ring_runs(ok) == _runs_by_walking(ok)
 
 
 def test_focal_members_start_on_the_ring_clear_of_a_long_focus():
