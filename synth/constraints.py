@@ -195,10 +195,12 @@ def schedule_arrays(schedules: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray
 def mod_tau(x):
     """``x % (2 pi)`` (Python's modulo, the same float) without the call numba makes for a float modulo.
 
-    On ``[-2 pi, 4 pi)``, where every angle the solver wraps lies, one
-    subtraction or addition gives the same float: ``fmod`` is exact, and
-    ``x - 2 pi`` is exact for ``x`` in ``[2 pi, 4 pi)`` (Sterbenz), while
-    below 0 Python's modulo is ``fmod(x, 2 pi) + 2 pi = x + 2 pi``.
+    On ``[-2 pi, 4 pi)``, where the angles the solver wraps nearly always
+    lie (yaws are not wrapped in the state, so one that has turned further
+    takes the fallback), one subtraction or addition gives the same float:
+    ``fmod`` is exact, ``x - 2 pi`` is exact for ``x`` in ``[2 pi, 4 pi)``
+    (Sterbenz), and below 0 Python's modulo is ``fmod(x, 2 pi) + 2 pi =
+    x + 2 pi``.
     Anything else (zeros, NaN) takes the modulo itself.
     """
     tau = 2.0 * math.pi
