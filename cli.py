@@ -448,7 +448,52 @@ def _main_segment(argv: list[str]) -> int:
     return 0
 
 
+MODELS_EXAMPLE = """\
+example:
+  arlayout models install ade20k-mosaic-r3
+  arlayout models install ade20k-mosaic-r3 --from mobile_segmenter_r3_quant_argmax_uint8.tflite
+  arlayout models list
+
+install fetches the network's file from its upstream location (or takes it from
+--from FILE, or a folder holding it), checks its sha256, translates it to ONNX
+and writes model.onnx, its card model.yaml and LICENCE.md into the model
+folder: $ARLAYOUT_MODELS, else $XDG_DATA_HOME/arlayout/models
+(~/.local/share/arlayout/models). Nothing of it is part of arlayout.
+"""
+
+
+def _main_models(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="arlayout models", description="Install and list pretrained networks in the user's model folder.",
+                                epilog=MODELS_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="action", required=True, metavar="{install,list}")
+    inst = sub.add_parser("install", help="install a network (download or --from FILE), checked by its sha256")
+    inst.add_argument("name", help="the network, e.g. ade20k-mosaic-r3")
+    inst.add_argument("--from", dest="source", default=None, metavar="FILE", help="the network's file (or a folder holding it) instead of downloading it")
+    inst.add_argument("--force", action="store_true", help="translate and write it again even when it is installed")
+    sub.add_parser("list", help="say which networks are installed, and where")
+    args = p.parse_args(argv)
+    from pipeline.errors import USER_ERRORS
+    from pipeline.installed_models import KNOWN_MODELS, install_model, list_installed, models_dir
+
+    try:
+        if args.action == "install":
+            print(install_model(args.name, args.source, force=args.force).line())
+            return 0
+        found = list_installed()
+    except (*USER_ERRORS, OSError) as e:
+        return _fail(e)
+    for m in found:
+        print(m.line())
+    missing = sorted(set(KNOWN_MODELS) - {m.name for m in found})
+    if not found:
+        print(f"no network installed in {models_dir()}")
+    for name in missing:
+        print(f"not installed: {name} (arlayout models install {name})")
+    return 0
+
+
 SUBCOMMANDS = {"batch": _main_batch, "render": _main_render, "calibrate": _main_calibrate, "board": _main_board, "segment": _main_segment}
+SUBCOMMANDS["models"] = _main_models
 
 
 INTERRUPTED_EXIT = 130

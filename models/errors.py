@@ -28,3 +28,31 @@ class PriorsError(SegmenterError):
 
 class ModelCardError(SegmenterError):
     """A model card (YAML) that is missing, unreadable, or lacks or mistypes a field; or its model file is missing."""
+
+
+class ConversionError(SegmenterError):
+    """A network file that cannot be translated to ONNX (not TFLite, or an operator or option not translated)."""
+
+
+class ModelInstallError(SegmenterError):
+    """An installed network that cannot be had: an unknown name, a missing or wrong source file, no download."""
+
+
+class UnknownModel(ModelInstallError):
+    """A network name that :mod:`models.installed` does not know."""
+
+
+class ModelSourceMissing(ModelInstallError):
+    """The network's source file is not where it was said to be."""
+
+
+class ChecksumMismatch(ModelInstallError):
+    """A source file whose sha256 is not the one its provenance records."""
+
+
+class DownloadFailed(ModelInstallError):
+    """The network's upstream location could not be reached or did not answer with the file."""
+
+
+__all__ += ["ConversionError", "ModelInstallError", "UnknownModel", "ModelSourceMissing", "ChecksumMismatch",
+            "DownloadFailed"]
