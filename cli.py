@@ -21,6 +21,7 @@ commands:
   arlayout calibrate IMAGES... ...       calibrate a camera from views of a board
   arlayout board ...                     write a printable board (PDF and PNG)
   arlayout segment PHOTO --out mask.png  the floor mask of any photo
+  arlayout models install NAME           install a pretrained network (arlayout models list)
 
 example:
   arlayout examples/room.jpg --furniture examples/living-room.yaml

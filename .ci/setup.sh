@@ -31,6 +31,17 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e "$extra"
 
+# the pretrained scene-parsing network is not part of arlayout: it is installed into the user's model folder
+# ($ARLAYOUT_MODELS or ~/.local/share/arlayout/models), translated from ../shared when this checkout has it, else
+# downloaded from its upstream location; without it the built-in floor model serves. A network already installed
+# from the same file (same sha256) is left as it is.
+net=ade20k-mosaic-r3
+if ! { [ -d "../shared/models/$net" ] && .venv/bin/arlayout models install "$net" --from "../shared/models/$net"; } \
+        && ! .venv/bin/arlayout models install "$net"; then
+    echo "note: $net could not be installed; the built-in floor model will serve (install it later with" \
+         "'arlayout models install $net --from FILE')"
+fi
+
 # numba compiles the layout solver and the renderer's kernels on their first use and caches them beside
 # the sources: run the shipped example once now (into a scratch folder), so that the first photo of the
 # user's runs as fast as the rest

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.errors import ChecksumMismatch, DownloadFailed, ModelInstallError, ModelSourceMissing, UnknownModel
+from models.errors import ChecksumMismatch, DownloadFailed, ModelSourceMissing, UnknownModel
 
 __all__ = ["KNOWN_MODELS", "NetworkSource", "InstalledModel", "InstallResult", "models_dir", "install_model",
            "find_installed", "list_installed", "measure_agreement", "CARD_NAME", "MODEL_NAME", "LICENCE_NAME"]
@@ -204,18 +204,19 @@ def _read_source(spec: NetworkSource, source) -> tuple:
 
 
 def _download(spec: NetworkSource, url: str) -> bytes:
-    from urllib.error import URLError
+    from urllib.error import HTTPError, URLError
     from urllib.request import urlopen
 
     try:
         with urlopen(url, timeout=DOWNLOAD_TIMEOUT_S) as resp:  # noqa: S310 - a fixed https address, or the caller's
             data = resp.read(MAX_DOWNLOAD_BYTES + 1)
     except (URLError, OSError, ValueError) as e:
+        why = f"HTTP {e.code} {e.reason}" if isinstance(e, HTTPError) else getattr(e, "reason", e)
         raise DownloadFailed(
-            f"cannot download {spec.name} from {url}: {getattr(e, 'reason', e)}; check the network connection, or "
+            f"cannot download {spec.name} from {url}: {why}; check the network connection, or "
             f"fetch {spec.filename} by other means and pass it with --from FILE") from None
     if len(data) > MAX_DOWNLOAD_BYTES:
-        raise DownloadFailed(f"{url} sent more than {MAX_DOWNLOAD_BYTES >> 20} MiB: that is not {spec.filename}")
+        raise DownloadFailed(f"{url} sent more than {MAX_DOWNLOAD_BYTES:,} bytes: that is not {spec.filename}")
     return data
 
 
@@ -447,7 +448,5 @@ def install_model(name: str, source=None, *, folder=None, url: str | None = None
                  + yaml.safe_dump(card, sort_keys=False, allow_unicode=True))
     final = _write_folder(root, name, {MODEL_NAME: model_bytes, LICENCE_NAME: licence,
                                        CARD_NAME: card_text.encode("utf-8")})
-    installed = _load_installed(final)
-    if installed is None:  # pragma: no cover - only if the folder is changed under us
-        raise ModelInstallError(f"{final} was written but cannot be read back; run the install again")
+    installed = InstalledModel(name, final, final / MODEL_NAME, final / CARD_NAME, final / LICENCE_NAME, card)
     return InstallResult(installed, True, time.perf_counter() - t0)

@@ -85,8 +85,6 @@ class _Reader:
         self.tfl = tfl
         self.data = data
         self.model = tfl.Model.GetRootAsModel(data, 0)
-        if self.model.SubgraphsLength() < 1:
-            raise ConversionError("the TFLite file has no subgraph")
         self.g = self.model.Subgraphs(0)
         self.op_names = _enum_names(tfl.BuiltinOperator)
         self.type_names = _enum_names(tfl.TensorType)
@@ -257,16 +255,11 @@ def _conv(b: _Builder, op, depthwise: bool) -> None:
     i_x, i_w, i_b = (int(v) for v in op.InputsAsNumpy()[:3])
     o = r.options(op, "DepthwiseConv2DOptions" if depthwise else "Conv2DOptions")
     w = r.dequantised(i_w)  # conv: (O, kh, kw, I); depthwise: (1, kh, kw, C * multiplier)
-    in_shape = r.shape(i_x)
-    if len(in_shape) != 4:
-        raise ConversionError(f"convolution input {r.name(i_x)!r} must be 4-D NHWC, got shape {in_shape}")
-    c_in = in_shape[3]
-    if depthwise:
-        w_onnx, group = w.transpose(3, 0, 1, 2), c_in  # (C * multiplier, 1, kh, kw): output c*M + m reads input c
+    in_shape = r.shape(i_x)  # (1, H, W, C)
+    if depthwise:  # (C * multiplier, 1, kh, kw) in C groups: output c*M + m reads input c, as in TFLite
+        w_onnx, group = w.transpose(3, 0, 1, 2), in_shape[3]
     else:
         w_onnx, group = w.transpose(0, 3, 1, 2), 1
-        if w.shape[3] != c_in:
-            raise ConversionError(f"convolution {r.name(i_w)!r} expects {w.shape[3]} input channels, gets {c_in}")
     k_hw, stride, dil = w.shape[1:3], (o.StrideH(), o.StrideW()), (o.DilationHFactor(), o.DilationWFactor())
     pads = _same_pads(in_shape[1:3], k_hw, stride, dil) if o.Padding() == r.tfl.Padding.SAME else [0, 0, 0, 0]
     inputs = [b.value(i_x), b.const(w_onnx, "w")]
@@ -396,8 +389,6 @@ def _input(b: _Builder, index: int, name: str):
 
     r = b.r
     shape = r.shape(index)
-    if len(shape) != 4:
-        raise ConversionError(f"the network's input {r.name(index)!r} must be 4-D NHWC, got shape {shape}")
     vi = b.helper.make_tensor_value_info(name, TensorProto.FLOAT, ["batch", *shape[1:]])
     x = name
     qp = r.quant(index)
@@ -448,11 +439,8 @@ def convert_tflite(data: bytes, *, input_name: str = "image", output_names: dict
     if unknown:
         raise ConversionError(f"the TFLite file uses operators that are not translated: {', '.join(unknown)} "
                               f"(translated: {', '.join(SUPPORTED_OPERATORS)})")
-    ins = [int(i) for i in r.g.InputsAsNumpy()]
-    if len(ins) != 1:
-        raise ConversionError(f"the network must have one input, it has {len(ins)}")
     b = _Builder(r)
-    graph_inputs = [_input(b, ins[0], input_name)]
+    graph_inputs = [_input(b, int(r.g.InputsAsNumpy()[0]), input_name)]  # an image network: one NHWC input
     for op in r.operators():
         _HANDLERS[r.op_name(op)](b, op)
 
