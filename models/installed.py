@@ -6,7 +6,8 @@ or downloaded from its upstream location, its sha256 checked, translated to
 ONNX (:mod:`models.tflite_onnx`), and written with its licence and a model
 card into ``<models_dir()>/<name>/``::
 
-    model.onnx     the translated network
+    model.onnx     the translated network: outputs ``scores`` (per-class logits) and ``classes`` (its class map)
+    scores.onnx    the same network with ``scores`` only (about a fifth faster: no full-size resize and argmax)
     model.yaml     its card: provenance, sha256 of source and result, input, outputs, classes, measured figures
     LICENCE.md     the network's licence
 
@@ -31,9 +32,10 @@ import numpy as np
 from models.errors import ChecksumMismatch, DownloadFailed, ModelSourceMissing, UnknownModel
 
 __all__ = ["KNOWN_MODELS", "NetworkSource", "InstalledModel", "InstallResult", "models_dir", "install_model",
-           "find_installed", "list_installed", "measure_agreement", "CARD_NAME", "MODEL_NAME", "LICENCE_NAME"]
+           "find_installed", "list_installed", "measure_agreement", "CARD_NAME", "MODEL_NAME", "SCORES_NAME",
+           "LICENCE_NAME", "ADE20K_TOP31"]
 
-CARD_NAME, MODEL_NAME, LICENCE_NAME = "model.yaml", "model.onnx", "LICENCE.md"
+CARD_NAME, MODEL_NAME, SCORES_NAME, LICENCE_NAME = "model.yaml", "model.onnx", "scores.onnx", "LICENCE.md"
 DOWNLOAD_TIMEOUT_S = 30
 MAX_DOWNLOAD_BYTES = 64 << 20
 
@@ -140,7 +142,11 @@ class InstalledModel:
     ----------
     name : str
     folder : Path
-    model_path, card_path, licence_path : Path
+    model_path : Path
+        ``model.onnx`` (outputs ``scores`` and ``classes``).
+    scores_path : Path
+        ``scores.onnx`` (``scores`` only: what a segmenter runs).
+    card_path, licence_path : Path
     card : dict
         The card as read from YAML.
     """
@@ -148,6 +154,7 @@ class InstalledModel:
     name: str
     folder: Path
     model_path: Path
+    scores_path: Path
     card_path: Path
     licence_path: Path
     card: dict
@@ -275,8 +282,8 @@ def measure_agreement(model_path, reference_dir, *, threads: int = 2) -> dict:
             "forward_ms_median": round(float(np.median(ms)), 1), "n": len(fractions), "threads": int(threads)}
 
 
-def _card(spec: NetworkSource, source_sha: str, source_bytes: int, model_bytes: bytes, origin: str,
-          convert_s: float, metrics: dict) -> dict:
+def _card(spec: NetworkSource, source_sha: str, source_bytes: int, model_bytes: bytes, scores_bytes: bytes,
+          origin: str, convert_s: float, metrics: dict) -> dict:
     from models.tflite_onnx import OPSET
 
     w, h = spec.input_size_wh
@@ -284,6 +291,7 @@ def _card(spec: NetworkSource, source_sha: str, source_bytes: int, model_bytes: 
     return {
         "name": spec.name,
         "model": MODEL_NAME,
+        "scores_model": SCORES_NAME,
         "task": f"scene parsing, {n} classes (ADE20K's 31 most frequent and 0 = other)",
         "input": {"size_wh": [w, h], "color_order": "RGB", "layout": "NHWC", "scale": 1.0, "mean": [0.0, 0.0, 0.0],
                   "std": [1.0, 1.0, 1.0], "name": "image",
@@ -293,7 +301,8 @@ def _card(spec: NetworkSource, source_sha: str, source_bytes: int, model_bytes: 
                    "layout": "NCHW", "shape": ["batch", n, h // 4, w // 4],
                    "note": "scores: the decoder's per-class logits before the argmax (TFLite tensor "
                            f"{spec.scores_tensor}), real values in float (not uint8 codes), >= 0 (ReLU); "
-                           "softmax over the class axis gives class probabilities",
+                           "softmax over the class axis gives class probabilities; scores_model has this "
+                           "output alone (faster: no full-size resize and argmax)",
                    "classes": {"name": "classes", "dtype": "int32", "shape": ["batch", h, w],
                                "note": "the class map as the TFLite model gives it: the scores resized "
                                        "bilinearly to the input size, then the argmax"}},
@@ -304,7 +313,9 @@ def _card(spec: NetworkSource, source_sha: str, source_bytes: int, model_bytes: 
                        "source_bytes": source_bytes, "installed_from": origin,
                        "converted_by": f"arlayout models.tflite_onnx (opset {OPSET}; weights dequantised to "
                                        "float32, activations in float)",
-                       "result_sha256": hashlib.sha256(model_bytes).hexdigest(), "result_bytes": len(model_bytes)},
+                       "result_sha256": hashlib.sha256(model_bytes).hexdigest(), "result_bytes": len(model_bytes),
+                       "scores_model_sha256": hashlib.sha256(scores_bytes).hexdigest(),
+                       "scores_model_bytes": len(scores_bytes)},
         "licence": spec.licence,
         "metrics": {"conversion_seconds": round(convert_s, 2), **(
             {"agreement_with_tflite": metrics} if metrics else
@@ -316,8 +327,8 @@ def _card(spec: NetworkSource, source_sha: str, source_bytes: int, model_bytes: 
 def _load_installed(folder: Path) -> InstalledModel | None:
     import yaml
 
-    card_path, model_path, lic = folder / CARD_NAME, folder / MODEL_NAME, folder / LICENCE_NAME
-    if not (card_path.is_file() and model_path.is_file()):
+    card_path, model_path, scores_path = folder / CARD_NAME, folder / MODEL_NAME, folder / SCORES_NAME
+    if not (card_path.is_file() and model_path.is_file() and scores_path.is_file()):
         return None
     try:
         card = yaml.safe_load(card_path.read_text(encoding="utf-8"))
@@ -325,7 +336,8 @@ def _load_installed(folder: Path) -> InstalledModel | None:
         return None
     if not isinstance(card, dict):
         return None
-    return InstalledModel(str(card.get("name", folder.name)), folder, model_path, card_path, lic, card)
+    return InstalledModel(str(card.get("name", folder.name)), folder, model_path, scores_path, card_path,
+                          folder / LICENCE_NAME, card)
 
 
 def find_installed(name: str, folder=None) -> InstalledModel | None:
@@ -427,10 +439,10 @@ def install_model(name: str, source=None, *, folder=None, url: str | None = None
     else:
         origin = str((src_dir / spec.filename) if Path(source).is_dir() else Path(source).resolve())
     t1 = time.perf_counter()
-    model = convert_tflite(data, output_names={"SemanticPredictions": "classes"},
-                           extra_outputs={"scores": spec.scores_tensor},
-                           doc=f"{spec.name}: {spec.repository}@{spec.commit}:{spec.path}, translated by arlayout")
-    model_bytes = model.SerializeToString()
+    doc = f"{spec.name}: {spec.repository}@{spec.commit}:{spec.path}, translated by arlayout"
+    model_bytes, scores_bytes = (
+        convert_tflite(data, output_names={"SemanticPredictions": "classes"}, extra_outputs={"scores": spec.scores_tensor},
+                       file_outputs=keep, doc=doc).SerializeToString() for keep in (True, False))
     convert_s = time.perf_counter() - t1
     metrics = {}
     if src_dir is not None and (src_dir / "reference").is_dir():
@@ -443,10 +455,11 @@ def install_model(name: str, source=None, *, folder=None, url: str | None = None
                else spec.licence_notice.encode("utf-8"))
     import yaml
 
-    card = _card(spec, spec.sha256, len(data), model_bytes, origin, convert_s, metrics)
+    card = _card(spec, spec.sha256, len(data), model_bytes, scores_bytes, origin, convert_s, metrics)
     card_text = (f"# {spec.name}: installed by `arlayout models install`; not part of arlayout (see LICENCE.md)\n"
                  + yaml.safe_dump(card, sort_keys=False, allow_unicode=True))
-    final = _write_folder(root, name, {MODEL_NAME: model_bytes, LICENCE_NAME: licence,
+    final = _write_folder(root, name, {MODEL_NAME: model_bytes, SCORES_NAME: scores_bytes, LICENCE_NAME: licence,
                                        CARD_NAME: card_text.encode("utf-8")})
-    installed = InstalledModel(name, final, final / MODEL_NAME, final / CARD_NAME, final / LICENCE_NAME, card)
+    installed = InstalledModel(name, final, final / MODEL_NAME, final / SCORES_NAME, final / CARD_NAME,
+                               final / LICENCE_NAME, card)
     return InstallResult(installed, True, time.perf_counter() - t0)

@@ -399,8 +399,18 @@ def _input(b: _Builder, index: int, name: str):
     return vi
 
 
+def _needed(nodes: list, inits: list, outputs) -> tuple:
+    """The nodes and initialisers that the named outputs depend on (in their order)."""
+    want, keep = set(outputs), []
+    for n in reversed(nodes):
+        if want.intersection(n.output):
+            keep.append(n)
+            want.update(n.input)
+    return keep[::-1], [t for t in inits if t.name in want]
+
+
 def convert_tflite(data: bytes, *, input_name: str = "image", output_names: dict | None = None,
-                   extra_outputs: dict | None = None, doc: str = ""):
+                   extra_outputs: dict | None = None, file_outputs: bool = True, doc: str = ""):
     """Translate a TFLite file's first subgraph into an ONNX model.
 
     Parameters
@@ -415,6 +425,9 @@ def convert_tflite(data: bytes, *, input_name: str = "image", output_names: dict
     extra_outputs : dict or None
         ONNX output name -> name of an inner TFLite tensor to expose as well
         (real values; NCHW when 4-D), e.g. ``{"scores": "decoder/add"}``.
+    file_outputs : bool
+        Also output the file's own outputs; False gives only ``extra_outputs``,
+        without the nodes that only the file's outputs need (a smaller, faster graph).
     doc : str
         The ONNX graph's doc string.
 
@@ -446,6 +459,7 @@ def convert_tflite(data: bytes, *, input_name: str = "image", output_names: dict
 
     by_name = {r.name(i): i for i in range(r.g.TensorsLength())}
     wanted = [((output_names or {}).get(r.name(i), r.name(i)), int(i)) for i in r.g.OutputsAsNumpy()]
+    wanted = wanted if file_outputs else []
     for out_name, tfl_name in (extra_outputs or {}).items():
         if tfl_name not in by_name:
             raise ConversionError(f"extra output {out_name!r}: the TFLite file has no tensor {tfl_name!r}")
@@ -459,7 +473,10 @@ def convert_tflite(data: bytes, *, input_name: str = "image", output_names: dict
         shape[0] = "batch"
         elem = TensorProto.INT32 if r.dtype_name(i) == "INT32" and r.quant(i) is None else TensorProto.FLOAT
         graph_outputs.append(b.helper.make_tensor_value_info(out_name, elem, shape))
-    graph = b.helper.make_graph(b.nodes, "tflite_onnx", graph_inputs, graph_outputs, initializer=b.inits, doc_string=doc)
+    if not wanted:
+        raise ConversionError("no output: give extra_outputs when file_outputs is False")
+    nodes, inits = _needed(b.nodes, b.inits, [name for name, _ in wanted])
+    graph = b.helper.make_graph(nodes, "tflite_onnx", graph_inputs, graph_outputs, initializer=inits, doc_string=doc)
     model = b.helper.make_model(graph, opset_imports=[b.helper.make_opsetid("", OPSET)],
                                 producer_name="arlayout models.tflite_onnx")
     model.ir_version = IR_VERSION

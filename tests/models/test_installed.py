@@ -62,11 +62,12 @@ def test_install_writes_model_card_and_licence(installed_root):
 
     m = find_installed(NAME, folder=installed_root)
     assert m is not None and m.folder == installed_root / NAME
-    assert sorted(p.name for p in m.folder.iterdir()) == ["LICENCE.md", "model.onnx", "model.yaml"]
+    assert sorted(p.name for p in m.folder.iterdir()) == ["LICENCE.md", "model.onnx", "model.yaml", "scores.onnx"]
     assert m.licence_path.read_bytes() == (NET / "LICENCE.md").read_bytes()
     prov = m.card["provenance"]
     assert prov["source_sha256"] == SPEC.sha256 == hashlib.sha256(TFLITE.read_bytes()).hexdigest()
     assert prov["result_sha256"] == hashlib.sha256(m.model_path.read_bytes()).hexdigest()
+    assert prov["scores_model_sha256"] == hashlib.sha256(m.scores_path.read_bytes()).hexdigest()
     assert (prov["repository"], prov["commit"]) == ("mlcommons/mobile_open", "86a873714efd6cb391c3a4751e3bb7b8f91b1449")
     assert m.card["classes"] == list(ADE20K_TOP31) and len(ADE20K_TOP31) == 32
     assert (ADE20K_TOP31[1], ADE20K_TOP31[4], ADE20K_TOP31[29], ADE20K_TOP31[31]) == ("wall", "floor", "rug", "armchair")
@@ -84,9 +85,12 @@ def test_installed_network_runs_in_onnxruntime(installed_root):
 
     m = find_installed(NAME, folder=installed_root)
     sess = ort.InferenceSession(str(m.model_path), providers=["CPUExecutionProvider"])
-    x = np.zeros((1, 512, 512, 3), np.float32)
+    x = np.random.default_rng(0).uniform(0, 255, (1, 512, 512, 3)).astype(np.float32)
     classes, scores = sess.run(["classes", "scores"], {"image": x})
     assert classes.shape == (1, 512, 512) and scores.shape == (1, 32, 128, 128)
+    fast = ort.InferenceSession(str(m.scores_path), providers=["CPUExecutionProvider"])
+    assert [o.name for o in fast.get_outputs()] == ["scores"]
+    assert np.array_equal(fast.run(None, {"image": x})[0], scores)
 
 
 @needs_net

@@ -93,6 +93,18 @@ def test_scores_argmax_is_the_class_map_and_the_batch_is_free(session):
 
 
 @needs_net
+def test_scores_only_graph_leaves_out_the_full_size_resize_and_argmax(tflite_bytes):
+    full = _convert(tflite_bytes)
+    fast = convert_tflite(tflite_bytes, extra_outputs={"scores": "decoder/add"}, file_outputs=False)
+    assert [o.name for o in fast.graph.output] == ["scores"]
+    ops = [n.op_type for n in fast.graph.node]
+    assert "ArgMax" not in ops and ops.count("Resize") == [n.op_type for n in full.graph.node].count("Resize") - 1
+    assert {t.name for t in fast.graph.initializer} < {t.name for t in full.graph.initializer}
+    with pytest.raises(ConversionError, match="no output"):
+        convert_tflite(tflite_bytes, file_outputs=False)
+
+
+@needs_net
 def test_conversion_is_deterministic(tflite_bytes):
     assert _convert(tflite_bytes).SerializeToString() == _convert(tflite_bytes).SerializeToString()
 
