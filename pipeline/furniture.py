@@ -1103,17 +1103,52 @@ def normalize_class(name: str) -> str:
     return re.sub(r"[\s\-]+", "_", name.strip().lower())
 
 
+def _broken_token(text: str, e: yaml.MarkedYAMLError):
+    """Where the token that broken YAML ``text`` starts, what is wrong, and the fix: ``(mark, what, fix)``.
+
+    PyYAML marks where it gave up, which for an unclosed quote or bracket is
+    the end of the file; the token that broke starts earlier: at the opening
+    quote or bracket (the error's context mark), or, when a later quote closed
+    an unclosed one, at the start of the first quoted text that runs over a
+    line end (a furniture list never needs one).
+    """
+    what = " ".join(t for t in (e.context, e.problem) if t) or "bad YAML"
+    if "'\\t'" in what:
+        return e.problem_mark or e.context_mark, what, "indent with spaces, not tabs"
+    fix = "check the indentation, the `-` of list entries, and quote text holding `:` or `#`"
+    mark = e.problem_mark or e.context_mark
+    at_end = e.problem_mark is not None and not text[e.problem_mark.index:].strip()
+    if at_end and e.context_mark is not None:
+        opener = text[e.context_mark.index:e.context_mark.index + 1]
+        closer = {"'": "'", '"': '"', "[": "]", "{": "}"}.get(opener)
+        if closer:
+            return e.context_mark, f"the {opener} here is never closed ({e.problem})", f"close it with {closer}"
+        return e.context_mark, what, fix
+    for tok in _tokens_before_error(text):
+        if isinstance(tok, yaml.ScalarToken) and tok.style in ("'", '"') and tok.start_mark.line != tok.end_mark.line:
+            q = tok.style
+            return tok.start_mark, f"the text quoted with {q} here runs on to line {tok.end_mark.line + 1} ({what})", (
+                f"close the {q} on this line; {fix}")
+    return mark, what, fix
+
+
+def _tokens_before_error(text: str) -> list:
+    """The YAML tokens of ``text`` up to where scanning fails."""
+    out = []
+    try:
+        for tok in yaml.scan(text, Loader=yaml.SafeLoader):
+            out.append(tok)
+    except yaml.YAMLError:
+        pass
+    return out
+
+
 def _compose(text: str, source: str) -> Node | None:
     try:
         return yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
+        mark, what, fix = _broken_token(text, e)
         where = f"{source}, line {mark.line + 1}, column {mark.column + 1}" if mark else source
-        what = " ".join(t for t in (e.context, e.problem) if t) or "bad YAML"
-        if "'\\t'" in what:
-            fix = "indent with spaces, not tabs"
-        else:
-            fix = "check the indentation, the `-` of list entries, and quote text holding `:` or `#`"
         raise FurnitureListError(f"{where}: YAML syntax error: {what}; {fix}") from None
     except yaml.YAMLError as e:  # ReaderError: bad characters
         raise FurnitureListError(f"{source}: not readable as YAML: {e}") from None

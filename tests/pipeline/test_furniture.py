@@ -353,7 +353,15 @@ def test_the_error_of_the_brief_names_file_line_and_field():
     [
         ("items:\n  - class: sofa\n   size: [1, 1, 1]\n", r"t\.yaml, line 3, column 4: YAML syntax error: .*check the indentation"),
         ("items:\n\t- sofa\n", r"t\.yaml, line 2, column 1: YAML syntax error: .*indent with spaces, not tabs"),
-        ("items: [sofa\n", r"t\.yaml, line 2, column 1: YAML syntax error"),
+        ("items: [sofa\n", r"t\.yaml, line 1, column 8: YAML syntax error: the \[ here is never closed .*close it with \]"),
+        # an unclosed quote: where the quote opens, not the end of the file where PyYAML gave up
+        ("items:\n  - class: sofa\n  - class: \"chair\n  - bed\n",
+         r"t\.yaml, line 3, column 12: YAML syntax error: the \" here is never closed .*close it with \""),
+        ("items:\n  - sofa\n  - {class: 'chair, color: red}\n  - bed\n",
+         r"t\.yaml, line 3, column 13: YAML syntax error: the ' here is never closed"),
+        # closed by the next quote, two lines on: the quoted text that runs over a line end
+        ("items:\n  - sofa\n  - class: \"chair\n  - bed\n  - \"lamp\"\n",
+         r"t\.yaml, line 3, column 12: YAML syntax error: the text quoted with \" here runs on to line 5 .*close the \" on this line"),
         ("items: [sofa]\n---\nitems: [bed]\n", r"line 2, column 1: YAML syntax error: expected a single document in the stream but found another"),
         ("", r"t\.yaml: the file is empty"),
         ("# just a comment\n", r"t\.yaml: the file is empty"),
