@@ -110,6 +110,7 @@ class _Progress:
     def __init__(self, enabled: bool):
         import time
 
+        self.quiet = not enabled  # -q: no bar, no lines
         self.enabled = enabled and sys.stderr.isatty()
         self.t0 = time.perf_counter()
         self.first = None
@@ -117,6 +118,8 @@ class _Progress:
     def __call__(self, done: int, total: int, outcome) -> None:
         import time
 
+        if self.quiet:
+            return
         now = time.perf_counter()
         if outcome.status == "skipped":
             self.t0 = now
@@ -172,8 +175,7 @@ def _main_batch(argv: list[str]) -> int:
         return _fail(e)
     if args.json:
         print(json.dumps({"summary": res.summary_line(), "photos": [o.row() for o in res.outcomes]}, indent=2))
-    if not args.quiet:
-        print(res.summary_line(), file=sys.stderr if args.json else sys.stdout)
+    print(res.summary_line(), file=sys.stderr if args.json else sys.stdout)  # with -q too: the batch's one line of result
     return 1 if res.failed else 0
 
 

@@ -16,8 +16,10 @@ import hashlib
 import html
 import io
 import json
+import logging
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -35,6 +37,8 @@ class BatchError(ArlayoutError):
 
 class InputNotOnNode(BatchError):
     """A Ray node cannot see a photo or the furniture list at the path the driver gave (no shared filesystem)."""
+
+log = logging.getLogger("arlayout")
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".webp", ".tif", ".tiff")
 DONE_NAME = ".arlayout-done.json"
@@ -65,6 +69,7 @@ class PhotoOutcome:
     constraints_not_met: int | None = None
     seconds: float = 0.0
     timings: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)  # the run's warnings, reported by the batch with the photo's name
 
     def row(self) -> dict:
         d = {k: getattr(self, k) for k in SUMMARY_FIELDS}
@@ -119,8 +124,42 @@ def _is_done(out: Path, key: str) -> bool:
     return d.get("key") == key and all((out / f).is_file() for f in OUTPUT_FILES)
 
 
+@contextmanager
+def _collected_warnings():
+    """Hold back the warnings logged to ``arlayout`` while one photo runs; yields the list they go to.
+
+    A worker process has no logging set up, so its warnings would reach
+    stderr unfiltered (past ``-q``) and without the photo's name; the batch
+    reports them instead (:func:`run_batch`).
+    """
+    got: list[str] = []
+
+    def keep(record: logging.LogRecord) -> bool:
+        if record.levelno == logging.WARNING:
+            got.append(record.getMessage())
+            return False
+        return True
+
+    level = log.level
+    if log.getEffectiveLevel() > logging.WARNING:
+        log.setLevel(logging.WARNING)  # collected whatever the driver shows; it filters them itself
+    log.addFilter(keep)
+    try:
+        yield got
+    finally:
+        log.removeFilter(keep)
+        log.setLevel(level)
+
+
 def _process_one(photo: str, furniture: str, out: str, options: RunOptions, key: str) -> PhotoOutcome:
-    """Run one photo (in a worker); never raises for a user error."""
+    """Run one photo (in a worker); never raises for a user error. Its warnings go into the outcome."""
+    with _collected_warnings() as warned:
+        o = _process_one_run(photo, furniture, out, options, key)
+    o.warnings = list(warned)
+    return o
+
+
+def _process_one_run(photo: str, furniture: str, out: str, options: RunOptions, key: str) -> PhotoOutcome:
     from pipeline.errors import USER_ERRORS
     from pipeline.imageio import write_bytes_atomic
     from pipeline.run import run_photo
@@ -269,7 +308,6 @@ def run_batch(
         raise BatchError(f"{root}: not a folder; give a folder of photos (or run `arlayout PHOTO` for one photo)")
     load_furniture_list(furniture)  # fail before starting when the list itself is bad
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     photos = find_photos(root, recursive=recursive)
     if not photos:
         raise BatchError(f"{root}: holds no photos ({', '.join(IMAGE_SUFFIXES)}); use --recursive for subfolders")
@@ -277,7 +315,6 @@ def run_batch(
     outcomes: dict[int, PhotoOutcome] = {}
     for i, rel in enumerate(photos):
         dst = out / rel.parent / rel.stem
-        dst.mkdir(parents=True, exist_ok=True)
         key = _job_key(root / rel, Path(furniture), options)
         if _is_done(dst, key):
             prev = json.loads((dst / DONE_NAME).read_text())["outcome"]
@@ -294,6 +331,21 @@ def run_batch(
             outcomes[i] = o
             continue
         jobs.append((i, str(root / rel), str(furniture), str(dst), options, key))
+    if executor == "ray":
+        _import_ray()  # named even when every photo is done already
+    ray = _start_ray(address, workers) if executor == "ray" and jobs else None  # nothing is written when Ray cannot start
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for _, _, _, dst, _, _ in jobs:
+            Path(dst).mkdir(parents=True, exist_ok=True)
+        return _run_jobs(jobs, outcomes, photos, root, out, executor, ray, workers, progress)
+    finally:
+        if ray is not None and ray[1]:
+            ray[0].shutdown()
+
+
+def _run_jobs(jobs, outcomes, photos, root, out, executor, ray, workers, progress) -> BatchResult:
+    """Run the jobs of :func:`run_batch` (their folders made), then write ``summary.csv`` and ``index.html``."""
     total = len(photos)
     done = len(outcomes)
     if progress:
@@ -304,11 +356,14 @@ def run_batch(
         nonlocal done
         outcomes[i] = o
         done += 1
+        for msg in o.warnings:
+            log.warning("%s: %s", photos[i].as_posix(), msg)
         if progress:
             progress(done, total, o)
 
     if executor == "ray":
-        _run_ray(jobs, address, workers, finished)
+        if jobs:
+            _run_ray(ray[0], jobs, workers, finished)
     elif executor == "local":
         workers = workers or os.cpu_count() or 1
         if workers == 1 or len(jobs) <= 1:
@@ -381,19 +436,16 @@ def _ray_task(photo: str, furniture: str, out: str, options: RunOptions, key: st
     return _process_one(photo, furniture, out, options, key)
 
 
-def _run_ray(jobs: list, address: str | None, workers: int | None, finished: Callable[[int, PhotoOutcome], None]) -> None:
-    """Run ``jobs`` as Ray tasks, at most ``workers`` at a time (all at once when None), reporting each as it ends.
+def _start_ray(address: str | None, workers: int | None):
+    """``(ray, started)``: Ray connected to the cluster at ``address``, already initialised in this process, or a
+    local instance with ``workers`` CPUs started here (``started``: the caller shuts it down).
 
-    Connects to the cluster at ``address``, to a Ray already initialised in
-    this process, or starts a local Ray instance with ``workers`` CPUs (shut
-    down again at the end). A task that dies (worker crash, node lost) is
-    recorded as that photo's failure; the batch goes on.
+    Raises
+    ------
+    BatchError
+        Ray is not installed, the address is unreadable or unreachable, or Ray does not start.
     """
-    import logging
-
     ray = _import_ray()
-    if not jobs:  # everything was done already: no cluster to start
-        return
     started = False
     if not ray.is_initialized():
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no phoning home from CI
@@ -409,33 +461,38 @@ def _run_ray(jobs: list, address: str | None, workers: int | None, finished: Cal
             hint = "check --address (`ray status` on the head node prints it)" if address else "see `ray start --head` for a cluster"
             raise BatchError(f"cannot start or reach {where}: {e}; {hint}") from e
         started = True
-    try:
-        task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
-        cap = workers if workers else len(jobs)
-        queue = list(jobs)
-        running: dict = {}
+    return ray, started
 
-        def submit() -> None:
-            while queue and len(running) < cap:
-                i, photo, furniture, out, options, key = queue.pop(0)
-                # absolute paths: a Ray worker's current folder is not the driver's
-                args = (os.path.abspath(photo), os.path.abspath(furniture), os.path.abspath(out), options, key)
-                running[task.remote(*args)] = (i, photo)
 
+def _run_ray(ray, jobs: list, workers: int | None, finished: Callable[[int, PhotoOutcome], None]) -> None:
+    """Run ``jobs`` as Ray tasks, at most ``workers`` at a time (all at once when None), reporting each as it ends.
+
+    A task that dies (worker crash, node lost) is recorded as that photo's
+    failure; the batch goes on.
+    """
+    task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
+    cap = workers if workers else len(jobs)
+    queue = list(jobs)
+    running: dict = {}
+
+    def submit() -> None:
+        while queue and len(running) < cap:
+            i, photo, furniture, out, options, key = queue.pop(0)
+            # absolute paths: a Ray worker's current folder is not the driver's
+            args = (os.path.abspath(photo), os.path.abspath(furniture), os.path.abspath(out), options, key)
+            running[task.remote(*args)] = (i, photo)
+
+    submit()
+    while running:
+        ready, _ = ray.wait(list(running), num_returns=1)
+        for ref in ready:
+            i, photo = running.pop(ref)
+            try:
+                o = ray.get(ref)
+            except Exception as e:  # the task died, not the photo's pipeline (that never raises)
+                o = PhotoOutcome(photo=Path(photo).name, status="failed", error=type(e).__name__, message=f"Ray task failed: {e}")
+            finished(i, o)
         submit()
-        while running:
-            ready, _ = ray.wait(list(running), num_returns=1)
-            for ref in ready:
-                i, photo = running.pop(ref)
-                try:
-                    o = ray.get(ref)
-                except Exception as e:  # the task died, not the photo's pipeline (that never raises)
-                    o = PhotoOutcome(photo=Path(photo).name, status="failed", error=type(e).__name__, message=f"Ray task failed: {e}")
-                finished(i, o)
-            submit()
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def _write_summary(out: Path, outcomes: list[PhotoOutcome], rels: list[str]) -> None:
@@ -449,6 +506,14 @@ def _write_summary(out: Path, outcomes: list[PhotoOutcome], rels: list[str]) -> 
         row["photo"] = rel
         w.writerow(row)
     write_bytes_atomic(out / "summary.csv", buf.getvalue().encode())
+
+
+def _composite_name(folder: Path) -> str | None:
+    """The composite a photo's folder holds (``composite.png``, else ``composite.jpg``), or None."""
+    for name in ("composite.png", "composite.jpg"):
+        if (folder / name).is_file():
+            return name
+    return None
 
 
 def _write_index(out: Path, outcomes: list[PhotoOutcome], rels: list[str], root: Path) -> None:
@@ -473,9 +538,12 @@ def _write_index(out: Path, outcomes: list[PhotoOutcome], rels: list[str], root:
         unmet = f", {o.constraints_not_met} constraints not met" if o.constraints_not_met else ""
         detail = (html.escape(f"{o.objects} objects, {o.collisions} collisions, {o.out_of_floor} off the floor{unmet}")
                   if status == "ok" else html.escape(f"{o.error}: {o.message}"))
-        link = html.escape((sub / "composite.png").as_posix())
+        composite = _composite_name(out / sub)
+        # a failed photo has no composite: its row names the failure and why, with nothing to follow
+        name = (f'<a href="{html.escape((sub / composite).as_posix())}">{html.escape(rel)}</a>'
+                if status == "ok" and composite else html.escape(rel))
         rows.append(
-            f'<tr class="{status}"><th><a href="{link}">{html.escape(rel)}</a><br><span>{status}</span><br><small>{detail}</small></th>{"".join(cells)}</tr>'
+            f'<tr class="{status}"><th>{name}<br><span>{status}</span><br><small>{detail}</small></th>{"".join(cells)}</tr>'
         )
     n_ok = sum(1 for o in outcomes if o.status != "failed")
     page = f"""<!doctype html>

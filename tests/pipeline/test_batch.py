@@ -1,6 +1,7 @@
 """Batch folders: outcomes, summary, contact sheet, resuming, and a SIGKILL midway."""
 
 import csv
+import html
 import json
 import os
 import shutil
@@ -97,6 +98,51 @@ def test_outputs_summary_and_index(batch_run):
     page = (out / "index.html").read_text()
     assert page.count("<tr class=") == 6
     assert 'class="failed"' in page and "room03/.thumbs/composite.jpg" in page
+
+
+def test_index_links_only_composites_that_exist_and_a_failed_row_says_why(batch_run):
+    import re
+
+    res, out, _ = batch_run
+    page = (out / "index.html").read_text()
+    links = re.findall(r'<a href="([^"]+)"', page)
+    assert len(links) == 4, links  # the four photos that were furnished
+    for href in links:
+        assert (out / href).is_file(), f"index.html links to {href}, which does not exist"
+    rows = {m.group(1): m.group(0) for m in re.finditer(r'<tr class="failed"><th>([^<]+)<.*?</tr>', page)}
+    assert set(rows) == {"notes.jpg", "noboard.PNG"}
+    assert "ImageReadError" in rows["notes.jpg"] and "CheckerboardNotFound" in rows["noboard.PNG"]
+    msg = next(o.message for o in res.outcomes if o.photo == "notes.jpg")
+    assert html.escape(msg) in rows["notes.jpg"]
+
+
+def test_quiet_batch_prints_only_the_summary_and_warnings_name_their_photo(photo_folder, tmp_path):
+    d, lst = photo_folder  # without --camera every run warns that its focal length was estimated
+    sub = tmp_path / "two"
+    sub.mkdir()
+    shutil.copy(d / "room00.png", sub)
+    shutil.copy(d / "notes.jpg", sub)
+    base = [sys.executable, str(ROOT / "cli.py"), "batch", str(sub), "--furniture", str(lst), "--workers", "2"]
+    r = subprocess.run([*base, "--out", str(tmp_path / "loud")], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 1, r.stderr
+    warned = [ln for ln in r.stderr.splitlines() if ln.startswith("WARNING")]
+    assert warned and all(ln.startswith("WARNING arlayout: room00.png: ") for ln in warned), r.stderr
+    assert "1/2" in r.stderr and "2/2" in r.stderr  # progress lines (stderr is not a terminal here)
+    r = subprocess.run([*base, "--out", str(tmp_path / "quiet"), "-q"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 1
+    assert r.stdout.strip() == "1 ok, 1 failed: notes.jpg (ImageReadError)" and r.stderr == "", r.stderr
+
+
+def test_batch_warnings_carry_the_photo_name_in_the_python_api(photo_folder, tmp_path, caplog):
+    d, lst = photo_folder
+    sub = tmp_path / "one"
+    sub.mkdir()
+    shutil.copy(d / "room01.png", sub)
+    with caplog.at_level("WARNING", logger="arlayout"):
+        res = run_batch(sub, lst, tmp_path / "o", workers=1)
+    assert res.outcomes[0].status == "ok" and res.outcomes[0].warnings
+    msgs = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert msgs == [f"room01.png: {m}" for m in res.outcomes[0].warnings]
 
 
 def test_thumbnails_from_the_run_in_memory_equal_those_from_its_files(batch_run, tmp_path):

@@ -139,6 +139,26 @@ def test_bad_batch_arguments_are_named(photos, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # as if Ray were not installed
     with pytest.raises(BatchError, match="needs Ray, which is not installed"):
         run_batch(d, lst, tmp_path / "o", executor="ray")
+    assert not (tmp_path / "o").exists(), "a batch that did not start wrote its output folder"
+
+
+def test_a_ray_that_cannot_start_writes_nothing(photos, tmp_path):
+    import socket
+
+    _ray()
+    d, lst = photos
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens there: the executor cannot start
+    out = tmp_path / "out"
+    with pytest.raises(BatchError, match="nothing answers at the Ray address"):
+        run_batch(d, lst, out, options=OPTIONS, executor="ray", address=f"127.0.0.1:{port}")
+    assert not out.exists(), sorted(p.relative_to(tmp_path).as_posix() for p in out.rglob("*"))
+    out.mkdir()  # an output folder that exists already gets no photo folders either
+    with pytest.raises(BatchError, match="nothing answers at the Ray address"):
+        run_batch(d, lst, out, options=OPTIONS, executor="ray", address=f"127.0.0.1:{port}")
+    assert list(out.iterdir()) == []
 
 
 # --- the real CLI ----------------------------------------------------------------
@@ -156,8 +176,8 @@ def test_cli_batch_json_quiet_and_exit_codes(photos, local_one):
     summary = json.loads(r.stdout)
     assert summary["summary"].startswith(f"{N_PHOTOS} ok") and [p["status"] for p in summary["photos"]] == ["skipped"] * N_PHOTOS
     assert f"{N_PHOTOS} ok" in r.stderr  # the summary line goes to stderr when stdout holds JSON
-    r = _cli(*common, "-q")
-    assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
+    r = _cli(*common, "-q")  # only the summary line
+    assert r.returncode == 0 and r.stdout.strip() == f"{N_PHOTOS} ok ({N_PHOTOS} already done)" and r.stderr == ""
     r = _cli(*common)
     assert r.returncode == 0 and r.stdout.strip() == f"{N_PHOTOS} ok ({N_PHOTOS} already done)"
 
