@@ -27,6 +27,8 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 
+import numpy as np
+
 from pipeline.scene import Floor, Placement
 
 __all__ = [
@@ -36,6 +38,7 @@ __all__ = [
     "support_objects",
     "caps_requests",
     "place_small_objects",
+    "turned_mesh_axes",
 ]
 
 PRESETS = {
@@ -273,6 +276,37 @@ def _shade(rgb, oid: str, jitter: float):
     return tuple(float(min(1.0, max(0.0, c * k))) for c in rgb)
 
 
+def turned_mesh_axes(mesh, mesh_front, mesh_up, axes):
+    """A placement's ``mesh_front`` and ``mesh_up`` for an item CAPS turned by ``axes`` (None: not turned).
+
+    ``axes`` names the item's own axes that face the placement's front and
+    point up (:attr:`synth.caps.PlacedObject.axes`); an item with a ``mesh``
+    file has its own axes given in the file's (``mesh_front``, ``mesh_up``,
+    or the file type's defaults), so the two turns are composed.
+
+    >>> turned_mesh_axes(None, None, None, ("-x", "+y"))
+    ('-x', '+y')
+    >>> turned_mesh_axes("book.glb", None, None, ("-x", "+y"))  # glTF: front +z, up +y
+    ('+x', '+z')
+    """
+    if axes is None:
+        return mesh_front, mesh_up
+    if mesh is None:
+        return axes
+    from pipeline.meshes import AXES
+
+    gltf = str(mesh).lower().endswith((".glb", ".gltf"))
+    f = np.array(AXES[mesh_front or ("+z" if gltf else "+y")])
+    u = np.array(AXES[mesh_up or ("+y" if gltf else "+z")])
+    own = {"x": np.cross(f, u), "y": f, "z": u}  # the item's own axes in the file's
+
+    def name(axis: str) -> str:
+        v = own[axis[1]] * (1 if axis[0] == "+" else -1)
+        return next(k for k, a in AXES.items() if np.array_equal(np.array(a), v))
+
+    return name(axes[0]), name(axes[1])
+
+
 def place_small_objects(furniture, floor_placements, floor: Floor, *, scenario: str | None = None, seed: int = 0,
                         keep_clear=(), conf: dict | None = None):
     """Place a list's small objects on the placed furniture with CAPS.
@@ -333,10 +367,12 @@ def place_small_objects(furniture, floor_placements, floor: Floor, *, scenario: 
         p = done.get(it.id)
         if p is None:
             continue
+        it = by_id[p.id]
+        front, up = turned_mesh_axes(it.mesh, it.mesh_front, it.mesh_up, p.axes)
         out.append(Placement(
             id=p.id, cls=p.cls, size_m=p.size_m, pos_m=p.pos_m, yaw_rad=p.yaw_rad,
-            color_rgb=_shade(by_id[p.id].color_rgb, p.id, float(conf["shade_jitter"])),
-            mesh=by_id[p.id].mesh, support=p.support, mesh_front=by_id[p.id].mesh_front, mesh_up=by_id[p.id].mesh_up,
+            color_rgb=_shade(it.color_rgb, p.id, float(conf["shade_jitter"])),
+            mesh=it.mesh, support=p.support, mesh_front=front, mesh_up=up,
         ))
         report["on"][p.id] = p.surface_id
     reasons = dict(skipped)

@@ -536,6 +536,54 @@ def load_user_mesh(path, size_m, *, front_axis: str | None = None, up_axis: str 
     return _fit([m], s)
 
 
+def turned_furniture_mesh(cls: str, size_m, color_rgb=None, *, front_axis: str | None = None,
+                          up_axis: str | None = None) -> trimesh.Trimesh:
+    """The procedural mesh of ``cls`` turned so that its own ``front_axis`` faces the object's front and ``up_axis`` points up.
+
+    The mesh is modelled in its own axes (front +y, up +z) at the size those
+    axes give it, then turned: a book standing on a shelf, spine (-x) out and
+    head (+y) up, is ``front_axis="-x", up_axis="+y"`` with ``size_m`` its
+    standing size.
+
+    Parameters
+    ----------
+    cls, color_rgb
+        As for :func:`furniture_mesh`.
+    size_m : (float, float, float)
+        ``(width, depth, height)`` of the turned object, metres.
+    front_axis, up_axis : str or None
+        One of :data:`AXES` each, perpendicular (None: ``"+y"`` and ``"+z"``, not turned).
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Object frame, bounds exactly ``[-w/2, -d/2, 0]`` to ``[w/2, d/2, h]``.
+
+    Raises
+    ------
+    MeshError
+        When an axis is unknown, the two are parallel, or a size is not positive.
+
+    >>> turned_furniture_mesh("book", (0.035, 0.15, 0.22), front_axis="-x", up_axis="+y").extents.round(3).tolist()
+    [0.035, 0.15, 0.22]
+    """
+    front, up = front_axis or "+y", up_axis or "+z"
+    for name, a in (("front_axis", front), ("up_axis", up)):
+        if a not in AXES:
+            raise MeshError(f"`{name}` must be one of {list(AXES)}, got {a!r}")
+    f, u = np.array(AXES[front], float), np.array(AXES[up], float)
+    if abs(f @ u) > 0:
+        raise MeshError(f"`front_axis` {front} and `up_axis` {up} are parallel; the front must be perpendicular to the up")
+    s = np.asarray(size_m, dtype=np.float64)
+    if s.shape != (3,) or not np.all(np.isfinite(s)) or np.any(s <= 0):
+        raise MeshError(f"`size_m` must be 3 positive numbers (width, depth, height) in metres, got {size_m}")
+    R = np.eye(4)
+    R[:3, :3] = np.stack([np.cross(f, u), f, u])  # rows: the object's x, y (front), z (up) in the mesh's own axes
+    m = furniture_mesh(cls, np.abs(R[:3, :3]).T @ s, color_rgb)  # modelled at its own size
+    m.apply_transform(R)
+    return _fit([m], s)
+
+
 def fit_to_size(mesh: trimesh.Trimesh, size_m) -> trimesh.Trimesh:
     """A copy of ``mesh`` scaled per axis and moved so its bounds are exactly ``[-w/2, -d/2, 0]`` to ``[w/2, d/2, h]``.
 

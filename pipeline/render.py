@@ -238,12 +238,14 @@ def objects_from_placements(placements) -> list[RenderObject]:
     pipeline.meshes.MeshLoadError
         (a RenderError) when a placement's mesh file cannot be read; the message names the file.
     """
-    from pipeline.meshes import furniture_mesh, load_user_mesh
+    from pipeline.meshes import furniture_mesh, load_user_mesh, turned_furniture_mesh
 
     out = []
     for p in placements:
         if p.mesh:
             m = load_user_mesh(p.mesh, p.size_m, front_axis=p.mesh_front, up_axis=p.mesh_up, color_rgb=p.color_rgb)
+        elif p.mesh_front or p.mesh_up:  # a procedural shape turned (a book standing on a shelf)
+            m = turned_furniture_mesh(p.cls, p.size_m, p.color_rgb, front_axis=p.mesh_front, up_axis=p.mesh_up)
         else:
             m = furniture_mesh(p.cls, p.size_m, p.color_rgb)
         out.append(RenderObject(m, p.floor_from_object()))

@@ -324,7 +324,9 @@ class Placement:
     base (``z`` is 0 on the floor, the top of what supports it otherwise).
     ``mesh_front`` and ``mesh_up`` (one of :data:`MESH_AXES`, or None for
     the file type's default) say which of the ``mesh`` file's axes are the
-    object's front and up; ``scene.json`` holds them only when set.
+    object's front and up; ``scene.json`` holds them only when set. Without
+    a ``mesh`` they turn the class's procedural shape (a book standing on a
+    shelf: front ``-x``, up ``+y``).
     """
 
     id: str

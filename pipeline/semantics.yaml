@@ -78,13 +78,17 @@ classes:
     size_m: [0.15, 0.22, 0.035]
     parents: {shelf: 4, table: 1, desk: 1, nightstand: 1, coffee_table: 1}
     orientation:
-      shelf: {offsets_deg: [0, 180], jitter_deg: 5}
+      # on a shelf: upright side by side, spine (-x) out and head (+y) up; lying in piles only where the rows are full
+      shelf: {offsets_deg: [0, 180], jitter_deg: 5, row: {front: -x, up: +y, gap_m: 0.002}}
   plate:
     is_a: small_object
     size_m: [0.26, 0.26, 0.025]
     footprint: circle
     parents: {surface: 0, table: 1, counter: 1}
     orientation: {object: free}
+    can_support: false          # only its children, plates (stacked centred); never a vase
+    children: [plate]
+    centred_on: [plate]
   cup:
     is_a: small_object
     size_m: [0.08, 0.08, 0.1]

@@ -18,7 +18,14 @@ The placement of one object follows the paper's steps:
 6. drop: the object rests on the highest top under its footprint, and is
    kept only if its centre of mass projects inside its support polygon
    (the convex hull of its contacts); otherwise the next drawn position is
-   tried.
+   tried. A class ``centred_on`` another (plates on plates) is moved onto
+   the centre of what it would rest on.
+
+An orientation constraint with a ``row`` (books on a shelf) comes first:
+the object stands turned, side by side with the others of the row, at the
+leftmost free place along the front of a surface of that parent; only when
+no row it may join has room left is it placed by the steps above, lying as
+modelled (piled where the others leave no room).
 
 Frames: floor frame, metres, z up; yaw counter-clockwise, 0 = front faces +y;
 ``pos_m`` is the centre of the footprint at the object's base.
@@ -46,7 +53,7 @@ from synth.caps.planning import (
     surfaces_of,
 )
 from synth.caps.scenarios import surface_weights
-from synth.caps.semantics import ClassInfo, Orientation, SemanticDB, normalise_name
+from synth.caps.semantics import ClassInfo, Orientation, Row, SemanticDB, normalise_name
 
 __all__ = ["PlaceRequest", "PlacedObject", "Unplaced", "CapsResult", "CapsLayout", "place_objects"]
 
@@ -109,7 +116,11 @@ class PlacedObject:
 
     ``support`` is the id of what its base rests on (a placed object, a
     supporting object, or ``"floor"``); ``supported_by`` lists every object
-    its base touches; ``supports`` what rests on it.
+    its base touches; ``supports`` what rests on it. ``axes`` is None for an object as
+    modelled, or ``(front_axis, up_axis)``: the object's own axes (its class's
+    ``size_m`` order) that face this placement's front and point up, for an
+    object turned to stand in a row (a book on a shelf: ``("-x", "+y")``);
+    ``size_m`` is then the turned size.
     """
 
     id: str
@@ -123,6 +134,7 @@ class PlacedObject:
     supports: tuple[str, ...] = ()
     footprint: str = "rect"
     color_rgb: tuple[float, float, float] | None = None
+    axes: tuple[str, str] | None = None
 
     def footprint_m(self) -> shapely.Polygon:
         """The oriented footprint CAPS planned with (a 16-gon for ``footprint == "circle"``)."""
@@ -155,13 +167,15 @@ class CapsResult:
 
 class _Obj:
     __slots__ = ("id", "cls", "info", "size", "local", "xy", "z", "yaw", "surface", "support", "under", "over",
-                 "req", "auto", "_fp", "_wxy")
+                 "req", "auto", "_fp", "_wxy", "model_size", "axes")
 
     def __init__(self, oid, info: ClassInfo, size, req: PlaceRequest):
         self.id = oid
         self.cls = info.name
         self.info = info
         self.size = np.asarray(size, dtype=np.float64)
+        self.model_size = self.size
+        self.axes: tuple[str, str] | None = None
         self.local = footprint_local_xy(self.size, info.footprint)
         self.xy = np.zeros(2)
         self.z = 0.0
@@ -189,6 +203,18 @@ class _Obj:
         if self._fp is None:
             self._fp = shapely.Polygon(self.world_xy())
         return self._fp
+
+    def set_turn(self, row: Row | None):
+        """Stand the object as ``row`` turns it, or (None) as modelled; its size and footprint follow."""
+        if row is None:
+            self.size, self.axes = self.model_size, None
+            self.local = footprint_local_xy(self.size, self.info.footprint)
+        else:
+            self.size = np.array(row.turned_size(self.model_size))
+            self.axes = (row.front_axis, row.up_axis)
+            self.local = footprint_local_xy(self.size, "rect")
+        self._fp = None
+        self._wxy = None
 
     def set_pose(self, xy, z, yaw):
         self.xy = np.asarray(xy, dtype=np.float64).copy()
@@ -237,6 +263,8 @@ class CapsLayout:
         self._serial = 0
         self._choice_cache: dict = {}
         self._pile_cache: dict = {}
+        self._row_full: dict = {}  # (surface, request, turned size) -> the removal count when its row was found full
+        self._removals = 0
         self.floor_polygon = None if floor_polygon is None else shapely.Polygon(floor_polygon)
         if self.floor_polygon is not None:
             self.hosts["floor"] = db.info("floor") if "floor" in db.class_names else ClassInfo("floor", ("floor",))
@@ -329,8 +357,9 @@ class CapsLayout:
             surface_id=o.surface,
             supported_by=tuple(sorted(o.under)),
             supports=tuple(sorted(o.over)),
-            footprint=o.info.footprint,
+            footprint=o.info.footprint if o.axes is None else "rect",
             color_rgb=o.info.color_rgb,
+            axes=o.axes,
         )
 
     def footprint(self, oid: str) -> shapely.Polygon:
@@ -443,9 +472,12 @@ class CapsLayout:
 
     def _place_obj(self, o: _Obj) -> tuple[bool, str]:
         req = o.req
+        o.set_turn(None)
         surfs, w = self._choices(o)
         if not surfs:
             return False, f"no surface its class may rest on has room for its height {o.size[2]:.3g} m"
+        if self._place_in_row(o, surfs, w):
+            return True, ""
         reasons = []
         w = w.copy()
         while w.sum() > 0:
@@ -459,6 +491,76 @@ class CapsLayout:
             return False, "every surface its class may rest on has weight 0 in this scenario"
         shown = "; ".join(reasons[:4]) + (f"; ... ({len(reasons) - 4} more)" if len(reasons) > 4 else "")
         return False, f"no safe, stable position on any of {len(reasons)} surface(s) ({shown})"
+
+    def _row_spec(self, o: _Obj, s: Surface) -> Row | None:
+        """The row ``o`` stands in on ``s`` by its orientation constraint for ``s``'s owner (None: no row)."""
+        if o.req.yaw_rad is not None or o.req.exact_xy_m is not None:
+            return None  # an explicit pose wins
+        key = self.db.match_key(s.owner_cls, o.info.orientation)
+        return None if key is None else o.info.orientation[key].row
+
+    def _place_in_row(self, o: _Obj, surfs: list[Surface], w: np.ndarray) -> bool:
+        """Stand ``o`` in a row on one of ``surfs`` (tried in the random order of the weights ``w``)."""
+        if not any(spec.row for spec in o.info.orientation.values()):
+            return False
+        w = np.array([wi if self._row_spec(o, s) is not None else 0.0 for s, wi in zip(surfs, w)])
+        while w.sum() > 0:
+            i = int(self.rng.choice(len(surfs), p=w / w.sum()))
+            if self._try_row(o, surfs[i], self._row_spec(o, surfs[i])):
+                return True
+            w[i] = 0.0
+        o.set_turn(None)
+        return False
+
+    def _try_row(self, o: _Obj, s: Surface, row: Row) -> bool:
+        """Stand ``o`` turned by ``row`` at the leftmost free place along the front of ``s``, on ``s`` itself."""
+        o.set_turn(row)
+        w, d, h = (float(v) for v in o.size)
+        if h > s.clearance_m + EPS_Z:
+            return False
+        full_key = (s.id, id(o.req), w, d, h)
+        if self._row_full.get(full_key) == self._removals:
+            return False  # full when last tried, and nothing has left a surface since
+        yaw = s.yaw_rad
+        grown = rotate_xy(footprint_local_xy((w + 2 * row.gap_m, d, h)), yaw)  # the gap on either side
+        container = s.polygon
+        if o.req.container_m:
+            container = container.intersection(shapely.union_all(list(o.req.container_m)))
+        for n in o.req.near:
+            fp, _, _ = self._anchor(n.anchor)
+            container = container.intersection(fp.buffer(n.distance_m))
+        forb_xy = [piece for f in o.req.forbidden_m for piece in convex_pieces(f)]
+        forb_xy += [convex_xy(self._anchor(a.anchor)[0].buffer(a.distance_m)) for a in o.req.away]
+        if s.id == "floor":
+            forb_xy += [convex_xy(self.footprint(sid)) for sid, so in self.supports.items() if abs(so.pos_m[2]) < 1e-6]
+        others = [self.objects[j].world_xy() for j in self._on[s.id] if j != o.id]  # it stands on the surface itself
+        permitted = minkowski_difference(container, grown)
+        if permitted.is_empty or permitted.area <= 0:
+            return False
+        sums = minkowski_sums_convex(others + [lowest_first(f) for f in forb_xy], -grown, normalised=True)
+        safe = permitted.difference(shapely.union_all(sums)) if len(sums) else permitted
+        # the row's line in the surface's frame: centres whose front face is just behind the surface's front edge
+        # (set back by the gap, so that the line crosses the safe region rather than runs along its edge)
+        centre = np.asarray(s.polygon.centroid.coords[0])
+        local = rotate_xy(np.asarray(s.polygon.exterior.coords) - centre, -yaw)
+        x0, x1 = local[:, 0].min(), local[:, 0].max()
+        y_row = local[:, 1].max() - d / 2 - max(row.gap_m, 1e-4)
+        ends = rotate_xy(np.array([[x0 - 1.0, y_row], [x1 + 1.0, y_row]]), yaw) + centre
+        hits = shapely.get_coordinates(safe.intersection(shapely.LineString(ends)))
+        if not len(hits):
+            self._row_full[full_key] = self._removals
+            return False  # the row is full
+        t = hits[int(np.argmin(rotate_xy(hits - centre, -yaw)[:, 0]))]
+        self._commit(o, s, t, s.z_m, yaw, [], s.owner_id)
+        return True
+
+    def _centred_on(self, o: _Obj, t: np.ndarray, yaw: float, contacts) -> "_Obj | None":
+        """The contact of a class ``o`` is ``centred_on`` that ``o`` drawn at ``t`` overlaps most (None: none)."""
+        under = [u for u in contacts if any(self.db.is_a(u.cls, c) for c in o.info.centred_on)]
+        if not under:
+            return None
+        fp = shapely.Polygon(rotate_xy(o.local, yaw) + t)
+        return under[int(np.argmax([fp.intersection(u.footprint()).area for u in under]))]
 
     def _choices(self, o: _Obj) -> tuple[list[Surface], np.ndarray]:
         """Candidate surfaces and their first-choice probabilities (cached per request and scenario)."""
@@ -531,6 +633,8 @@ class CapsLayout:
         permitted = minkowski_difference(container, b)
         if permitted.is_empty or permitted.area <= 0:
             return False, "its footprint does not fit in the container"
+        # an object that forbids nothing the one it rests on does not already (a plate on a pile of plates) is left out
+        others = [u for u in others if not self._hidden_by_support(u, stack_ids)]
         sums = minkowski_sums_convex([u.world_xy() for u in others] + [lowest_first(f) for f in forb_xy], -b,
                                      normalised=True)
         is_stack = np.array([u.id in stack_ids for u in others] + [False] * len(forb_xy), dtype=bool)
@@ -569,11 +673,31 @@ class CapsLayout:
                     self._commit(o, s, t, s.z_m, yaw, [], s.owner_id)
                     return True, ""
                 contacts = [stack[j] for j in np.flatnonzero(inside[:, idx]) if abs(tops[j] - z) <= EPS_Z]
+                u = self._centred_on(o, t, yaw, contacts) if o.info.centred_on else None
+                if u is not None:  # onto the centre of what it rests on (a plate on a plate)
+                    if not u.over and np.array_equal(u.size, o.size):
+                        # the top of a pile of its own kind: it takes the exact place of the one below
+                        self._commit(o, s, u.xy.copy(), u.top, u.yaw, [u], u.id)
+                        return True, ""
+                    t = u.xy.copy()
+                    if safe.distance(shapely.Point(t)) > 1e-9:
+                        continue
+                    at = shapely.contains_xy(stack_sums, t[0], t[1])
+                    z = max(float(tops[at].max()), s.z_m) if at.any() else s.z_m
+                    contacts = [stack[j] for j in np.flatnonzero(at) if abs(tops[j] - z) <= EPS_Z]
+                    if u not in contacts:
+                        continue
                 ok, support = self._stable(b + t, t, contacts)
                 if ok:
                     self._commit(o, s, t, z, yaw, contacts, support)
                     return True, ""
         return False, f"no stable resting position among {ROUNDS * CANDIDATES} drawn safe positions"
+
+    def _hidden_by_support(self, u: _Obj, stack_ids: set) -> bool:
+        """Whether ``u`` is forbidden and rests on a forbidden object of exactly its footprint."""
+        v = self.objects.get(u.support)
+        return (u.id not in stack_ids and v is not None and v.id not in stack_ids
+                and np.array_equal(u.world_xy(), v.world_xy()))
 
     @staticmethod
     def _stable(fp_xy: np.ndarray, com_xy: np.ndarray, contacts) -> tuple[bool, str | None]:
@@ -606,6 +730,7 @@ class CapsLayout:
     # --- removal, re-settling, scenarios -------------------------------------------------
 
     def _detach(self, o: _Obj):
+        self._removals += 1  # room may have been made: rows found full are tried again
         if o.surface is not None and o.id in self._on[o.surface]:
             self._on[o.surface].remove(o.id)
         for u in o.under:

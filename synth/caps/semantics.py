@@ -25,7 +25,16 @@ Class fields (all optional):
     objects other than its parent classes.
 ``orientation``
     ``{parent class: {"offsets_deg": [...], "jitter_deg": j}}`` or
-    ``{parent class: "free"}``: yaw relative to the supporting object.
+    ``{parent class: "free"}``: yaw relative to the supporting object. An
+    entry may add ``"row": {"front": "-x", "up": "+y", "gap_m": g}``: on that
+    parent the objects stand side by side in a row along the surface's width,
+    from its left end (its -x), ``g`` apart, turned so that their own axis
+    ``front`` faces the parent's front and ``up`` points up (a book: spine
+    out, head up); the offsets and jitter then apply only where no row has
+    room left and the object lies as modelled, piled.
+``centred_on``
+    classes this one is centred on (and turned as) when it comes to rest on
+    one of them: plates stack centred on plates.
 ``size_m``, ``footprint``
     default ``(width, depth, height)`` and footprint shape (``rect`` or ``circle``).
 ``surfaces``
@@ -51,6 +60,7 @@ __all__ = [
     "UnknownClassError",
     "UnknownScenarioError",
     "Orientation",
+    "Row",
     "SurfaceSpec",
     "ClassInfo",
     "SemanticDB",
@@ -60,7 +70,7 @@ __all__ = [
 
 CLASS_FIELDS = frozenset(
     {"is_a", "abstract", "parents", "children", "can_support", "can_be_supported", "orientation",
-     "size_m", "footprint", "surfaces", "description", "color_rgb"}
+     "size_m", "footprint", "surfaces", "description", "color_rgb", "centred_on"}
 )
 INSTANCE_FIELDS = frozenset({"can_support", "can_be_supported", "orientation", "size_m", "footprint", "surfaces"})
 SURFACE_KINDS = ("top", "shelves")
@@ -127,16 +137,49 @@ def merge_semantics(base: dict, extra: dict | None) -> dict:
     return out
 
 
+AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
+"""An object's own axes by name: x along its width, y its depth (front +y), z its height."""
+
+
+@dataclass(frozen=True)
+class Row:
+    """Objects that stand side by side along a surface's width, turned (books on a shelf, spines out).
+
+    ``front_axis`` and ``up_axis`` name the object's own axes (:data:`AXES`,
+    as its ``size_m`` is given) that face the supporting object's front and
+    point up; ``gap_m`` is left between neighbours and at the row's ends.
+
+    >>> Row("-x", "+y").turned_size((0.15, 0.22, 0.035))
+    (0.035, 0.15, 0.22)
+    """
+
+    front_axis: str = "+y"
+    up_axis: str = "+z"
+    gap_m: float = 0.002
+
+    def frame(self) -> np.ndarray:
+        """Rows: the turned object's x, y (front) and z (up) in the object's own axes, shape (3, 3)."""
+        f, u = np.array(AXES[self.front_axis], float), np.array(AXES[self.up_axis], float)
+        return np.stack([np.cross(f, u), f, u])
+
+    def turned_size(self, size_m) -> tuple[float, float, float]:
+        """``(width, depth, height)`` of an object of ``size_m`` once turned."""
+        w, d, h = (float(v) for v in np.abs(self.frame()) @ np.asarray(size_m, dtype=np.float64))
+        return (w, d, h)
+
+
 @dataclass(frozen=True)
 class Orientation:
     """Yaw of an object relative to the object that supports it.
 
     ``offsets_rad`` None means free (uniform yaw); otherwise one offset is
-    chosen at random and ``jitter_rad`` uniform noise is added.
+    chosen at random and ``jitter_rad`` uniform noise is added. ``row``, when
+    set, stands the objects in a row on this parent first (see :class:`Row`).
     """
 
     offsets_rad: tuple[float, ...] | None = None
     jitter_rad: float = 0.0
+    row: Row | None = None
 
     def sample(self, host_yaw_rad: float, rng: np.random.Generator) -> float:
         """A yaw in radians for an object on a host of yaw ``host_yaw_rad``."""
@@ -176,13 +219,33 @@ class ClassInfo:
     footprint: str = "rect"
     surfaces: tuple[SurfaceSpec, ...] = ()
     color_rgb: tuple[float, float, float] | None = None
+    centred_on: tuple[str, ...] = ()
+
+
+def _parse_row(where: str, v) -> Row:
+    if not isinstance(v, dict) or not set(v) <= {"front", "up", "gap_m"}:
+        raise SemanticsError(f"{where}: `row` must be {{front: -x, up: +y, gap_m: 0.002}}, got {v!r}")
+    front, up = v.get("front", "+y"), v.get("up", "+z")
+    for name, a in (("front", front), ("up", up)):
+        if a not in AXES:
+            raise SemanticsError(f"{where}: row `{name}` must be one of {', '.join(AXES)}, got {a!r}")
+    if front[1] == up[1]:
+        raise SemanticsError(f"{where}: row `front` {front} and `up` {up} are parallel; name two different axes")
+    try:
+        gap = float(v.get("gap_m", 0.002))
+    except (TypeError, ValueError):
+        gap = -1.0
+    if not (0 <= gap < 1):
+        raise SemanticsError(f"{where}: row `gap_m` must be a length in metres >= 0, got {v.get('gap_m')!r}")
+    return Row(front, up, gap)
 
 
 def _parse_orientation(where: str, v) -> Orientation:
     if v == "free" or v is None:
         return Orientation(None, 0.0)
-    if not isinstance(v, dict) or not set(v) <= {"offsets_deg", "jitter_deg"}:
-        raise SemanticsError(f"{where}: orientation must be \"free\" or {{offsets_deg: [...], jitter_deg: x}}, got {v!r}")
+    if not isinstance(v, dict) or not set(v) <= {"offsets_deg", "jitter_deg", "row"}:
+        raise SemanticsError(
+            f"{where}: orientation must be \"free\" or {{offsets_deg: [...], jitter_deg: x, row: {{...}}}}, got {v!r}")
     offs = v.get("offsets_deg", [0.0])
     if isinstance(offs, (int, float)):
         offs = [offs]
@@ -193,7 +256,7 @@ def _parse_orientation(where: str, v) -> Orientation:
         raise SemanticsError(f"{where}: orientation offsets_deg and jitter_deg must be numbers, got {v!r}") from None
     if not offsets:
         raise SemanticsError(f"{where}: orientation offsets_deg must not be empty; use \"free\" for any yaw")
-    return Orientation(offsets, jitter)
+    return Orientation(offsets, jitter, None if v.get("row") is None else _parse_row(where, v["row"]))
 
 
 def _parse_surface(where: str, v) -> SurfaceSpec:
@@ -345,6 +408,11 @@ class SemanticDB:
         if not isinstance(surfaces, list):
             raise SemanticsError(f"{where}: surfaces must be a list, got {surfaces!r}")
         col = first("color_rgb", None)
+        centred = first("centred_on", []) or []
+        centred = [centred] if isinstance(centred, str) else list(centred)
+        for c in centred:
+            if c not in self._raw:
+                raise SemanticsError(f"{where}: centred_on names unknown class `{c}`")
         info = ClassInfo(
             name=name,
             ancestors=tuple(mro),
@@ -356,6 +424,7 @@ class SemanticDB:
             footprint=fp,
             surfaces=tuple(_parse_surface(f"{where}, surfaces[{i}]", s) for i, s in enumerate(surfaces)),
             color_rgb=None if col is None else tuple(float(c) for c in col),
+            centred_on=tuple(centred),
             **flags,
         )
         self._cache[name] = info

@@ -166,6 +166,27 @@ def test_books_and_plates_rest_on_what_their_support_names():
     assert all(p.pos_m[2] >= 0.75 - 1e-9 for p in plates)
 
 
+def test_books_on_the_shelf_stand_turned_and_render_spines_out():
+    from pipeline.render import objects_from_placements
+
+    fl = parse_furniture_list(BOOKS_AND_PLATES)
+    floor = _placed(fl, {"sofa": (0.0, 0.0, 0.0), "shelf": (3.0, 3.5, math.pi), "table": (3.0, 1.0, 0.3)})
+    small, _ = _place(fl, floor, seed=3)
+    books = [p for p in small if p.cls == "book"]
+    assert len(books) == 30
+    for p in books:  # 30 books fit the rows: every one stands, its spine (-x) to the shelf's front, its head up
+        assert (p.mesh_front, p.mesh_up) == ("-x", "+y") and p.support == "shelf"
+        assert p.size_m.tolist() == pytest.approx([0.035, 0.15, 0.22]) and p.yaw_rad == pytest.approx(math.pi)
+    plates = {p.id: p for p in small if p.cls == "plate"}
+    assert all(p.mesh_front is None and p.mesh_up is None for p in plates.values())
+    for p in plates.values():
+        if p.support in plates:
+            assert p.pos_m[:2] == pytest.approx(plates[p.support].pos_m[:2])
+    (obj,) = objects_from_placements(books[:1])
+    local = np.asarray(obj.mesh.vertices)
+    assert np.ptp(local, axis=0) == pytest.approx([0.035, 0.15, 0.22], abs=1e-6)  # drawn standing, as placed
+
+
 def test_on_floor_keeps_off_furniture_and_forbidden_zones():
     fl = parse_furniture_list("items:\n  - {class: dining_table, id: table}\n  - {class: small_plant, count: 12, on: floor}\n"
                               "  - {class: vase, count: 3, on: [table, floor]}\n"

@@ -203,3 +203,21 @@ def test_example_mesh_is_what_its_script_writes_and_stands_up_with_the_declared_
     # the OBJ's own default axes (z up, front +y) would lay it on its back
     lying = load_user_mesh(chair.mesh, chair.size_m)
     assert lying.vertices[lying.vertices[:, 2] > 0.7 * h][:, 1].max() > 0
+
+
+def test_a_turned_book_stands_with_its_spine_to_the_front():
+    from pipeline.meshes import MeshError, turned_furniture_mesh
+
+    flat = furniture_mesh("book", (0.15, 0.22, 0.035))
+    m = turned_furniture_mesh("book", (0.035, 0.15, 0.22), front_axis="-x", up_axis="+y")
+    np.testing.assert_allclose(m.bounds, [[-0.0175, -0.075, 0.0], [0.0175, 0.075, 0.22]], atol=1e-12)
+    spine = np.asarray(flat.visual.face_colors)[:, :3].astype(int).sum(axis=1).min()  # its darkest part
+    dark = np.asarray(m.visual.face_colors)[:, :3].astype(int).sum(axis=1) == spine
+    assert m.triangles_center[dark][:, 1].min() > 0.075 - 0.01  # the spine is the front face (+y)
+    assert np.allclose(turned_furniture_mesh("book", (0.15, 0.22, 0.035)).vertices, flat.vertices)  # not turned
+    with pytest.raises(MeshError, match="`front_axis` must be one of"):
+        turned_furniture_mesh("book", (0.1, 0.1, 0.1), front_axis="x")
+    with pytest.raises(MeshError, match="`front_axis` \\+x and `up_axis` -x are parallel"):
+        turned_furniture_mesh("book", (0.1, 0.1, 0.1), front_axis="+x", up_axis="-x")
+    with pytest.raises(MeshError, match="`size_m` must be 3 positive numbers"):
+        turned_furniture_mesh("book", (0.1, 0.0, 0.1), front_axis="-x", up_axis="+y")

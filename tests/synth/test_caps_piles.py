@@ -116,7 +116,7 @@ def test_scenario_switch_resettles_what_the_plates_supported(db):
     resettled = 0
     for seed in range(8):
         lay = CapsLayout(db, sup, scenario="before supper", seed=seed)
-        lay.place([PlaceRequest("plate", 6)])
+        lay.place([PlaceRequest("plate", 6, overrides={"can_support": True})])  # plates that books may lie on
         lay.place([PlaceRequest("book", 12, on="dt")])  # placed by hand: they stay on the table
         plates = {p.id for p in lay.placements() if p.cls == "plate"}
         on_plates = [p.id for p in lay.placements() if p.cls == "book" and set(p.supported_by) & plates]

@@ -47,17 +47,81 @@ def test_bookshelf_surfaces_have_heights_and_clearances(db):
     assert sofa.z_m == 0.45 and sofa.polygon.bounds[1] > -0.45 + 0.15  # the seat, in front of the backrest
 
 
+BOOK = (0.15, 0.22, 0.035)  # as modelled, lying flat: cover width, height, thickness
+UPRIGHT = (0.035, 0.15, 0.22)  # standing on a shelf, spine out
+
+
+def _row_x(p, so):
+    """A placement's centre along its shelf (the shelf's x), and across it (its y)."""
+    return rotate_xy(np.array([p.pos_m[:2]]) - so.pos_m[:2], -so.yaw_rad)[0]
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_hundred_books_on_a_five_shelf_bookshelf(db, seed):
+def test_hundred_books_stand_upright_side_by_side_spines_out(db, seed):
     so = SupportObject("bs", "bookshelf", (0.9, 0.3, 1.8), (1.0, 2.0, 0.0), 0.4, FIVE_SHELVES)
     res = place_objects([PlaceRequest("book", 100, on="bs")], [so], db, seed=seed)
     assert len(res.placements) == 100 and res.unplaced == ()
     assert {p.surface_id for p in res.placements} == {f"bs/shelf{i}" for i in range(5)}
-    assert any(p.support != "bs" for p in res.placements)  # there are piles
     check_physical(res.layout)
-    for p in res.placements:  # orientation constraint: along the shelf, either way round, 5 degrees jitter
-        d = math.remainder(p.yaw_rad - 0.4, math.pi)
-        assert abs(d) <= math.radians(5) + 1e-9
+    gap = db.info("book").orientation["shelf"].row.gap_m
+    for p in res.placements:  # 100 books fit the five rows: none lies in a pile
+        assert p.axes == ("-x", "+y") and p.size_m == pytest.approx(UPRIGHT) and p.support == "bs"
+        assert p.yaw_rad == pytest.approx(0.4, abs=1e-12)  # spine (its front) faces the shelf's front
+        front = _row_x(p, so)[1] + p.size_m[1] / 2
+        assert front == pytest.approx(0.15 - 0.02 - gap, abs=1e-6)  # at the front edge, the gap behind it
+    for k in range(5):
+        xs = sorted(_row_x(p, so)[0] for p in res.placements if p.surface_id == f"bs/shelf{k}")
+        assert xs[0] == pytest.approx(-0.45 + 0.02 + gap + 0.035 / 2, abs=1e-6)  # from the left end
+        np.testing.assert_allclose(np.diff(xs), 0.035 + gap, atol=1e-6)  # side by side
+
+
+def test_books_lie_in_piles_only_where_the_row_is_full(db):
+    so = SupportObject("bs", "bookshelf", (0.9, 0.3, 1.8), (1.0, 2.0, 0.0), 0.4, FIVE_SHELVES)
+    res = place_objects([PlaceRequest("book", 140, on="bs")], [so], db, seed=3)
+    assert len(res.placements) == 140
+    check_physical(res.layout)
+    gap = db.info("book").orientation["shelf"].row.gap_m
+    per_row = int((0.86 - gap) // (0.035 + gap))
+    flat = [p for p in res.placements if p.axes is None]
+    assert len(flat) == 140 - 5 * per_row > 0
+    for p in flat:
+        assert p.size_m == BOOK
+        assert sum(1 for q in res.placements if q.surface_id == p.surface_id and q.axes) == per_row
+    # and every book that stands was placed before the first that lies: no pile while a row had room
+    order = [p.axes is None for p in res.placements]
+    assert order == sorted(order)
+
+
+def test_books_on_a_table_still_lie_flat(db):
+    table = SupportObject("t", "coffee_table", (1.0, 0.55, 0.42), (0, 0, 0), 0.0)
+    res = place_objects([PlaceRequest("book", 6, on="t")], [table], db, seed=0)
+    assert len(res.placements) == 6 and all(p.axes is None and p.size_m == BOOK for p in res.placements)
+
+
+def test_plates_stack_centred_on_plates_and_no_vase_stands_on_a_plate(db):
+    on_plates = 0
+    for seed in range(12):
+        table = SupportObject("t", "side_table", (0.6, 0.6, 0.55), (0, 0, 0), 0.3)
+        lay = CapsLayout(db, [table], seed=seed)
+        res = lay.place([PlaceRequest("plate", 7, on="t"), PlaceRequest("vase", 1, on="t"), PlaceRequest("book", 3, on="t")])
+        check_physical(lay)
+        by = {p.id: p for p in lay.placements()}
+        for p in by.values():
+            if p.cls == "plate" and p.support in by:
+                on_plates += 1
+                assert by[p.support].cls == "plate"
+                assert p.pos_m[:2] == pytest.approx(by[p.support].pos_m[:2], abs=1e-12), "a plate off the centre of its pile"
+            if p.cls in ("vase", "book"):
+                assert p.support not in by or by[p.support].cls != "plate", f"{p.id} stands on {p.support}"
+        assert "vase_8" in by or any(u.cls == "vase" for u in res.unplaced)
+    assert on_plates > 20  # seven plates on a 0.6 m table: piles
+
+
+def test_a_vase_never_stands_on_a_plate_on_a_dining_table(db):
+    for seed in range(10):
+        table = SupportObject("dt", "dining_table", (1.6, 0.9, 0.75), (0, 0, 0), 0.0)
+        res = place_objects([PlaceRequest("plate", 8, on="dt"), PlaceRequest("vase", 2, on="dt")], [table], db, seed=seed)
+        assert all(p.support == "dt" for p in res.placements if p.cls == "vase")
 
 
 def test_lamp_never_has_anything_on_it(db):

@@ -74,6 +74,15 @@ def test_orientation_constraint_per_parent_class(db):
     assert db.info("plate").orientation["object"].offsets_rad is None  # free
 
 
+def test_books_stand_in_rows_on_shelves_and_plates_hold_only_plates(db):
+    book, plate, vase = (db.info(c) for c in ("book", "plate", "vase"))
+    row = book.orientation["shelf"].row
+    assert (row.front_axis, row.up_axis) == ("-x", "+y") and row.turned_size(book.size_m) == (0.035, 0.15, 0.22)
+    assert book.orientation["object"].row is None  # on a table a book lies as modelled
+    assert plate.centred_on == ("plate",) and db.may_pile(plate, plate)
+    assert not db.may_pile(vase, plate) and not db.may_pile(book, plate)
+
+
 def test_instance_overrides_class_defaults(db):
     lamp = db.instance("lamp", {"can_support": True, "size_m": [0.2, 0.2, 0.3]})
     assert lamp.can_support is True and lamp.size_m == (0.2, 0.2, 0.3)
@@ -115,6 +124,12 @@ def test_unknown_class_names_the_fix(db):
         ({"classes": {"a": {"surfaces": [{"kind": "top", "z_m": "high"}]}}}, "surface fields must be numbers"),
         ({"classes": {"a": {"surfaces": [{"kind": "shelves", "count": 0}]}}}, "count >= 1"),
         ({"classes": {"a": {"children": ["zz"]}}}, "children names unknown class `zz`"),
+        ({"classes": {"a": {"orientation": {"a": {"row": "upright"}}}}}, "`row` must be \\{front: -x, up: \\+y"),
+        ({"classes": {"a": {"orientation": {"a": {"row": {"front": "x"}}}}}}, "row `front` must be one of \\+x, -x"),
+        ({"classes": {"a": {"orientation": {"a": {"row": {"front": "-x", "up": "+x"}}}}}}, "row `front` -x and `up` \\+x are parallel"),
+        ({"classes": {"a": {"orientation": {"a": {"row": {"gap_m": -1}}}}}}, "row `gap_m` must be a length in metres >= 0"),
+        ({"classes": {"a": {"orientation": {"a": {"row": {"gap_m": "wide"}}}}}}, "row `gap_m` must be a length"),
+        ({"classes": {"a": {"centred_on": ["zz"]}}}, "class `a`: centred_on names unknown class `zz`"),
         ({"classes": {"a": 3}}, "class `a`: must be a mapping"),
         ({"classes": {"a": {}}, "scenarios": {"s": {"zz": {}}}}, "scenario `s`: unknown class `zz`"),
         ({"things": {}}, "expected a mapping with a `classes:`"),
