@@ -87,7 +87,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--segmenter", default="auto", choices=("auto", "onnx", "grabcut"), help="floor segmenter: auto (the shipped model refined by GrabCut, falling back to GrabCut), onnx or grabcut (default auto)")
     p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of another floor model (YAML beside its .onnx; see models/floor.yaml)")
     p.add_argument("--max-pixels", type=int, default=None, metavar="N", help="refuse photos with more pixels than this (default 100000000)")
-    p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K (default 1)")
+    p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K, the scene of layout k in variant-k/scene.json (default 1)")
     p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
     p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
     p.add_argument("--strict", action="store_true", help="fail (exit 1, no outputs) when any item of the list does not fit, instead of placing what fits and naming the rest")

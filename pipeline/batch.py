@@ -197,8 +197,9 @@ def _process_one_run(photo: str, furniture: str, out: str, options: RunOptions, 
 
 def _remove_outputs(out: Path) -> None:
     """Outputs of an earlier run of this photo no longer describe it: remove them."""
-    for name in OUTPUT_FILES:
-        (out / name).unlink(missing_ok=True)
+    for folder in [out, *sorted(out.glob("variant-*"))]:  # --variants: each further layout's folder too
+        for name in OUTPUT_FILES:
+            (folder / name).unlink(missing_ok=True)
     for t in (out / ".thumbs").glob("*.jpg"):
         t.unlink(missing_ok=True)
 

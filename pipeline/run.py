@@ -61,7 +61,7 @@ class RunOptions:
     camera_clearance_m: float = 1.6
     """No furniture within this distance of the point on the floor below the camera."""
     variants: int = 1
-    """Composite this many layouts (solver seeds seed, seed+1, ...): composite-1 ... composite-K."""
+    """Composite this many layouts (solver seeds seed, seed+1, ...): composite-1 ... composite-K; layout k's scene in ``variant-k/``."""
     format: str = "png"
     """Image format of the composites: png, or jpg (composite.jpg beside composite.png)."""
     scenario: str | None = None
@@ -93,6 +93,8 @@ class RunResult:
     warnings: tuple[str, ...] = ()
     photo_rgb: np.ndarray | None = field(default=None, repr=False)
     """The photo as the run read it (EXIF orientation applied)."""
+    variant_scenes: tuple[Scene, ...] = field(default=(), repr=False)
+    """With ``variants`` K > 1: the scenes of layouts 2 .. K (written to ``variant-2/`` .. ``variant-K/``)."""
 
     def summary(self) -> dict:
         r = self.scene.report
@@ -402,8 +404,9 @@ def run_photo(
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
     for k in range(1, max(1, options.variants)):
         with _timed(timings, f"variant{k + 1}"):
-            vp, _ = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k))
-            variants.append((options.seed + k, vp, render_stage(rgb, camera, vp, mask)[0]))
+            vp, v_report = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k))
+            v_comp, v_render = render_stage(rgb, camera, vp, mask)
+            variants.append((options.seed + k, vp, v_comp, (v_report, v_render)))
 
     from pipeline.layout import unmet_constraints
 
@@ -422,21 +425,57 @@ def run_photo(
     report["warnings"] = list(warnings)
     report.update(render_report)
     if variants:
-        report["variants"] = [{"seed": options.seed, "placed": len(placements)}] + [
-            {"seed": sd, "placed": len(vp)} for sd, vp, _ in variants]
+        report["variants"] = [{"seed": options.seed, "placed": len(placements), "scene": "scene.json"}] + [
+            {"seed": sd, "placed": len(vp), "scene": f"{variant_dir(k)}/scene.json"} for k, (sd, vp, _, _) in enumerate(variants, 2)]
     config = options.to_config()
     config["furniture"] = Path(furniture_path).name
     config["segmenter_used"] = segmenter
     scene = Scene(photo=photo.info(), camera=camera, board=board, floor=floor, placements=tuple(placements), report=report, config=config)
+    variant_scenes = [_variant_scene(scene, solver_report, k, sd, vp, *extra, furniture)
+                      for k, (sd, vp, _, extra) in enumerate(variants, 2)]
 
     out = None
     if write:
         with _timed(timings, "write"):
             out = write_outputs(out_dir if out_dir is not None else default_out_dir(photo_path), scene, rgb, comp, mask, timings,
-                                variants=[c for _, _, c in variants], image_format=options.format)
+                                variants=[c for _, _, c, _ in variants], image_format=options.format)
+            for k, (vs, (_, _, v_comp, _)) in enumerate(zip(variant_scenes, variants), 2):
+                write_outputs(out / variant_dir(k), vs, rgb, v_comp, mask, {f"variant{k}": timings[f"variant{k}"]},
+                              image_format=options.format)
     for msg in warnings:
         log.warning(msg)
-    return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings), photo_rgb=rgb)
+    return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings), photo_rgb=rgb,
+                     variant_scenes=tuple(variant_scenes))
+
+
+def variant_dir(k: int) -> str:
+    """The folder, inside a run's output folder, of layout ``k`` (2 .. K) of ``--variants K``: ``variant-k``."""
+    return f"variant-{k}"
+
+
+def _variant_scene(scene: Scene, solver_report: dict, k: int, seed: int, placements, v_report: dict, v_render: dict,
+                   furniture) -> Scene:
+    """The scene of layout ``k`` of ``--variants``: the run's scene with that layout, its solver report and checks.
+
+    Everything the run measured on the photo (camera, board, floor, lighting)
+    is shared; what the layout solver and the checks report is the variant's.
+    """
+    from pipeline.layout import unmet_constraints
+
+    report = {key: v for key, v in scene.report.items() if key not in solver_report and key != "variants"}
+    report.update(v_report)
+    on_floor = [p for p in placements if p.support in (None, "floor")]
+    report.update(measure_layout(on_floor, scene.floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
+    report.update(v_render)
+    report["placed"] = len(placements)
+    warned = [w for w in report.get("warnings", []) if "constraints of the list not met" not in w]
+    unmet = unmet_constraints(v_report)
+    if unmet:
+        n_all = sum(1 for e in v_report.get("constraints", []) if e.get("met") is not None)
+        warned.append(f"{len(unmet)} of {n_all} constraints of the list not met on this floor: " + "; ".join(unmet))
+    report["warnings"] = warned
+    report["variant"] = {"index": k, "of": len(scene.report["variants"]), "seed": seed}
+    return dataclasses.replace(scene, placements=tuple(placements), report=report, config={**scene.config, "seed": seed})
 
 
 def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict,

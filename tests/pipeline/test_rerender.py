@@ -396,3 +396,31 @@ def test_placement_axes_are_written_only_when_set_and_checked_when_read(tmp_path
     d2["placements"][0]["mesh_front"] = "front"
     with pytest.raises(SceneFileError, match=r"scene.json: `mesh_front` must be one of \+x, .* got 'front'"):
         scene_from_dict(d2)
+
+
+def test_every_variant_has_its_own_scene_and_rerenders_alone(run_dir, tmp_path):
+    base, _ = run_dir
+    out = tmp_path / "v"
+    res = run_photo(base / "room.png", base / "list.yaml", out_dir=out, options=RunOptions(seed=3, variants=3))
+    main = read_scene(out / "scene.json")
+    assert [v["scene"] for v in main.report["variants"]] == ["scene.json", "variant-2/scene.json", "variant-3/scene.json"]
+    assert "variant" not in main.report and len(res.variant_scenes) == 2
+    alone = run_photo(base / "room.png", base / "list.yaml", write=False, options=RunOptions(seed=4))
+    for k in (2, 3):
+        folder = out / f"variant-{k}"
+        vs = read_scene(folder / "scene.json")
+        assert vs.config["seed"] == 3 + k - 1 and vs.report["variant"] == {"index": k, "of": 3, "seed": 3 + k - 1}
+        assert vs.placements == res.variant_scenes[k - 2].placements != main.placements
+        assert vs.report["placed"] == len(vs.placements) and vs.report["collisions"] == 0
+        assert (folder / "composite.png").read_bytes() == (out / f"composite-{k}.png").read_bytes()
+        assert (folder / "mask.png").read_bytes() == (out / "mask.png").read_bytes()
+    assert read_scene(out / "variant-2" / "scene.json").placements == alone.scene.placements  # the layout of seed 4
+    main_bytes = (out / "scene.json").read_bytes()
+    d = json.loads((out / "variant-3" / "scene.json").read_text())
+    d["placements"] = d["placements"][1:]  # edit one variant by hand
+    (out / "variant-3" / "scene.json").write_text(json.dumps(d))
+    r = subprocess.run([*CLI, "render", str(out / "variant-3" / "scene.json"), "--photo", str(base / "room.png")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert read_scene(out / "variant-3" / "scene.json").report["placed"] == len(d["placements"])
+    assert (out / "scene.json").read_bytes() == main_bytes  # the other layouts are left as they were
