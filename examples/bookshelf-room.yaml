@@ -15,7 +15,7 @@ items:
   - class: armchair
     face: coffee_table
   # "put N objects of class C on surface S": S is an item id or a class (every item of it)
-  - {class: book, count: 30, on: shelf}          # spread over the shelf's five boards and its top, piled
+  - {class: book, count: 30, on: shelf}          # upright in rows on the shelf's five boards and its top, spines out
   - {class: plate, count: 8, on: table}
   - {class: book, count: 3, on: coffee_table}
   - {class: cushion, count: 2, on: sofa}          # on its seat
