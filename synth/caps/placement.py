@@ -52,6 +52,7 @@ from synth.caps.planning import (
     sample_uniform,
     surfaces_of,
 )
+from synth.caps.rows import leftmost_on_row
 from synth.caps.scenarios import surface_weights
 from synth.caps.semantics import ClassInfo, Orientation, Row, SemanticDB, normalise_name
 
@@ -521,37 +522,22 @@ class CapsLayout:
         full_key = (s.id, id(o.req), w, d, h)
         if self._row_full.get(full_key) == self._removals:
             return False  # full when last tried, and nothing has left a surface since
-        yaw = s.yaw_rad
-        grown = rotate_xy(footprint_local_xy((w + 2 * row.gap_m, d, h)), yaw)  # the gap on either side
-        container = s.polygon
-        if o.req.container_m:
-            container = container.intersection(shapely.union_all(list(o.req.container_m)))
-        for n in o.req.near:
-            fp, _, _ = self._anchor(n.anchor)
-            container = container.intersection(fp.buffer(n.distance_m))
-        forb_xy = [piece for f in o.req.forbidden_m for piece in convex_pieces(f)]
-        forb_xy += [convex_xy(self._anchor(a.anchor)[0].buffer(a.distance_m)) for a in o.req.away]
-        if s.id == "floor":
-            forb_xy += [convex_xy(self.footprint(sid)) for sid, so in self.supports.items() if abs(so.pos_m[2]) < 1e-6]
+        regions = self._regions(o, s)
+        if isinstance(regions, str):
+            return False
+        container, _, forb_xy = regions
+        grown = rotate_xy(footprint_local_xy((w + 2 * row.gap_m, d, h)), s.yaw_rad)  # the gap on either side
         others = [self.objects[j].world_xy() for j in self._on[s.id] if j != o.id]  # it stands on the surface itself
         permitted = minkowski_difference(container, grown)
         if permitted.is_empty or permitted.area <= 0:
             return False
         sums = minkowski_sums_convex(others + [lowest_first(f) for f in forb_xy], -grown, normalised=True)
         safe = permitted.difference(shapely.union_all(sums)) if len(sums) else permitted
-        # the row's line in the surface's frame: centres whose front face is just behind the surface's front edge
-        # (set back by the gap, so that the line crosses the safe region rather than runs along its edge)
-        centre = np.asarray(s.polygon.centroid.coords[0])
-        local = rotate_xy(np.asarray(s.polygon.exterior.coords) - centre, -yaw)
-        x0, x1 = local[:, 0].min(), local[:, 0].max()
-        y_row = local[:, 1].max() - d / 2 - max(row.gap_m, 1e-4)
-        ends = rotate_xy(np.array([[x0 - 1.0, y_row], [x1 + 1.0, y_row]]), yaw) + centre
-        hits = shapely.get_coordinates(safe.intersection(shapely.LineString(ends)))
-        if not len(hits):
+        t = leftmost_on_row(safe, s.polygon, s.yaw_rad, d, max(row.gap_m, 1e-4))
+        if t is None:
             self._row_full[full_key] = self._removals
-            return False  # the row is full
-        t = hits[int(np.argmin(rotate_xy(hits - centre, -yaw)[:, 0]))]
-        self._commit(o, s, t, s.z_m, yaw, [], s.owner_id)
+            return False
+        self._commit(o, s, t, s.z_m, s.yaw_rad, [], s.owner_id)
         return True
 
     def _centred_on(self, o: _Obj, t: np.ndarray, yaw: float, contacts) -> "_Obj | None":
@@ -602,13 +588,12 @@ class CapsLayout:
         spec = o.info.orientation[key] if key is not None else Orientation(None)
         return spec.sample(s.yaw_rad, self.rng)
 
-    def _try_surface(self, o: _Obj, s: Surface, yaw: float | None = None) -> tuple[bool, str]:
+    def _regions(self, o: _Obj, s: Surface):
+        """``(container, nears, forbidden convex pieces)`` of ``o``'s request on ``s``, or why there are none (str)."""
         req = o.req
         for a in (*req.near, *req.away):
             if a.anchor in self.objects and self.objects[a.anchor].surface is None:
-                return False, f"its proximity anchor `{a.anchor}` is not placed"
-        yaw = self._yaw_for(o, s) if yaw is None else yaw
-        b = rotate_xy(o.local, yaw)
+                return f"its proximity anchor `{a.anchor}` is not placed"
         container = s.polygon
         if req.container_m:
             container = container.intersection(shapely.union_all(list(req.container_m)))
@@ -625,6 +610,16 @@ class CapsLayout:
             forb_xy.append(convex_xy(fp.buffer(a.distance_m)))
         if s.id == "floor":
             forb_xy += [convex_xy(self.footprint(sid)) for sid, so in self.supports.items() if abs(so.pos_m[2]) < 1e-6]
+        return container, nears, forb_xy
+
+    def _try_surface(self, o: _Obj, s: Surface, yaw: float | None = None) -> tuple[bool, str]:
+        req = o.req
+        regions = self._regions(o, s)
+        if isinstance(regions, str):
+            return False, regions
+        container, nears, forb_xy = regions
+        yaw = self._yaw_for(o, s) if yaw is None else yaw
+        b = rotate_xy(o.local, yaw)
         limit = s.z_m + s.clearance_m - o.size[2]
         others = [self.objects[j] for j in self._on[s.id] if j != o.id]
         stack = [u for u in others if u.top <= limit + EPS_Z and self._may_pile(o.info, u.info)]
