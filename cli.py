@@ -88,7 +88,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--segmenter", default="auto", choices=("auto", "onnx", "grabcut"), help="floor segmenter: auto (the shipped model refined by GrabCut, falling back to GrabCut), onnx or grabcut (default auto)")
     p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of another floor model (YAML beside its .onnx; see models/floor.yaml)")
     p.add_argument("--max-pixels", type=int, default=None, metavar="N", help="refuse photos with more pixels than this (default 100000000)")
-    p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K (default 1)")
+    p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K, the scene of layout k in variant-k/scene.json (default 1)")
     p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
     p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
     p.add_argument("--strict", action="store_true", help="fail (exit 1, no outputs) when any item of the list does not fit, instead of placing what fits and naming the rest")
@@ -111,6 +111,7 @@ class _Progress:
     def __init__(self, enabled: bool):
         import time
 
+        self.quiet = not enabled  # -q: no bar, no lines
         self.enabled = enabled and sys.stderr.isatty()
         self.t0 = time.perf_counter()
         self.first = None
@@ -118,6 +119,8 @@ class _Progress:
     def __call__(self, done: int, total: int, outcome) -> None:
         import time
 
+        if self.quiet:
+            return
         now = time.perf_counter()
         if outcome.status == "skipped":
             self.t0 = now
@@ -173,8 +176,7 @@ def _main_batch(argv: list[str]) -> int:
         return _fail(e)
     if args.json:
         print(json.dumps({"summary": res.summary_line(), "photos": [o.row() for o in res.outcomes]}, indent=2))
-    if not args.quiet:
-        print(res.summary_line(), file=sys.stderr if args.json else sys.stdout)
+    print(res.summary_line(), file=sys.stderr if args.json else sys.stdout)  # with -q too: the batch's one line of result
     return 1 if res.failed else 0
 
 
