@@ -14,10 +14,15 @@ layout solver measured on its own layout (energy, residuals, each
 constraint's residual, navigability) no longer describes an edited one: the
 report keeps it under ``as_solved``.
 
-The photo is found, in this order: the path given (``--photo``); the
-absolute path a batch recorded in the folder's ``.arlayout-done.json``; a
-file of the recorded name in the scene's folder, the two folders above it,
-or the current folder. Its bytes must match the ``sha256`` in ``scene.json``.
+The photo is found, in this order: the path given (``--photo``); the path
+``scene.json`` records (relative to its folder, so a folder moved together
+with its photo still finds it); the absolute path a batch recorded in the
+folder's ``.arlayout-done.json``; a file of the recorded name in the
+scene's folder, the two folders above it, or the current folder. Its bytes
+must match the ``sha256`` in ``scene.json``: a recorded photo with other
+bytes, and no other that matches, is a :class:`PhotoMismatch`. Custom meshes
+are found where ``scene.json`` records them, checked the same way
+(:func:`check_meshes`).
 
 Re-settling piles (moving what stands on a table with the table, CAPS
 placement on the new surfaces) is a hook: ``settle=`` a function
@@ -53,6 +58,8 @@ __all__ = [
     "FloorMaskError",
     "RerenderResult",
     "find_photo",
+    "MeshNotFound",
+    "check_meshes",
     "check_supports",
     "check_placements",
     "rerender_scene",
@@ -71,6 +78,10 @@ class PhotoNotFound(RerenderError):
 
 class PhotoMismatch(RerenderError):
     """The photo given is not the one the scene was made from (other bytes or size)."""
+
+
+class MeshNotFound(RerenderError):
+    """A placement's custom mesh is not where ``scene.json`` records it, or has other bytes."""
 
 
 class FloorMaskError(RerenderError):
@@ -151,14 +162,16 @@ def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | 
     scene_path : path
         The ``scene.json``.
     photo_info : dict
-        Its ``photo`` entry (``name``, ``sha256``, ``size_wh``).
+        Its ``photo`` entry (``name``, ``sha256``, ``size_wh``, ``path`` as
+        :func:`pipeline.scene.read_scene` resolves it).
     photo : path, optional
         The photo, when the caller knows it; then only it is tried.
 
     Raises
     ------
     PhotoMismatch
-        ``photo`` was given and its bytes differ from the recorded ones.
+        ``photo`` was given, or only the recorded path was found, and its
+        bytes differ from the recorded ones.
     PhotoNotFound
         No candidate exists with the recorded bytes.
     """
@@ -176,6 +189,8 @@ def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | 
         return p
     folder = Path(scene_path).resolve().parent
     candidates: list[Path] = []
+    if photo_info.get("path"):
+        candidates.append(Path(photo_info["path"]))
     from pipeline.batch import DONE_NAME
 
     try:
@@ -196,10 +211,41 @@ def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | 
             if not want or _sha256(c) == want:
                 return c
             mismatched.append(c)
+    if mismatched and photo_info.get("path") and mismatched[0] == Path(photo_info["path"]):
+        raise PhotoMismatch(
+            f"{mismatched[0]}: is not the photo {scene_path} was made from (its sha256 differs from the recorded "
+            f"{want[:12]}...; the file was replaced or edited since the run); give the original {name or 'photo'} "
+            "to --photo PATH"
+        )
     msg = f"{scene_path}: cannot find its photo {name or '(no name recorded)'}; looked for " + ", ".join(str(t) for t in tried)
     if mismatched:
         msg += f" ({', '.join(str(m) for m in mismatched)} has other bytes than the recorded sha256)"
     raise PhotoNotFound(msg + "; give the original photo with --photo PATH")
+
+
+def check_meshes(scene_path: str | os.PathLike, placements: Sequence[Placement]) -> None:
+    """Every custom mesh is where ``scene.json`` records it, with the recorded bytes.
+
+    Raises
+    ------
+    MeshNotFound
+        Naming the placement, the path looked at and what to do.
+    """
+    for p in placements:
+        if not p.mesh:
+            continue
+        path = Path(p.mesh)
+        if not path.is_file():
+            raise MeshNotFound(
+                f"{scene_path}: placement `{p.id}`'s mesh {path} is missing; move the mesh with the output folder "
+                "(scene.json records it relative to its folder), or set the placement's `mesh` to where it is now"
+            )
+        if p.mesh_sha256 and _sha256(path) != p.mesh_sha256:
+            raise MeshNotFound(
+                f"{scene_path}: placement `{p.id}`'s mesh {path} has other bytes than when the scene was made "
+                f"(sha256 {p.mesh_sha256[:12]}...); put the original back, or delete the placement's `mesh_sha256` "
+                "to render the file as it is now"
+            )
 
 
 def check_supports(placements: Sequence[Placement]) -> tuple[list[str], list[str]]:
@@ -359,8 +405,8 @@ def rerender_scene(
         No such scene.json, or it has no floor.
     SceneFileError
         scene.json does not parse.
-    PhotoNotFound, PhotoMismatch, FloorMaskError
-        The photo or the mask cannot be had.
+    PhotoNotFound, PhotoMismatch, FloorMaskError, MeshNotFound
+        The photo, the mask or a custom mesh cannot be had.
     """
     from pipeline.imageio import read_photo
     from pipeline.run import render_stage, write_outputs
@@ -375,6 +421,7 @@ def rerender_scene(
     if scene.floor is None:
         raise RerenderError(f"{scene_path}: holds no floor, so nothing can be checked or rendered; re-run arlayout on the photo")
     photo_path = find_photo(scene_path, scene.photo, photo=photo)
+    check_meshes(scene_path, scene.placements)
     ph = read_photo(photo_path)
     if ph.size_wh != scene.camera.size_wh:
         raise PhotoMismatch(

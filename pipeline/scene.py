@@ -325,6 +325,9 @@ class Placement:
     ``mesh_front`` and ``mesh_up`` (one of :data:`MESH_AXES`, or None for
     the file type's default) say which of the ``mesh`` file's axes are the
     object's front and up; ``scene.json`` holds them only when set.
+    ``mesh_sha256`` is the sha256 the ``mesh`` file had when ``scene.json``
+    was written (set by :func:`read_scene`; not compared, as it only
+    describes the file).
     """
 
     id: str
@@ -337,6 +340,7 @@ class Placement:
     support: str | None = None
     mesh_front: str | None = None
     mesh_up: str | None = None
+    mesh_sha256: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "size_m", _ro(self.size_m, (3,), "size_m"))
@@ -388,7 +392,11 @@ class Scene:
     """Everything one run produced, as written to ``scene.json``.
 
     ``report`` and ``config`` are plain JSON-able dicts (numbers, strings,
-    lists, dicts); ``photo`` holds the input's name, ``sha256`` and ``size_wh``.
+    lists, dicts); ``photo`` holds the input's name, ``sha256`` and ``size_wh``,
+    and ``path``: in memory an absolute path, in ``scene.json`` relative to
+    the file's folder (as are placements' ``mesh`` paths, with their
+    ``mesh_sha256``), so an output folder moved together with the photo and
+    meshes it names still finds them.
     """
 
     photo: dict
@@ -445,12 +453,47 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def scene_to_dict(scene: Scene) -> dict:
-    """The JSON-able dict of ``scene`` (what ``scene.json`` holds)."""
+def _sha256_file(path: str | os.PathLike) -> str | None:
+    import hashlib
+
+    try:
+        with open(path, "rb") as fh:
+            return hashlib.sha256(fh.read()).hexdigest()
+    except OSError:
+        return None
+
+
+def _relative(path: str, base_dir: str | os.PathLike | None) -> str:
+    """``path`` relative to ``base_dir`` with forward slashes (absolute paths on another drive stay absolute)."""
+    if base_dir is None:
+        return path
+    try:
+        return Path(os.path.relpath(Path(path).resolve(), Path(base_dir).resolve())).as_posix()
+    except ValueError:  # Windows: another drive
+        return path
+
+
+def _absolute(path: str, base_dir: str | os.PathLike | None) -> str:
+    """``path`` as recorded in ``scene.json``, resolved against its folder."""
+    p = Path(path)
+    if base_dir is None or p.is_absolute():
+        return str(p)
+    return str((Path(base_dir) / p).resolve())
+
+
+def scene_to_dict(scene: Scene, *, base_dir: str | os.PathLike | None = None) -> dict:
+    """The JSON-able dict of ``scene`` (what ``scene.json`` holds).
+
+    With ``base_dir`` (the folder of the ``scene.json``), the photo's and the
+    meshes' paths are written relative to it, and each mesh's sha256 beside it.
+    """
     cam = scene.camera
+    photo = _jsonable(scene.photo)
+    if base_dir is not None and photo.get("path"):
+        photo["path"] = _relative(photo["path"], base_dir)
     out: dict[str, Any] = {
         "schema_version": scene.schema_version,
-        "photo": _jsonable(scene.photo),
+        "photo": photo,
         "camera": {
             "K": _tolist(cam.K),
             "dist_coeffs": _tolist(cam.dist_coeffs),
@@ -493,8 +536,12 @@ def scene_to_dict(scene: Scene) -> dict:
             "pos_m": _tolist(p.pos_m),
             "yaw_rad": p.yaw_rad,
             "color_rgb": None if p.color_rgb is None else list(p.color_rgb),
-            "mesh": p.mesh,
+            "mesh": p.mesh if not p.mesh else _relative(p.mesh, base_dir),
         }
+        if p.mesh and base_dir is not None:  # the bytes it was made with, so a re-render can tell another file
+            sha = _sha256_file(p.mesh) or p.mesh_sha256
+            if sha:
+                d["mesh_sha256"] = sha
         for k in ("mesh_front", "mesh_up"):  # only when declared, so older scene.json bytes stay as they were
             if getattr(p, k) is not None:
                 d[k] = getattr(p, k)
@@ -509,8 +556,11 @@ def _need(d: dict, key: str, where: str):
     return d[key]
 
 
-def scene_from_dict(d: dict, *, where: str = "scene.json") -> Scene:
-    """Inverse of :func:`scene_to_dict`; raises :class:`SceneFileError` naming the bad field."""
+def scene_from_dict(d: dict, *, where: str = "scene.json", base_dir: str | os.PathLike | None = None) -> Scene:
+    """Inverse of :func:`scene_to_dict`; raises :class:`SceneFileError` naming the bad field.
+
+    With ``base_dir``, relative photo and mesh paths are resolved against it.
+    """
     version = _need(d, "schema_version", where)
     if version != SCHEMA_VERSION:
         raise SceneFileError(
@@ -559,18 +609,22 @@ def scene_from_dict(d: dict, *, where: str = "scene.json") -> Scene:
                     pos_m=_need(p, "pos_m", w),
                     yaw_rad=_need(p, "yaw_rad", w),
                     color_rgb=None if col is None else tuple(col),
-                    mesh=p.get("mesh"),
+                    mesh=_absolute(p["mesh"], base_dir) if p.get("mesh") else p.get("mesh"),
                     support=p.get("support"),
                     mesh_front=p.get("mesh_front"),
                     mesh_up=p.get("mesh_up"),
+                    mesh_sha256=p.get("mesh_sha256"),
                 )
             )
     except (TypeError, ValueError) as e:
         if isinstance(e, SceneFileError):
             raise
         raise SceneFileError(f"{where}: {e}") from e
+    photo = dict(d.get("photo", {}))
+    if isinstance(photo.get("path"), str) and photo["path"]:
+        photo["path"] = _absolute(photo["path"], base_dir)
     return Scene(
-        photo=d.get("photo", {}),
+        photo=photo,
         camera=camera,
         board=board,
         floor=floor,
@@ -581,16 +635,16 @@ def scene_from_dict(d: dict, *, where: str = "scene.json") -> Scene:
     )
 
 
-def dumps_scene(scene: Scene) -> str:
-    """``scene.json`` text: stable key order, two-space indent, exact floats."""
-    return json.dumps(scene_to_dict(scene), indent=2, allow_nan=False) + "\n"
+def dumps_scene(scene: Scene, *, base_dir: str | os.PathLike | None = None) -> str:
+    """``scene.json`` text: stable key order, two-space indent, exact floats (paths relative to ``base_dir``)."""
+    return json.dumps(scene_to_dict(scene, base_dir=base_dir), indent=2, allow_nan=False) + "\n"
 
 
 def write_scene(scene: Scene, path: str | os.PathLike) -> Path:
-    """Write ``scene`` to ``path`` atomically (temporary file, then rename)."""
+    """Write ``scene`` to ``path`` atomically (temporary file, then rename); paths relative to its folder."""
     from pipeline.imageio import write_bytes_atomic
 
-    return write_bytes_atomic(path, dumps_scene(scene).encode("utf-8"))
+    return write_bytes_atomic(path, dumps_scene(scene, base_dir=Path(path).parent).encode("utf-8"))
 
 
 def read_scene(path: str | os.PathLike) -> Scene:
@@ -600,7 +654,7 @@ def read_scene(path: str | os.PathLike) -> Scene:
         d = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as e:
         raise SceneFileError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}): {e.msg}") from e
-    return scene_from_dict(d, where=str(path))
+    return scene_from_dict(d, where=str(path), base_dir=path.parent)
 
 
 def replace(obj, **changes):

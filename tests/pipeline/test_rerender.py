@@ -47,7 +47,7 @@ def run_dir(tmp_path_factory):
         spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect", size_m=(4.5, 6.5))
         cam = random_camera(rng, (640, 480), room=spec, board_distance_m=(2.0, 2.6))
         photo = write_image_atomic(base / "room.png", render_room(spec, cam).image)
-        res = run_photo(photo, lst, out_dir=base / "out" / "room", options=RunOptions(seed=3))
+        res = run_photo(photo, lst, out_dir=base / "out" / "room", options=RunOptions(seed=3, square="40mm"))
         if res.scene.report["placed"] == 2:
             break
     else:
@@ -187,10 +187,14 @@ def test_photo_not_found_and_mismatch(run_dir, tmp_path):
     shutil.copytree(folder, lonely)
     with pytest.raises(PhotoNotFound, match="cannot find its photo room.png; looked for .*give the original photo with --photo"):
         rerender_scene(lonely / "scene.json")
-    other = tmp_path / "a" / "room.png"  # right name, other bytes
+    other = tmp_path / "a" / "room.png"  # right name, other bytes, where scene.json's relative path points now
     cv2.imwrite(str(other), np.zeros((480, 640, 3), np.uint8))
+    with pytest.raises(PhotoMismatch, match="room.png: is not the photo .* was made from .*give the original room.png to --photo"):
+        rerender_scene(lonely / "scene.json")
+    other.rename(tmp_path / "a" / "b" / "room.png")  # found by name only
     with pytest.raises(PhotoNotFound, match="has other bytes than the recorded sha256"):
         rerender_scene(lonely / "scene.json")
+    other = (tmp_path / "a" / "b" / "room.png").rename(other)
     with pytest.raises(PhotoMismatch, match="is not the photo .* was made from"):
         rerender_scene(lonely / "scene.json", photo=other)
     with pytest.raises(PhotoNotFound, match="no such file"):
@@ -313,7 +317,7 @@ def axes_run(tmp_path_factory):
     yaw_deg = float(np.degrees(np.arctan2(-right[0], right[1])))  # the front (object +y) points to the camera's right
     _write_post_mesh(base / "post.obj")
     (base / "list.yaml").write_text(AXES_LIST.format(x=xy[0], y=xy[1], yaw=yaw_deg))
-    res = run_photo(photo, base / "list.yaml", out_dir=base / "out" / "room", options=RunOptions(seed=3))
+    res = run_photo(photo, base / "list.yaml", out_dir=base / "out" / "room", options=RunOptions(seed=3, square="40mm"))
     assert res.scene.report["placed"] == 1, res.scene.report
     return base / "out" / "room", right
 
