@@ -538,13 +538,13 @@ def scene_to_dict(scene: Scene, *, base_dir: str | os.PathLike | None = None) ->
             "color_rgb": None if p.color_rgb is None else list(p.color_rgb),
             "mesh": p.mesh if not p.mesh else _relative(p.mesh, base_dir),
         }
+        for k in ("mesh_front", "mesh_up"):  # only when declared, so older scene.json bytes stay as they were
+            if getattr(p, k) is not None:
+                d[k] = getattr(p, k)
         if p.mesh and base_dir is not None:  # the bytes it was made with, so a re-render can tell another file
             sha = _sha256_file(p.mesh) or p.mesh_sha256
             if sha:
                 d["mesh_sha256"] = sha
-        for k in ("mesh_front", "mesh_up"):  # only when declared, so older scene.json bytes stay as they were
-            if getattr(p, k) is not None:
-                d[k] = getattr(p, k)
         d["support"] = p.support
         out["placements"].append(d)
     return out

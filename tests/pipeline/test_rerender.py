@@ -344,7 +344,8 @@ def test_declared_mesh_axes_put_the_mesh_front_at_the_placement_front(axes_run):
     d = json.loads((folder / "scene.json").read_text())["placements"][0]
     assert (d["mesh_front"], d["mesh_up"]) == ("+x", "+y")
     assert list(d) == ["id", "class", "size_m", "pos_m", "yaw_rad", "color_rgb", "mesh", "mesh_front", "mesh_up",
-                       "support"]
+                       "mesh_sha256", "support"]
+    assert d["mesh"] == "../../post.obj"  # relative to the output folder
     front, back = _front_and_back_alpha(folder / "scene.json")
     assert front > 0.99 and back == 0.0  # the post stands at the front
     # the same file read in the default axes of an OBJ (z up, front +y) puts nothing there: the test can tell
