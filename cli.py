@@ -81,8 +81,8 @@ Exit code 1 when any photo failed.
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", metavar="CAMERA.yaml", help="OpenCV camera file (camera_matrix, distortion_coefficients, image_width, image_height); without it the focal length is estimated from the board")
-    p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares (default 9x6, the shipped example's board)")
-    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square: metres (0.04) or with a unit (40mm, 4cm, 1.5in); default 0.04")
+    p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares (default 9x6, what `arlayout board` prints and the shipped example's board)")
+    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square: metres (0.02) or with a unit (20mm, 2cm, 0.75in); default: measured from the A4/Letter/A3 sheet around the board, else 20mm (what `arlayout board` prints); a --square the sheet disagrees with is warned about")
     p.add_argument("--seed", type=int, default=0, help="random seed of the layout (same inputs and seed give the same scene.json)")
     p.add_argument("--segmenter", default="auto", choices=("auto", "onnx", "grabcut"), help="floor segmenter: auto (the shipped model refined by GrabCut, falling back to GrabCut), onnx or grabcut (default auto)")
     p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of another floor model (YAML beside its .onnx; see models/floor.yaml)")
@@ -179,7 +179,7 @@ def _main_batch(argv: list[str]) -> int:
 
 CALIBRATE_EXAMPLE = """\
 example:
-  arlayout calibrate photos/calib/ --board 9x6 --square 25mm --out camera.yaml
+  arlayout calibrate photos/calib/ --board 9x6 --square 20mm --out camera.yaml   # arlayout board's default board
   arlayout calibrate left*.jpg --board 9x6 --square 0.025 --fix-aspect-ratio --out camera.yaml
   arlayout calibrate shots/ --charuco 7x5 --square 25mm --marker 19mm --out camera.yaml
   arlayout room.jpg --furniture list.yaml --camera camera.yaml ...
@@ -231,11 +231,17 @@ def _squares_arg(text: str) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
-def _add_board_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--board", type=_board_arg, metavar="COLSxROWS", help="checkerboard: INNER corners, e.g. 9x6 for a board of 10 x 7 squares")
+def _add_board_options(p: argparse.ArgumentParser, *, defaults: bool = False) -> None:
+    """--board/--charuco, --square, --marker, --dict; ``defaults``: the default board (``arlayout board``) when none is given."""
+    from pipeline.calibrate import DEFAULT_BOARD, DEFAULT_SQUARE
+
+    g = p.add_mutually_exclusive_group(required=not defaults)
+    g.add_argument("--board", type=_board_arg, metavar="COLSxROWS", help="checkerboard: INNER corners, e.g. 9x6 for a board of 10 x 7 squares"
+                   + (f" (default {DEFAULT_BOARD}, the board a run assumes)" if defaults else ""))
     g.add_argument("--charuco", type=_squares_arg, metavar="SXxSY", help="ChArUco board instead: SQUARES (not corners), e.g. 7x5 (6 x 4 inner corners)")
-    p.add_argument("--square", required=True, type=_square_arg, metavar="SIZE", help="side of one square: metres (0.025) or with a unit (25mm, 2.5cm, 1in)")
+    p.add_argument("--square", required=not defaults, default=_square_arg(DEFAULT_SQUARE) if defaults else None, type=_square_arg, metavar="SIZE",
+                   help="side of one square: metres (0.025) or with a unit (25mm, 2.5cm, 1in)"
+                   + (f" (default {DEFAULT_SQUARE}, which prints on A4 and on Letter)" if defaults else ""))
     p.add_argument("--marker", type=_square_arg, default=None, metavar="SIZE", help="ChArUco only: side of one marker (default 0.75 of --square)")
     p.add_argument("--dict", default="DICT_5X5_100", metavar="NAME", help="ChArUco only: ArUco dictionary (default DICT_5X5_100)")
 
@@ -248,6 +254,10 @@ def _board_spec(args):
     if args.charuco is not None:
         marker = args.marker if args.marker is not None else round(0.75 * args.square, 6)
         return CharucoSpec(args.charuco[0], args.charuco[1], args.square, marker, args.dict)
+    if args.board is None:  # `arlayout board` without --board: the default board
+        from pipeline.calibrate import DEFAULT_BOARD
+
+        args.board = _board_arg(DEFAULT_BOARD)
     return BoardSpec(args.board[0], args.board[1], args.square)
 
 
@@ -305,14 +315,18 @@ def _main_calibrate(argv: list[str]) -> int:
 
 BOARD_EXAMPLE = """\
 example:
+  arlayout board                          # the default board: 9x6 inner corners, 20 mm squares, A4
+  arlayout board --paper letter --out board.pdf
   arlayout board --board 9x6 --square 20mm --paper a4 --out board.pdf
   arlayout board --board 9x6 --square 0.03 --paper a3 --out board.pdf --dpi 600
   arlayout board --charuco 7x5 --square 25mm --marker 19mm --out charuco.pdf
 
 --board counts INNER corners: a board of 10 x 7 squares has 9 x 6 inner corners.
 Writes board.pdf (true scale) and board.png (at --dpi). Print at 100 % ("actual
-size", not "fit to page"), then measure the 10 cm ruler and one square; pass the
-measured square size to --square.
+size", not "fit to page"), then measure the 10 cm ruler and one square. A run
+finds the square's size from the sheet around the board (A4, Letter, A3) when
+the sheet is seen against a darker floor; pass the measured size to --square to
+be sure.
 """
 
 
@@ -321,7 +335,7 @@ def _main_board(argv: list[str]) -> int:
         prog="arlayout board", description="Write a printable checkerboard at true scale (PDF and PNG).",
         epilog=BOARD_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    _add_board_options(p)
+    _add_board_options(p, defaults=True)
     p.add_argument("--paper", choices=("a4", "letter", "a3"), default="a4", help="paper size (default a4)")
     p.add_argument("--out", "-o", default="board.pdf", metavar="BOARD.pdf", help="PDF to write; the PNG goes beside it (default board.pdf)")
     p.add_argument("--dpi", type=int, default=300, help="resolution of the PNG, 72 to 1200 (default 300)")
@@ -351,9 +365,11 @@ example:
   arlayout render out/room/scene.json --out out/room-edit --photo photos/room.jpg --json
 
 Calibration and segmentation are not redone: scene.json keeps the camera and the
-floor, mask.png beside it the floor mask. The original photo is found by name
-beside the run's folder (or from a batch's record); else give --photo. Its bytes
-must be those recorded in scene.json (sha256).
+floor, mask.png beside it the floor mask. The original photo is found where
+scene.json records it (relative to the run's folder, so a folder moved with its
+photo still finds it), else by name beside the run's folder (or from a batch's
+record); a moved photo needs --photo. Its bytes must be those recorded in
+scene.json (sha256), and so must those of custom meshes.
 Rewrites composite.png, plan.png, overlay.png and scene.json (report recomputed).
 Overlaps and objects off the floor are reported and named; they do not change the
 exit code (0). Exit code 1 when scene.json, the photo or the mask cannot be had.
@@ -367,7 +383,7 @@ def _main_render(argv: list[str]) -> int:
     )
     p.add_argument("scene", metavar="OUT/scene.json", help="scene.json of an arlayout run, edited or not")
     p.add_argument("--out", "-o", metavar="DIR", default=None, help="output folder (default: the scene's own folder, overwritten)")
-    p.add_argument("--photo", metavar="PATH", default=None, help="the original photo, when it is not found by name")
+    p.add_argument("--photo", metavar="PATH", default=None, help="the original photo, when it is not where scene.json records it (moved)")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
@@ -412,7 +428,7 @@ def _main_segment(argv: list[str]) -> int:
     p.add_argument("--segmenter", default="auto", help="auto, onnx or grabcut (default auto)")
     p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of the network for onnx/auto (default: the shipped model)")
     p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of a board on the floor: use its priors (default: no board, no priors)")
-    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square (with --board; default 0.04)")
+    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square (with --board; default: from the sheet around the board, else 20mm)")
     p.add_argument("--camera", default=None, metavar="CAMERA.yaml", help="OpenCV camera file (with --board)")
     p.add_argument("--prob-out", default=None, metavar="PROB.png", help="also write the floor probability (0..255)")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")

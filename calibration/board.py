@@ -16,7 +16,13 @@ import numpy as np
 
 from .errors import BoardSpecError
 
-__all__ = ["BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning"]
+__all__ = ["BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning", "DEFAULT_BOARD", "DEFAULT_SQUARE"]
+
+#: The default board, the same for ``arlayout board``, a run and the shipped example: 9 x 6 inner corners
+#: (one odd and one even count, so its origin is well defined) of 20 mm squares, which ``arlayout board``
+#: prints on A4 and on US Letter (landscape) with its margins.
+DEFAULT_BOARD = "9x6"
+DEFAULT_SQUARE = "20mm"
 
 _UNITS_M = {
     "": 1.0,

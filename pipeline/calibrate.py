@@ -6,6 +6,7 @@ the board options of every command use these; the CLI imports only
 """
 
 from calibration import BoardSpec, BoardSpecError, CalibrationError, parse_board, parse_length
+from calibration.board import DEFAULT_BOARD, DEFAULT_SQUARE
 from calibration.multiview import (
     CharucoSpec,
     calibrate_detections,
@@ -21,6 +22,8 @@ __all__ = [
     "BoardSpecError",
     "CalibrationError",
     "CharucoSpec",
+    "DEFAULT_BOARD",
+    "DEFAULT_SQUARE",
     "calibrate_detections",
     "calibrate_views",
     "coverage_image",

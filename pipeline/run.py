@@ -39,9 +39,10 @@ class RunOptions:
     """Settings of a run; saved in ``scene.json`` under ``config``."""
 
     board: str = "9x6"
-    """Inner corners of the board, ``COLSxROWS``; the default is the shipped example's board."""
-    square: str = "0.04"
-    """Side of one square, metres or with a unit (``40mm``)."""
+    """Inner corners of the board, ``COLSxROWS``; the default (:data:`calibration.board.DEFAULT_BOARD`) is the shipped example's board."""
+    square: str | None = None
+    """Side of one square, metres or with a unit (``20mm``); None: measured from the sheet around the board, else
+    :data:`calibration.board.DEFAULT_SQUARE` (:func:`pipeline.scale.board_scale`)."""
     camera_file: str | None = None
     """OpenCV camera file; without it the focal length comes from the board."""
     seed: int = 0
@@ -142,8 +143,13 @@ def _timed(timings: dict, name: str):
 # --- stages ------------------------------------------------------------------
 
 
-def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = None, exif=None):
+def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = None, exif=None, scale_info: dict | None = None):
     """Board detection, intrinsics and floor pose; returns ``(Camera, Board, warnings)``.
+
+    The square's side is ``options.square``, else the printed sheet's, else
+    the default (:func:`pipeline.scale.board_scale`); ``scale_info``, a dict
+    when given, receives what decided it (for ``scene.json``). A camera
+    height outside :data:`pipeline.scale.HEIGHT_RANGE_M` is warned about.
 
     Intrinsics come from ``options.camera_file``, else from ``exif`` (the
     photo's :class:`pipeline.imageio.ExifInfo`: its 35 mm equivalent focal
@@ -152,24 +158,33 @@ def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = 
     and ``focal_std_px`` say which, and the warnings say why.
     """
     from calibration import BoardSpec, calibrate_single_view, parse_board, parse_length
+    from calibration.board import DEFAULT_SQUARE
+    from pipeline.scale import board_scale, height_warning
 
     cols, rows = parse_board(options.board)
-    square_m = parse_length(options.square)
+    square_m = parse_length(options.square if options.square is not None else DEFAULT_SQUARE)
     spec = BoardSpec(cols, rows, square_m)
     exif_kw = {}
     if exif is not None and options.camera_file is None:
         exif_kw = {"exif_focal_35mm": exif.focal_35mm, "exif_focal_mm": exif.focal_mm}
     cal = calibrate_single_view(rgb, spec, camera_file=options.camera_file, name=name, **exif_kw)
+    used_m, info, scale_warnings = board_scale(rgb, cal.corners_px, cols, rows, options.square)
+    cam_from_floor = np.array(cal.cam_from_floor, dtype=np.float64)
+    cam_from_floor[:3, 3] *= used_m / square_m  # the pose scales with the square; the intrinsics do not
+    square_m = used_m
     camera = Camera(
         K=cal.K,
         dist_coeffs=cal.dist_coeffs,
         size_wh=cal.size_wh,
-        cam_from_floor=cal.cam_from_floor,
+        cam_from_floor=cam_from_floor,
         intrinsics_source=cal.intrinsics_source,
         focal_std_px=cal.focal_std_px,
     )
     board = Board(cols, rows, square_m, cal.corners_px, cal.reprojection_rms_px, cal.detector)
-    return camera, board, tuple(cal.warnings)
+    hw = height_warning(camera.height_m, info["source"])
+    if scale_info is not None:
+        scale_info.update(info)
+    return camera, board, tuple(cal.warnings) + tuple(scale_warnings) + ((hw,) if hw else ())
 
 
 def floor_priors(camera: Camera, board: Board | None):
@@ -379,8 +394,9 @@ def run_photo(
         furniture = load_furniture_list(furniture_path)
         photo = read_photo(photo_path, max_pixels=options.max_pixels)
     rgb = photo.rgb
+    scale_info: dict = {}
     with _timed(timings, "calibrate"):
-        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif)
+        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif, scale_info=scale_info)
         warnings += w
     with _timed(timings, "segment"):
         mask, segmenter, seg_info = segment_stage(rgb, camera, board, options, return_info=True)
@@ -419,6 +435,7 @@ def run_photo(
     report["floor_mask_fraction"] = float(mask.mean())
     report["segmentation"] = {k: v for k, v in seg_info.items() if k != "seconds"}
     report["board_reprojection_rms_px"] = board.reprojection_rms_px
+    report["board_scale"] = scale_info  # where the square's side came from: --square, the sheet, or the default
     report["warnings"] = list(warnings)
     report.update(render_report)
     if variants:
@@ -427,7 +444,8 @@ def run_photo(
     config = options.to_config()
     config["furniture"] = Path(furniture_path).name
     config["segmenter_used"] = segmenter
-    scene = Scene(photo=photo.info(), camera=camera, board=board, floor=floor, placements=tuple(placements), report=report, config=config)
+    photo_info = {**photo.info(), "path": str(photo.path.resolve())}  # scene.json: relative to the output folder
+    scene = Scene(photo=photo_info, camera=camera, board=board, floor=floor, placements=tuple(placements), report=report, config=config)
 
     out = None
     if write:

@@ -55,6 +55,7 @@ __all__ = [
     "PHOTO_TEXTURES",
     "render_room",
     "board_cells",
+    "printed_sheet_m",
     "FLOOR_KINDS",
     "WALL_KINDS",
     "BOARD_Z_M",
@@ -135,6 +136,10 @@ class RoomSpec:
         ``(cols, rows, square_m)`` of the printed board (inner corners).
     board_margin_squares : float
         White margin beyond the outer squares, in squares.
+    board_sheet_m : (float, float, float, float) or None
+        ``(x_min, y_min, x_max, y_max)`` of the paper sheet the board is
+        printed on, floor frame; None: the white margin above is the paper.
+        :func:`printed_sheet_m` gives the sheet ``arlayout board`` prints.
     noise_std : float
         Sensor noise, 8-bit levels.
     vignette : float
@@ -193,6 +198,7 @@ class RoomSpec:
     light_rgb: tuple = (1.0, 1.0, 1.0)
     board: tuple = (9, 6, 0.04)
     board_margin_squares: float = 1.0
+    board_sheet_m: tuple | None = None
     noise_std: float = 1.5
     vignette: float = 0.0
     floor_photo: str = "gravel"
@@ -216,6 +222,12 @@ class RoomSpec:
         if int(cols) < 2 or int(rows) < 2 or not sq > 0:
             raise SynthError(f"`board` must be (cols >= 2, rows >= 2, square_m > 0), got {self.board}")
         object.__setattr__(self, "board", (int(cols), int(rows), float(sq)))
+        if self.board_sheet_m is not None:
+            x0, y0, x1, y1 = (float(v) for v in self.board_sheet_m)
+            if not (x0 < -sq and y0 < -sq and x1 > cols * sq and y1 > rows * sq):
+                raise SynthError(f"`board_sheet_m` {self.board_sheet_m} must hold the board's squares with a white "
+                                 f"border, ({-sq}, {-sq}) to ({cols * sq}, {rows * sq}) m")
+            object.__setattr__(self, "board_sheet_m", (x0, y0, x1, y1))
         if not poly.contains(self.board_footprint_m()):
             raise SynthError("the board (with its margin) must lie inside `floor_polygon_m`; move the room or the board")
         if self.floor_kind not in FLOOR_KINDS:
@@ -279,7 +291,9 @@ class RoomSpec:
         return sg.Polygon(self.floor_polygon_m)
 
     def board_footprint_m(self) -> sg.Polygon:
-        """The printed board's area with its white margin, floor frame."""
+        """The printed board's area with its white margin (the sheet, when given), floor frame."""
+        if self.board_sheet_m is not None:
+            return sg.box(*self.board_sheet_m)
         cols, rows, s = self.board
         m = (1.0 + self.board_margin_squares) * s
         return sg.box(-m, -m, (cols - 1) * s + m, (rows - 1) * s + m)
@@ -331,6 +345,7 @@ def random_room_spec(
     board=(9, 6, 0.04),
     shape: str | None = None,
     size_m=(3.2, 6.5),
+    paper: str | None = None,
 ) -> RoomSpec:
     """Draw a random room around the board.
 
@@ -345,6 +360,9 @@ def random_room_spec(
         and may add an alcove.
     size_m : (float, float)
         Range of the room's side lengths, metres.
+    paper : {"a4", "letter", "a3"} or None
+        The board lies on the sheet ``arlayout board --paper PAPER`` prints
+        (:func:`printed_sheet_m`); None: a white margin of one square.
 
     Returns
     -------
@@ -370,6 +388,10 @@ def random_room_spec(
         room = [(0, 0), (W, 0), (W, D - b), (W - a, D - b), (W - a, D), (0, D)]
     room_poly = sg.Polygon(room)
     half_diag = 0.5 * math.hypot((cols + 3) * sq, (rows + 3) * sq)
+    sheet = None if paper is None else printed_sheet_m(cols, rows, sq, paper)
+    if sheet is not None:  # the sheet's farthest corner from the board's centre
+        half_diag = max(math.hypot(x - (cols - 1) * sq / 2, y - (rows - 1) * sq / 2)
+                        for x in sheet[::2] for y in sheet[1::2])
     inner = room_poly.buffer(-(half_diag + 0.4))
     if inner.is_empty:
         raise SynthError(f"a {W:.1f} x {D:.1f} m room is too small for the board; raise `size_m`")
@@ -433,6 +455,7 @@ def random_room_spec(
         point_intensity=_u(rng, (2.0, 10.0)),
         light_rgb=light_rgb,
         board=(cols, rows, sq),
+        board_sheet_m=sheet,
         noise_std=_u(rng, (0.5, 3.0)),
         vignette=_u(rng, (0.0, 0.35)),
     )
@@ -684,6 +707,9 @@ def random_camera(
     m = 2 * sq
     margin = np.array([[-m, -m, 0], [(cols - 1) * sq + m, -m, 0],
                        [(cols - 1) * sq + m, (rows - 1) * sq + m, 0], [-m, (rows - 1) * sq + m, 0]])
+    if room is not None and room.board_sheet_m is not None:  # the whole sheet in view
+        x0, y0, x1, y1 = room.board_sheet_m
+        margin = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]])
     centre = np.array([(cols - 1) * sq / 2, (rows - 1) * sq / 2, 0.0])
     grid = board_object_points(cols, rows, sq)
     poly = room.polygon if room is not None else None
@@ -945,9 +971,38 @@ def _merge(quads, normal_list, uvs=None, **kw) -> Surface:
     return Surface(P, N, idx, **extra, **kw)
 
 
-def _board_surface(spec: RoomSpec) -> Surface:
+def printed_sheet_m(cols: int, rows: int, square_m: float, paper: str = "a4") -> tuple:
+    """The sheet ``arlayout board`` prints the board on, as ``(x_min, y_min, x_max, y_max)`` in the floor frame, metres.
+
+    The page lies face up: its bottom-left inner corner (the black outer
+    square's, as printed) is the floor origin, x to the page's right, y to
+    its top, so the text strip below the board is at negative y.
+
+    >>> [round(v, 3) for v in printed_sheet_m(9, 6, 0.02, "a4")]
+    [-0.069, -0.07, 0.228, 0.14]
+    """
+    from calibration import BoardSpec
+    from pipeline.boardprint import layout_board
+
+    lay = layout_board(BoardSpec(int(cols), int(rows), float(square_m)), paper)
+    W, H = (v / 1000.0 for v in lay.page_mm)
+    bx, by = (v / 1000.0 for v in lay.board_origin_mm)
+    s = float(square_m)
+    bottom = by + (int(rows) + 1) * s  # page y (down) of the board's lower edge: floor y = -s
+    return (-s - bx, -s - (H - bottom), -s - bx + W, -s + bottom)
+
+
+def _spec_cells(spec: RoomSpec):
+    """:func:`board_cells` of the spec's board, the outer cells stretched to its sheet when it has one."""
     cols, rows, sq = spec.board
     xs, ys, black = board_cells(cols, rows, sq, spec.board_margin_squares)
+    if spec.board_sheet_m is not None:
+        xs[0], ys[0], xs[-1], ys[-1] = spec.board_sheet_m
+    return xs, ys, black
+
+
+def _board_surface(spec: RoomSpec) -> Surface:
+    xs, ys, black = _spec_cells(spec)
     ny, nx = black.shape
     quads = []
     colors = []
@@ -965,8 +1020,7 @@ def _board_surface(spec: RoomSpec) -> Surface:
 
 def _board_outline(spec: RoomSpec) -> list:
     """The board's outer boundary with every grid vertex on it, counter-clockwise."""
-    cols, rows, sq = spec.board
-    xs, ys, _ = board_cells(cols, rows, sq, spec.board_margin_squares)
+    xs, ys, _ = _spec_cells(spec)
     ring = [(x, ys[0]) for x in xs[:-1]] + [(xs[-1], y) for y in ys[:-1]]
     ring += [(x, ys[-1]) for x in xs[::-1][:-1]] + [(xs[0], y) for y in ys[::-1][:-1]]
     return [(float(x), float(y)) for x, y in ring]

@@ -76,7 +76,7 @@ def runs(tmp_path_factory):
         "two": [d / "two.png"], "tiny": [d / "tiny.png"], "cutoff": [d / "cutoff.png"], "fronto": [d / "fronto.png"],
         "wrong_board": [room, "--board", "8x6"], "aspect": [room, "--camera", cams["aspect"]],
         "broken_camera": [room, "--camera", d / "broken.yaml"], "missing_camera": [room, "--camera", d / "nope.yaml"],
-        "square": [d / "square.png", "--board", "7x7"], "scaled": [room, "--camera", cams["scaled"]],
+        "square": [d / "square.png", "--board", "7x7", "--square", "40mm"], "scaled": [room, "--camera", cams["scaled"]],
     }
     for p in sorted(NO_FLOOR.glob("*/*.jpg")) + sorted(NO_FLOOR.glob("nyuv2/image.png")):
         cases[f"noboard-{p.parent.name}-{p.stem}"] = [p]

@@ -99,11 +99,12 @@ def floor_runs(photo, tmp_path_factory):
     (d / "photos").mkdir()
     (d / "photos" / "room.png").write_bytes(photo.read_bytes())
     big = d / "too-many.yaml"
+    sq = ["--square", "40mm"]  # room_shot's board: 40 mm squares with a margin of one, which is no standard sheet
     cases = {
-        "fits_what_fits": [photo, "--furniture", big, "--out", d / "single"],
-        "strict": [photo, "--furniture", big, "--out", d / "strict", "--strict"],
-        "batch": ["batch", d / "photos", "--furniture", big, "--out", d / "batch", "--workers", "1"],
-        "contradictory": [photo, "--furniture", d / "contradictory.yaml", "--out", d / "contra"],
+        "fits_what_fits": [photo, "--furniture", big, "--out", d / "single", *sq],
+        "strict": [photo, "--furniture", big, "--out", d / "strict", "--strict", *sq],
+        "batch": ["batch", d / "photos", "--furniture", big, "--out", d / "batch", "--workers", "1", *sq],
+        "contradictory": [photo, "--furniture", d / "contradictory.yaml", "--out", d / "contra", *sq],
     }
     outs = {"fits_what_fits": d / "single", "strict": d / "strict", "batch": d / "batch", "contradictory": d / "contra"}
     return {k: (r, outs[k]) for k, r in zip(cases, run_many(list(cases.values())))}

@@ -153,3 +153,46 @@ def test_charuco_board_too_large(tmp_path):
 
     with pytest.raises(BoardDoesNotFit, match=r"a 7x5-square ChArUco board of 40 mm squares is 280 x 200 mm"):
         write_board(CharucoSpec(7, 5, 0.04, 0.03), tmp_path / "c.pdf", paper="letter")
+
+
+# --- the default board (issue 30): printable on A4 and Letter, the same for `board` and a run -------------------
+
+
+@pytest.mark.parametrize("paper", ["a4", "letter"])
+def test_the_default_board_prints_on_a4_and_letter(paper):
+    from calibration.board import DEFAULT_BOARD, DEFAULT_SQUARE
+
+    spec = BoardSpec.from_strings(DEFAULT_BOARD, DEFAULT_SQUARE)
+    assert (spec.cols * spec.rows) % 2 == 0 and (spec.cols + spec.rows) % 2 == 1  # one odd, one even: a defined origin
+    lay = layout_board(spec, paper)
+    W, H = lay.page_mm
+    x0, y0 = lay.board_origin_mm
+    s = lay.square_mm
+    bw, bh = lay.squares[0] * s, lay.squares[1] * s
+    margins = (x0, W - x0 - bw, y0, H - y0 - bh)
+    assert min(margins) >= max(s, 8.0) - 1e-9, margins  # a white margin of a square, clear of the printer's edge
+
+
+def test_board_without_options_writes_the_default_board_that_a_run_assumes(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import cli
+    from calibration.board import DEFAULT_SQUARE, parse_length
+    from pipeline.run import RunOptions
+
+    root = Path(__file__).resolve().parents[2]
+    r = subprocess.run([sys.executable, str(root / "cli.py"), "board", "--out", str(tmp_path / "board.pdf")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "9x6 inner corners, 20 mm squares, a4" in r.stdout
+    assert rb"arlayout board 9x6 inner corners \(10 x 7 squares\), 20.0 mm squares" in (tmp_path / "board.pdf").read_bytes()
+    r = subprocess.run([sys.executable, str(root / "cli.py"), "board", "--paper", "letter", "--out", str(tmp_path / "l.pdf")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    # the main command's defaults are that board: its --board, and its --square when the sheet is not seen
+    opts = cli._options(cli._build_main_parser().parse_args(["room.jpg", "--furniture", "list.yaml"]))
+    assert opts == RunOptions() and opts.board == "9x6" and opts.square is None
+    assert parse_length(DEFAULT_SQUARE) == 0.02
+    assert "default 9x6" in cli._build_main_parser().format_help()
