@@ -151,6 +151,50 @@ def _edge_along(profile: np.ndarray, paper: float, px_per_square: int, min_drop:
     return None
 
 
+def _side_edge(top, side, box_px, paper, p, min_drop, *, start):
+    """One side of the sheet in the top view: ``(edge position in pixels, spread in squares, floor level)`` or None.
+
+    ``side`` 0 to 3 is the x_min, x_max, y_min, y_max side; ``box_px`` the
+    printed squares' bounds in the view. One outward profile per row (or
+    column) over the board's middle 80 %; the side holds when most of them
+    find an edge and those agree.
+    """
+    x_lo, x_hi, y_lo, y_hi = box_px
+    if side < 2:
+        lines = np.arange(int(y_lo + 0.1 * (y_hi - y_lo)), int(y_hi - 0.1 * (y_hi - y_lo)))
+    else:
+        lines = np.arange(int(x_lo + 0.1 * (x_hi - x_lo)), int(x_hi - 0.1 * (x_hi - x_lo)))
+    found, lows = [], []
+    for ln in lines:
+        if side == 0:
+            base = int(x_lo) - start
+            prof = top[ln, base::-1]
+        elif side == 1:
+            base = int(x_hi) + start
+            prof = top[ln, base:]
+        elif side == 2:
+            base = int(y_lo) - start
+            prof = top[base::-1, ln]
+        else:
+            base = int(y_hi) + start
+            prof = top[base:, ln]
+        e = _edge_along(prof, paper, p, min_drop)
+        if e is None:
+            continue
+        found.append(base - e if side in (0, 2) else base + e)
+        tail = prof[int(e) + 1:int(e) + 1 + p]
+        lows.append(float(np.nanmedian(tail)) if np.isfinite(tail).any() else np.nan)
+    if len(found) < max(4, 0.5 * len(lines)):
+        return None
+    found = np.asarray(found)
+    med = float(np.median(found))
+    mad = float(np.median(np.abs(found - med)))
+    inliers = np.abs(found - med) <= max(0.15 * p, 3 * mad)
+    if inliers.mean() < 0.6:
+        return None
+    return float(np.mean(found[inliers])), mad / p, float(np.nanmedian(lows))
+
+
 def measure_sheet(
     image: np.ndarray,
     corners_px: np.ndarray,
@@ -230,45 +274,10 @@ def measure_sheet(
         return None
     paper = float(np.median(band))
     min_drop = min_contrast * paper
-    # outward profiles of the four sides, one per row or column of the view over the board's middle 80 %
-    sides = []
-    start = a
-    for side in range(4):
-        if side < 2:
-            lines = np.arange(int(y_lo + 0.1 * (y_hi - y_lo)), int(y_hi - 0.1 * (y_hi - y_lo)))
-        else:
-            lines = np.arange(int(x_lo + 0.1 * (x_hi - x_lo)), int(x_hi - 0.1 * (x_hi - x_lo)))
-        found, lows = [], []
-        for ln in lines:
-            if side == 0:  # towards x_min
-                base = int(x_lo) - start
-                prof = top[ln, base::-1]
-            elif side == 1:
-                base = int(x_hi) + start
-                prof = top[ln, base:]
-            elif side == 2:
-                base = int(y_lo) - start
-                prof = top[base::-1, ln]
-            else:
-                base = int(y_hi) + start
-                prof = top[base:, ln]
-            e = _edge_along(prof, paper, p, min_drop)
-            if e is None:
-                continue
-            found.append(base - e if side in (0, 2) else base + e)
-            k = int(e)
-            tail = prof[k + 1:k + 1 + p]
-            lows.append(float(np.nanmedian(tail)) if np.isfinite(tail).any() else np.nan)
-        if len(found) < max(4, 0.5 * len(lines)):
-            return None
-        found = np.asarray(found)
-        med = float(np.median(found))
-        mad = float(np.median(np.abs(found - med)))
-        inliers = np.abs(found - med) <= max(0.15 * p, 3 * mad)
-        if inliers.mean() < 0.6:
-            return None
-        edge_px = float(np.mean(found[inliers]))
-        sides.append((edge_px, mad / p, float(np.nanmedian(lows))))
+    box_px = (x_lo, x_hi, y_lo, y_hi)
+    sides = [_side_edge(top, side, box_px, paper, p, min_drop, start=a) for side in range(4)]
+    if any(sd is None for sd in sides):
+        return None
     x_min = sides[0][0] / p + x_org
     x_max = sides[1][0] / p + x_org
     y_min = sides[2][0] / p + y_org
