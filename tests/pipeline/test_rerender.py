@@ -406,11 +406,11 @@ def test_placement_axes_are_written_only_when_set_and_checked_when_read(tmp_path
 def test_every_variant_has_its_own_scene_and_rerenders_alone(run_dir, tmp_path):
     base, _ = run_dir
     out = tmp_path / "v"
-    res = run_photo(base / "room.png", base / "list.yaml", out_dir=out, options=RunOptions(seed=3, variants=3))
+    res = run_photo(base / "room.png", base / "list.yaml", out_dir=out, options=RunOptions(seed=3, variants=3, square="40mm"))
     main = read_scene(out / "scene.json")
     assert [v["scene"] for v in main.report["variants"]] == ["scene.json", "variant-2/scene.json", "variant-3/scene.json"]
     assert "variant" not in main.report and len(res.variant_scenes) == 2
-    alone = run_photo(base / "room.png", base / "list.yaml", write=False, options=RunOptions(seed=4))
+    alone = run_photo(base / "room.png", base / "list.yaml", write=False, options=RunOptions(seed=4, square="40mm"))
     for k in (2, 3):
         folder = out / f"variant-{k}"
         vs = read_scene(folder / "scene.json")
