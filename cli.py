@@ -18,6 +18,7 @@ commands:
   arlayout PHOTO --furniture LIST.yaml   furnish one photo (this page)
   arlayout batch DIR ...                 furnish every photo in a folder
   arlayout render OUT/scene.json         re-render a scene after editing it by hand
+  arlayout edit OUT_DIR                  rearrange a furnished photo in the browser
   arlayout calibrate IMAGES... ...       calibrate a camera from views of a board
   arlayout board ...                     write a printable board (PDF and PNG)
   arlayout segment PHOTO --out mask.png  the floor mask of any photo
@@ -368,6 +369,8 @@ def _main_render(argv: list[str]) -> int:
     p.add_argument("scene", metavar="OUT/scene.json", help="scene.json of an arlayout run, edited or not")
     p.add_argument("--out", "-o", metavar="DIR", default=None, help="output folder (default: the scene's own folder, overwritten)")
     p.add_argument("--photo", metavar="PATH", default=None, help="the original photo, when it is not found by name")
+    p.add_argument("--furniture", "-f", metavar="LIST.yaml", default=None,
+                   help="the furniture list, to re-check its constraints, when it is not found by name")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
@@ -377,7 +380,7 @@ def _main_render(argv: list[str]) -> int:
     from pipeline.rerender import rerender_scene
 
     try:
-        res = rerender_scene(args.scene, out_dir=args.out, photo=args.photo)
+        res = rerender_scene(args.scene, out_dir=args.out, photo=args.photo, furniture=args.furniture)
     except USER_ERRORS as e:
         return _fail(e)
     if args.json:
@@ -448,7 +451,81 @@ def _main_segment(argv: list[str]) -> int:
     return 0
 
 
+EDIT_EXAMPLE = """\
+example:
+  arlayout edit out/room                                  edit a finished run in the browser
+  arlayout edit examples/room.jpg --furniture examples/living-room.yaml --out out/room
+
+Prints a URL with a random token; open it in a browser on this machine. Drag a
+piece on the photo or on the plan; [ and ] (or the handle on the plan) turn it,
+Delete removes it, Ctrl-Z / Ctrl-Y undo and redo. On each drop the layout is
+re-solved with that piece pinned and a preview rendered; Save writes scene.json
+and every output at full resolution (the old files kept as *.prev until done).
+Listens on 127.0.0.1 only, unless --host says otherwise. Ctrl-C stops it.
+"""
+
+
+def _main_edit(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="arlayout edit", description="Rearrange a furnished photo in the browser.",
+                                epilog=EDIT_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("target", metavar="OUT_DIR | PHOTO", help="a finished run's folder, or a photo to furnish first")
+    p.add_argument("--furniture", "-f", metavar="LIST.yaml", default=None,
+                   help="the furniture list (needed with a PHOTO; for OUT_DIR found by name when left out)")
+    p.add_argument("--out", "-o", metavar="DIR", default=None, help="with a PHOTO: the run's folder (default arlayout-out/<photo stem>/)")
+    p.add_argument("--photo", metavar="PATH", default=None, help="with OUT_DIR: the original photo, when it is not found by name")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=0, help="port (default: a free one)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the run (with a PHOTO) and of the re-solves")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("-q", "--quiet", action="store_true", help="only errors (the URL is still printed)")
+    args = p.parse_args(argv)
+    _setup_logging(args.verbose, args.quiet)
+    from pathlib import Path
+
+    from pipeline.errors import USER_ERRORS
+
+    target = Path(args.target)
+    if not target.exists():
+        p.error(f"{target}: no such file or folder; give a run's folder (with scene.json) or a photo")
+    if not (0 <= args.port <= 65535):
+        p.error(f"--port must be 0..65535, got {args.port}")
+    try:
+        from pipeline.edit.server import LOCAL_HOSTS, serve
+        from pipeline.edit.session import EditSession
+
+        photo = args.photo
+        if target.is_file():
+            if args.furniture is None:
+                p.error("with a PHOTO, --furniture LIST.yaml is required (or give a finished run's folder)")
+            from pipeline.run import RunOptions, default_out_dir, run_photo
+
+            _note_cold_solver(args.quiet)
+            out = Path(args.out) if args.out else default_out_dir(target)
+            res = run_photo(target, args.furniture, out_dir=out, options=RunOptions.from_cli(seed=args.seed))
+            if not args.quiet:
+                print(res.summary_line(), file=sys.stderr)
+            target, photo = out, target
+        if args.host not in LOCAL_HOSTS:
+            print(f"warning: listening on {args.host}: anyone who can reach this address and has the URL can edit "
+                  "and overwrite the run; use the default 127.0.0.1 unless you need it", file=sys.stderr)
+        session = EditSession(target, furniture=args.furniture, photo=photo, seed=args.seed or 0)
+        if not session.constraints_checked:
+            print("note: the furniture list was not found beside the run: its constraints are not checked "
+                  "(pass --furniture LIST.yaml)", file=sys.stderr)
+
+        def ready(url):
+            print(f"arlayout edit: {session.out_dir} at {url}  (Ctrl-C stops)", flush=True)
+
+        serve(session, host=args.host, port=args.port, on_ready=ready)
+    except USER_ERRORS as e:
+        return _fail(e)
+    if session.version != session.saved_version and not args.quiet:
+        print("note: stopped with unsaved edits; the run's files are as last saved", file=sys.stderr)
+    return 0
+
+
 SUBCOMMANDS = {"batch": _main_batch, "render": _main_render, "calibrate": _main_calibrate, "board": _main_board, "segment": _main_segment}
+SUBCOMMANDS["edit"] = _main_edit
 
 
 INTERRUPTED_EXIT = 130

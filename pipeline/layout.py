@@ -12,6 +12,7 @@ footprints), which is what this stage uses.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -20,7 +21,7 @@ import shapely.geometry
 from pipeline.errors import FurnitureListError
 from pipeline.scene import Floor, Placement
 
-__all__ = ["solve_furniture_layout", "layout_items", "solver_compiled"]
+__all__ = ["solve_furniture_layout", "layout_items", "solver_compiled", "check_list_constraints"]
 
 
 #: Classes whose yaw is free even when nothing else fixes it (round, or turned by whoever uses them).
@@ -439,3 +440,41 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
     report["unplaced_reasons"] = reasons
     ordered = [placed[it.id] for it in furniture.items if it.id in placed]
     return ordered, report
+
+
+def check_list_constraints(furniture, placements, floor: Floor, *, keep_clear=()) -> list[dict]:
+    """Each floor constraint of ``furniture`` measured on ``placements`` as they stand, without moving anything.
+
+    The floor solver is handed every floor-standing placement pinned where it
+    is and stopped after one sweep, so its report (the same entries as a
+    run's ``report["constraints"]``: ``label``, ``items``, ``max_m``,
+    ``max_rad``, ``met``) describes this layout. Items of the list that are
+    not placed, floor coverings and CAPS items are left out, as in a run.
+
+    Parameters
+    ----------
+    furniture : pipeline.furniture.FurnitureList
+        The whole list (its CAPS items are split off here).
+    placements : sequence of Placement
+    floor : Floor
+    keep_clear : sequence of shapely Polygon
+
+    Returns
+    -------
+    list of dict
+    """
+    from synth import solve_layout
+
+    from pipeline.caps_stage import split_furniture
+
+    floor_list, _ = split_furniture(furniture)
+    by_id = {p.id: p for p in placements}
+    exclude = {it.id for it in floor_list.items if it.floor_covering or it.id not in by_id}
+    items, constraints, _, groups = layout_items(floor_list, exclude=exclude)
+    if not items:
+        return []
+    pinned = [dataclasses.replace(li, pinned=(float(by_id[li.id].pos_m[0]), float(by_id[li.id].pos_m[1]),
+                                              float(by_id[li.id].yaw_rad))) for li in items]
+    res = solve_layout(pinned, floor.polygon, floor.wall_segments_m(), forbidden=tuple(floor.forbidden) + tuple(keep_clear),
+                       constraints=constraints, groups=groups, starts=1, restarts=0, max_iters=1, on_failure="report")
+    return list(res.report.get("constraints", []))

@@ -43,6 +43,7 @@ raster.
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass
 
 import cv2
@@ -444,15 +445,15 @@ def linear_depth(window_depth: np.ndarray, znear: float = ZNEAR_M, zfar: float =
     return np.where(d < 1.0, z, np.float32(0)).astype(np.float32, copy=False)
 
 
-_SHARED: Renderer | None = None
+_SHARED = threading.local()  # an EGL context is current in the thread that made it: one shared renderer per thread
 
 
 def get_renderer() -> Renderer:
-    """The module's shared :class:`Renderer` (created on first use)."""
-    global _SHARED
-    if _SHARED is None or _SHARED._r is None:
-        _SHARED = Renderer()
-    return _SHARED
+    """The calling thread's shared :class:`Renderer` (created on its first use in that thread)."""
+    r = getattr(_SHARED, "renderer", None)
+    if r is None or r._r is None:
+        r = _SHARED.renderer = Renderer()
+    return r
 
 
 _NODE_CLASS = None

@@ -19,6 +19,12 @@ absolute path a batch recorded in the folder's ``.arlayout-done.json``; a
 file of the recorded name in the scene's folder, the two folders above it,
 or the current folder. Its bytes must match the ``sha256`` in ``scene.json``.
 
+With the furniture list (given, or found by the name recorded in
+``config["furniture"]``, see :func:`find_furniture_list`) every constraint
+of the list is measured again on the edited layout (:func:`recheck_scene`,
+which ``arlayout edit`` uses too). The old outputs stay as ``*.prev`` until
+the new set is complete (:func:`write_outputs_keeping_prev`).
+
 Re-settling piles (moving what stands on a table with the table, CAPS
 placement on the new surfaces) is a hook: ``settle=`` a function
 ``(placements, floor) -> placements`` runs before the checks. Without it the
@@ -42,6 +48,8 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
+import shapely
+import shapely.geometry
 
 from pipeline.errors import ArlayoutError
 from pipeline.scene import Floor, Placement, Scene
@@ -55,6 +63,10 @@ __all__ = [
     "find_photo",
     "check_supports",
     "check_placements",
+    "find_furniture_list",
+    "recheck_scene",
+    "write_outputs_keeping_prev",
+    "render_edited",
     "rerender_scene",
 ]
 
@@ -206,8 +218,10 @@ def check_supports(placements: Sequence[Placement]) -> tuple[list[str], list[str
     """Objects standing on another object that no longer holds them.
 
     An object whose ``support`` names another object must have that object
-    in the scene, its footprint on the support's footprint, and its base no
-    higher than the support's top. Heights are not changed: the base ``z``
+    in the scene, its footprint on the support's footprint (on a pile, such
+    as a book on books: its centre over the hull of what its base touches, so that it
+    rests stably), and
+    its base no higher than the support's top. Heights are not changed: the base ``z``
     of an object on a shelf is that shelf's height, which only the CAPS
     surfaces know (re-settling is the ``settle`` hook of :func:`rerender_scene`).
 
@@ -228,7 +242,17 @@ def check_supports(placements: Sequence[Placement]) -> tuple[list[str], list[str
             off.append(p.id)
             problems.append(f"`{p.id}` stands on `{p.support}`, which is not in the scene")
             continue
-        if not parent.footprint_m().buffer(1e-6).contains(p.footprint_m()):
+        if parent.support not in FLOOR_SUPPORTS:
+            # on a pile (a book on books) it may overhang, as long as its centre is over what its base touches
+            z = float(p.pos_m[2])
+            under = [q.footprint_m() for q in placements if q is not p and q.support not in FLOOR_SUPPORTS
+                     and abs(float(q.pos_m[2] + q.size_m[2]) - z) < 2e-3] + [parent.footprint_m()]
+            own = p.footprint_m()
+            contact = shapely.union_all([fp.intersection(own) for fp in under]).convex_hull
+            held = contact.buffer(1e-6).contains(shapely.geometry.Point(p.pos_m[:2]))
+        else:
+            held = parent.footprint_m().buffer(1e-6).contains(p.footprint_m())
+        if not held:
             off.append(p.id)
             problems.append(f"`{p.id}` overhangs `{parent.id}`, which it stands on")
         elif float(p.pos_m[2]) > float(parent.pos_m[2] + parent.size_m[2]) + 1e-3:
@@ -310,6 +334,109 @@ def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_cov
     return report, problems + support_problems
 
 
+def find_furniture_list(scene_path: str | os.PathLike, scene: Scene, *, furniture=None):
+    """The furniture list ``scene`` was made from, or None when it cannot be had.
+
+    ``furniture`` (a path or a parsed list) wins; otherwise a file of the
+    name recorded in ``config["furniture"]`` is looked for in the scene's
+    folder, the two folders above it and the current folder. A list found
+    by name is used only when it holds every constraint label the scene
+    records (another list of the same name would measure other constraints).
+
+    Raises
+    ------
+    pipeline.errors.FurnitureListError
+        ``furniture`` was given and does not parse.
+    """
+    from pipeline.furniture import FurnitureList, load_furniture_list
+    from pipeline.layout import _label
+
+    if isinstance(furniture, FurnitureList):
+        return furniture
+    if furniture is not None:
+        return load_furniture_list(furniture)
+    name = scene.config.get("furniture")
+    if not name or Path(name).name != name:
+        return None
+    folder = Path(scene_path).resolve().parent
+    want = {e.get("label") for e in scene.report.get("constraints", scene.report.get("as_solved", {}).get("constraints", []))}
+    for d in (folder, folder.parent, folder.parent.parent, Path.cwd()):
+        cand = d / name
+        if not cand.is_file():
+            continue
+        try:
+            fl = load_furniture_list(cand)
+        except ArlayoutError:
+            continue
+        if want <= {_label(c) for c in fl.constraints}:
+            return fl
+    return None
+
+
+def recheck_scene(placements: Sequence[Placement], floor: Floor, *, furniture=None, keep_clear=(),
+                  floor_coverings=None) -> tuple[dict, list[str]]:
+    """Every check of an edited layout: the hard constraints, and each of the list's constraints when it is known.
+
+    The one check behind ``arlayout render`` and ``arlayout edit``:
+    :func:`check_placements`, then (with ``furniture``)
+    :func:`pipeline.layout.check_list_constraints` on the placements as
+    they stand.
+
+    Returns
+    -------
+    report : dict
+        :func:`check_placements`'s keys; with ``furniture`` also
+        ``constraints`` (entries as in a run's report) and ``unmet`` (one
+        line per constraint not met, with where it was written).
+    problems : list of str
+        One line per failure, for people (unmet constraints included).
+    """
+    from pipeline.layout import check_list_constraints, unmet_constraints
+
+    report, problems = check_placements(placements, floor, floor_coverings=floor_coverings)
+    if furniture is not None:
+        report["constraints"] = check_list_constraints(furniture, placements, floor, keep_clear=keep_clear)
+        report["unmet"] = unmet_constraints(report)
+        problems = problems + [f"constraint not met: {u}" for u in report["unmet"]]
+    return report, problems
+
+
+#: Suffix of the previous outputs while new ones are written; removed once every new file is in place.
+PREV_SUFFIX = ".prev"
+
+
+def write_outputs_keeping_prev(out: Path, write: Callable[[], object], names: Sequence[str]) -> None:
+    """Run ``write()`` (which writes the files ``names`` in ``out``), keeping each old file as ``NAME.prev`` meanwhile.
+
+    The old files are hard-linked (copied where links fail) to ``*.prev``
+    first; when ``write`` fails, or is interrupted, they are put back, so
+    the folder holds either the whole old set or the whole new one; the
+    ``*.prev`` files are removed once the new set is complete.
+    """
+    import shutil
+
+    out = Path(out)
+    kept = []
+    for name in names:
+        src, prev = out / name, out / (name + PREV_SUFFIX)
+        if not src.is_file():
+            continue
+        prev.unlink(missing_ok=True)
+        try:
+            os.link(src, prev)
+        except OSError:
+            shutil.copy2(src, prev)
+        kept.append(name)
+    try:
+        write()
+    except BaseException:
+        for name in kept:
+            os.replace(out / (name + PREV_SUFFIX), out / name)
+        raise
+    for name in kept:
+        (out / (name + PREV_SUFFIX)).unlink(missing_ok=True)
+
+
 def _read_mask(path: Path, size_wh: tuple[int, int]) -> np.ndarray:
     import cv2
 
@@ -332,6 +459,7 @@ def rerender_scene(
     photo: str | os.PathLike | None = None,
     settle: Callable[[list[Placement], Floor], list[Placement]] | None = None,
     floor_coverings=None,
+    furniture=None,
 ) -> RerenderResult:
     """Re-render the (hand-edited) scene at ``scene_path``; the Python API behind ``arlayout render``.
 
@@ -348,6 +476,10 @@ def rerender_scene(
         re-settling piles on surfaces (CAPS).
     floor_coverings : set of str, optional
         Ids that furniture may stand on; default from the catalogue classes.
+    furniture : path or FurnitureList, optional
+        The furniture list, to re-check its constraints (default: found by
+        :func:`find_furniture_list`; without one only the hard constraints
+        are checked).
 
     Returns
     -------
@@ -384,15 +516,49 @@ def rerender_scene(
     mask = _read_mask(scene_path.parent / "mask.png", ph.size_wh)
     timings["read"] = round(time.perf_counter() - t0, 4)
 
-    t0 = time.perf_counter()
     placements = list(scene.placements)
     if settle is not None:
         placements = list(settle(placements, scene.floor))
-    checked, problems = check_placements(placements, scene.floor, floor_coverings=floor_coverings)
+    fl = find_furniture_list(scene_path, scene, furniture=furniture)
+    out = scene_path.parent if out_dir is None else Path(out_dir)
+    new, comp, problems = render_edited(scene, placements, ph.rgb, mask, out, furniture=fl, floor_coverings=floor_coverings,
+                                        timings=timings)
+    if fl is None and scene.report.get("constraints", scene.report.get("as_solved", {}).get("constraints")):
+        problems.append(f"the list's constraints were not re-checked: {scene.config.get('furniture') or 'its furniture list'} "
+                        "was not found beside the scene; pass it with --furniture")
+    if (out / ".thumbs").is_dir():  # a batch's folder: keep its contact sheet telling the truth
+        from pipeline.batch import write_thumbnails
+
+        write_thumbnails(photo_path, out)
+    return RerenderResult(scene=new, out_dir=out, photo_path=photo_path, problems=problems, timings_s=timings, composite=comp)
+
+
+def render_edited(scene: Scene, placements: Sequence[Placement], rgb: np.ndarray, mask: np.ndarray, out: Path, *,
+                  furniture=None, floor_coverings=None, timings: dict | None = None):
+    """Check, render at full resolution and write an edited layout of ``scene`` into ``out``.
+
+    The checks are :func:`recheck_scene`'s; the outputs are a run's
+    (:func:`pipeline.run.write_outputs`), written with
+    :func:`write_outputs_keeping_prev`.
+
+    Returns
+    -------
+    scene : Scene
+        As written, report recomputed.
+    composite : ndarray of shape (H, W, 3) and dtype uint8
+    problems : list of str
+    """
+    from pipeline.run import OUTPUT_FILES, camera_keep_clear, render_stage, write_outputs
+
+    timings = {} if timings is None else timings
+    t0 = time.perf_counter()
+    keep_clear = camera_keep_clear(scene.camera, float(scene.config.get("camera_clearance_m", 0.0)))
+    checked, problems = recheck_scene(placements, scene.floor, furniture=furniture, keep_clear=keep_clear,
+                                      floor_coverings=floor_coverings)
     timings["check"] = round(time.perf_counter() - t0, 4)
 
     t0 = time.perf_counter()
-    comp, render_report = render_stage(ph.rgb, scene.camera, placements, mask, board=scene.board)
+    comp, render_report = render_stage(rgb, scene.camera, placements, mask, board=scene.board)
     timings["render"] = round(time.perf_counter() - t0, 4)
 
     report = dict(scene.report)
@@ -413,11 +579,8 @@ def rerender_scene(
     new = Scene(photo=scene.photo, camera=scene.camera, board=scene.board, floor=scene.floor, placements=tuple(placements),
                 report=report, config=scene.config)
 
-    t0 = time.perf_counter()
-    out = scene_path.parent if out_dir is None else Path(out_dir)
-    write_outputs(out, new, ph.rgb, comp, mask, timings, image_format=str(scene.config.get("format", "png")))
-    if (out / ".thumbs").is_dir():  # a batch's folder: keep its contact sheet telling the truth
-        from pipeline.batch import write_thumbnails
-
-        write_thumbnails(photo_path, out)
-    return RerenderResult(scene=new, out_dir=out, photo_path=photo_path, problems=problems, timings_s=timings, composite=comp)
+    out = Path(out)
+    fmt = str(scene.config.get("format", "png"))
+    names = [*OUTPUT_FILES] + (["composite.jpg"] if fmt == "jpg" else [])
+    write_outputs_keeping_prev(out, lambda: write_outputs(out, new, rgb, comp, mask, timings, image_format=fmt), names)
+    return new, comp, problems

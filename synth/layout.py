@@ -1208,7 +1208,9 @@ def solve_layout(
     navigability_erode_m : float
         Erosion for ``report["navigability"]``.
     init : (pos (n, 2), yaw (n,)) or None
-        Initial item poses instead of random ones (pinned items keep theirs).
+        Initial item poses instead of random ones (pinned items keep theirs);
+        a rigid group starts where its first member is given (its other
+        members are put at their offsets from it).
     solver : {"pbd", "sa"}
         Position-based dynamics, or the simulated-annealing baseline
         (:mod:`synth.sa`) over the same energy and state.
@@ -1516,6 +1518,13 @@ def solve_layout(
                         0.5 * size[:, :2])
         for g in sorted(gb.groups, key=lambda g: gb.depth[g.id]):  # outer first: members from their group
             gi = gb.index[g.id]
+            first = gb.index[g.members[0]]
+            if init is not None and isinstance(g, RigidGroup) and first < n:
+                # given poses: the group's pose is the one that puts its first member where it was given
+                lx, ly, lyaw = g.offsets[0]
+                y[gi] = y[first] - lyaw
+                c, s = math.cos(y[gi]), math.sin(y[gi])
+                p[gi] = p[first] - (c * lx - s * ly, s * lx + c * ly)
             c, s = math.cos(y[gi]), math.sin(y[gi])
             if isinstance(g, RigidGroup) and gb.depth[g.id] == 0 and init is None:
                 # a top-level group starts with the centre of its members on the sampled point

@@ -107,17 +107,18 @@ def test_moving_an_object_onto_another_reports_the_collision_then_moving_it_back
     sofa, chair = (next(p for p in orig.placements if p.id == i) for i in ("sofa", "armchair"))
     old = _edit(work / "scene.json", armchair=sofa.pos_m.tolist())
 
-    r = subprocess.run([*CLI, "render", str(work / "scene.json"), "--photo", str(base / "room.png"), "--json"],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run([*CLI, "render", str(work / "scene.json"), "--photo", str(base / "room.png"), "--json",
+                        "--furniture", str(base / "list.yaml")], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
     assert summary["collisions"] == 1 and summary["collision_pairs"] == [["sofa", "armchair"]]
     assert "`sofa` and `armchair` overlap" in r.stderr
     edited = read_scene(work / "scene.json")
     assert edited.report["collisions"] == 1 and edited.report["edited"] is True
-    # the solver's own figures are kept apart
-    assert "constraints" not in edited.report and "energy" not in edited.report
+    # the solver's own figures are kept apart; the list given is re-checked
+    assert "energy" not in edited.report
     assert "constraints" in edited.report["as_solved"] and "energy" in edited.report["as_solved"]
+    assert edited.report["constraints"] == [] and edited.report["unmet"] == []
 
     # the composite changed where the armchair was and where it went, and (shadows aside) nowhere else
     before = cv2.imread(str(folder / "composite.png")).astype(int)

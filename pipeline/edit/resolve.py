@@ -1,0 +1,244 @@
+"""Re-solving a layout after a user's edit: the dropped piece pinned, the others settling, piles carried along.
+
+What CAPS calls direct user manipulation (section 3.4.4) on top of the
+run's own stages:
+
+- A floor-standing piece dropped at a pose is pinned there and the floor
+  solver (:func:`synth.solve_layout`, fed by :func:`pipeline.layout.layout_items`
+  exactly as in a run) starts from the current layout: the other pieces
+  settle under the list's constraints. When that leaves an overlap, a
+  second solve from there with the hard constraints alone (collisions,
+  the floor, the forbidden zones) pushes the pieces apart, as CAPS keeps
+  collision detection on while semantic constraints are off.
+- What rests on a piece that moved comes along rigidly
+  (:func:`synth.caps.piles.dependents`, :func:`synth.caps.piles.rigid_motion`,
+  the grouping of ``CapsLayout.move_support``).
+- A small object (support not the floor) moves on its surface with what
+  rests on it; a pose where it would overhang or leave its support is
+  refused (:class:`EditRefused`), nothing changes.
+- A floor covering (a rug) lies under furniture and collides with none: it
+  is put where it was dropped.
+
+>>> from pipeline.scene import Placement
+>>> table = Placement("t", "coffee_table", (1.0, 0.6, 0.4), (0.0, 0.0, 0.0), 0.0, support="floor")
+>>> book = Placement("b", "book", (0.2, 0.15, 0.03), (0.3, 0.0, 0.4), 0.0, support="t")
+>>> moved = carry_piles([table, book], {"t": (1.0, 2.0, 0.0)})
+>>> [p.pos_m.round(3).tolist() for p in moved]
+[[1.0, 2.0, 0.0], [1.3, 2.0, 0.4]]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from pipeline.errors import ArlayoutError
+from pipeline.scene import Floor, Placement, replace
+
+__all__ = ["EditRefused", "Resolved", "carry_piles", "resolve_drop", "resolve_layout", "FLOOR_SUPPORTS"]
+
+FLOOR_SUPPORTS = (None, "", "floor")
+
+
+class EditRefused(ArlayoutError):
+    """An edit that cannot be carried out: an unknown piece, a pose off its support."""
+
+
+@dataclass
+class Resolved:
+    """What a re-solve gives.
+
+    Attributes
+    ----------
+    placements : list of Placement
+        Every placement, in the order given.
+    moved : list of str
+        Ids whose pose changed.
+    report : dict
+        ``collisions``, ``out_of_floor``, ``in_forbidden`` of the floor
+        solver's exact check, and ``passes`` (1, or 2 with the hard-only pass).
+    seconds : dict
+        ``solve`` and ``total``.
+    """
+
+    placements: list[Placement]
+    moved: list[str]
+    report: dict = field(default_factory=dict)
+    seconds: dict = field(default_factory=dict)
+
+
+def _pose(p: Placement) -> tuple[float, float, float]:
+    return float(p.pos_m[0]), float(p.pos_m[1]), float(p.yaw_rad)
+
+
+def _over_map(placements) -> dict[str, set]:
+    over: dict[str, set] = {}
+    for p in placements:
+        if p.support not in FLOOR_SUPPORTS:
+            over.setdefault(p.support, set()).add(p.id)
+    return over
+
+
+def carry_piles(placements: Sequence[Placement], new_poses: dict, *, dz_m: dict | None = None) -> list[Placement]:
+    """Set the poses of ``new_poses`` (id -> ``(x, y, yaw_rad)``) and carry what rests on each along rigidly.
+
+    Parameters
+    ----------
+    placements : sequence of Placement
+    new_poses : dict of str to (float, float, float)
+        Floor-frame footprint centre, metres, and yaw, radians.
+    dz_m : dict of str to float, optional
+        A change of base height per moved id (default none), carried to its pile too.
+
+    Returns
+    -------
+    list of Placement
+        In the order given.
+    """
+    from synth.caps.piles import dependents, rigid_motion
+
+    by_id = {p.id: p for p in placements}
+    over = _over_map(placements)
+    out = dict(by_id)
+    dz_m = dz_m or {}
+    for oid, pose in new_poses.items():
+        old = by_id[oid]
+        x, y, yaw = (float(v) for v in pose)
+        dz = float(dz_m.get(oid, 0.0))
+        out[oid] = replace(old, pos_m=(x, y, float(old.pos_m[2]) + dz), yaw_rad=math.remainder(yaw, 2.0 * math.pi))
+        pile = [d for d in dependents(over, [oid]) if d not in new_poses]
+        if not pile:
+            continue
+        xy = np.array([by_id[d].pos_m[:2] for d in pile])
+        yaws = np.array([by_id[d].yaw_rad for d in pile])
+        nxy, nyaw = rigid_motion(xy, yaws, _pose(old), (x, y, yaw))
+        for k, d in enumerate(pile):
+            q = by_id[d]
+            out[d] = replace(q, pos_m=(float(nxy[k, 0]), float(nxy[k, 1]), float(q.pos_m[2]) + dz),
+                             yaw_rad=math.remainder(float(nyaw[k]), 2.0 * math.pi))
+    return [out[p.id] for p in placements]
+
+
+def _changed(a: Placement, b: Placement) -> bool:
+    return bool(np.any(np.abs(a.pos_m - b.pos_m) > 1e-9) or abs(math.remainder(a.yaw_rad - b.yaw_rad, 2 * math.pi)) > 1e-9)
+
+
+def resolve_layout(furniture, placements: Sequence[Placement], floor: Floor, *, pins: dict | None = None,
+                   keep_clear=(), seed: int = 0) -> Resolved:
+    """Re-solve the floor-standing pieces from where they stand, ``pins`` (id -> pose) held fixed.
+
+    Parameters
+    ----------
+    furniture : pipeline.furniture.FurnitureList
+        The pieces of the scene (its constraints are the solver's); an item
+        without a placement is a new piece to place.
+    placements : sequence of Placement
+        The current layout; a piece of the list that is not in it yet (a
+        new one) starts on a free spot of the floor.
+    floor : Floor
+    pins : dict of str to (float, float, float), optional
+        Floor-standing ids to hold at these poses (the dropped piece).
+    keep_clear : sequence of shapely Polygon
+        Zones no furniture may touch, besides the floor's forbidden ones.
+    seed : int
+
+    Returns
+    -------
+    Resolved
+    """
+    from synth import solve_layout
+
+    from pipeline.caps_stage import split_furniture
+    from pipeline.layout import layout_items
+
+    t0 = time.perf_counter()
+    pins = dict(pins or {})
+    by_id = {p.id: p for p in placements}
+    floor_list, _ = split_furniture(furniture)
+    exclude = {it.id for it in floor_list.items if it.floor_covering}
+    items, constraints, _, groups = layout_items(floor_list, exclude=exclude)
+    items = [dataclasses.replace(li, pinned=tuple(float(v) for v in pins[li.id])) if li.id in pins else li for li in items]
+    forbidden = tuple(floor.forbidden) + tuple(keep_clear)
+    spot = floor.polygon.representative_point()
+    pos = np.array([by_id[li.id].pos_m[:2] if li.id in by_id else (spot.x, spot.y) for li in items], dtype=np.float64)
+    yaw = np.array([by_id[li.id].yaw_rad if li.id in by_id else 0.0 for li in items], dtype=np.float64)
+    passes, report, t_solve = 0, {"collisions": 0, "out_of_floor": 0, "in_forbidden": 0}, 0.0
+    new_poses: dict[str, tuple] = {}
+    if items:
+        walls = floor.wall_segments_m()
+        kw = dict(forbidden=forbidden, groups=groups, seed=seed, starts=1, restarts=0, on_failure="report")
+        res = solve_layout(items, floor.polygon, walls, constraints=constraints, init=(pos, yaw), **kw)
+        passes = 1
+        if res.report.get("collisions") or res.report.get("out_of_floor") or res.report.get("in_forbidden"):
+            res = solve_layout(items, floor.polygon, walls, constraints=(), init=(res.pos_m, res.yaw_rad), **kw)
+            passes = 2
+        t_solve = res.seconds.get("total", 0.0) if isinstance(res.seconds, dict) else 0.0
+        report = {k: res.report.get(k, 0) for k in ("collisions", "out_of_floor", "in_forbidden")}
+        for k, li in enumerate(items):
+            new_poses[li.id] = (float(res.pos_m[k, 0]), float(res.pos_m[k, 1]), float(res.yaw_rad[k]))
+    for oid, pose in pins.items():  # a pinned rug is not in the solve
+        new_poses.setdefault(oid, tuple(float(v) for v in pose))
+    known = list(placements)
+    for li in items:  # new pieces get a placement first, so that poses can be set
+        if li.id not in by_id:
+            it = furniture.item(li.id)
+            known.append(Placement(it.id, it.cls, it.size_m, (0.0, 0.0, 0.0), 0.0, it.color_rgb, it.mesh, "floor",
+                                   mesh_front=it.mesh_front, mesh_up=it.mesh_up))
+    moved_poses = {oid: pose for oid, pose in new_poses.items()
+                   if oid not in by_id or _pose(by_id[oid]) != tuple(pose)}
+    out = carry_piles(known, moved_poses)
+    before = {p.id: p for p in known}
+    moved = [p.id for p in out if p.id not in by_id or _changed(before[p.id], p)]
+    report["passes"] = passes
+    return Resolved(out, moved, report, {"solve": round(t_solve, 5), "total": round(time.perf_counter() - t0, 5)})
+
+
+def resolve_drop(furniture, placements: Sequence[Placement], floor: Floor, moved_id: str, xy_m, yaw_rad: float, *,
+                 keep_clear=(), seed: int = 0) -> Resolved:
+    """The layout after ``moved_id`` was dropped at ``xy_m`` turned to ``yaw_rad``.
+
+    A floor-standing piece is pinned there and the rest re-solved
+    (:func:`resolve_layout`); a floor covering is only moved; a small object
+    moves on its support with its pile (refused when it would not rest on
+    it).
+
+    Raises
+    ------
+    EditRefused
+        ``moved_id`` is not placed, or a small object would leave its support.
+    """
+    from pipeline.rerender import check_supports
+
+    by_id = {p.id: p for p in placements}
+    if moved_id not in by_id:
+        raise EditRefused(f"`{moved_id}` is not in the scene; it has {', '.join(sorted(by_id)) or 'nothing'}")
+    p = by_id[moved_id]
+    pose = (float(xy_m[0]), float(xy_m[1]), float(yaw_rad))
+    t0 = time.perf_counter()
+    covering = _is_covering(furniture, p)
+    if p.support in FLOOR_SUPPORTS and not covering:
+        return resolve_layout(furniture, placements, floor, pins={moved_id: pose}, keep_clear=keep_clear, seed=seed)
+    out = carry_piles(placements, {moved_id: pose})
+    if p.support not in FLOOR_SUPPORTS:
+        off, problems = check_supports(out)
+        if moved_id in off:
+            raise EditRefused(f"`{moved_id}` cannot go there: " + "; ".join(problems)
+                              + "; drop it within the top it rests on")
+    moved = [q.id for q, o in zip(placements, out) if _changed(q, o)]
+    return Resolved(out, moved, {"collisions": 0, "out_of_floor": 0, "in_forbidden": 0, "passes": 0},
+                    {"solve": 0.0, "total": round(time.perf_counter() - t0, 5)})
+
+
+def _is_covering(furniture, p: Placement) -> bool:
+    try:
+        return bool(furniture.item(p.id).floor_covering)
+    except KeyError:
+        from pipeline.furniture import load_catalogue
+
+        cat = load_catalogue()
+        return p.cls in cat and bool(cat[p.cls].floor_covering)
