@@ -408,10 +408,10 @@ PREV_SUFFIX = ".prev"
 def write_outputs_keeping_prev(out: Path, write: Callable[[], object], names: Sequence[str]) -> None:
     """Run ``write()`` (which writes the files ``names`` in ``out``), keeping each old file as ``NAME.prev`` meanwhile.
 
-    The old files are hard-linked (copied where links fail) to ``*.prev``
-    first; when ``write`` fails, or is interrupted, they are put back, so
-    the folder holds either the whole old set or the whole new one; the
-    ``*.prev`` files are removed once the new set is complete.
+    The old files are copied to ``*.prev`` first; when ``write`` fails, or
+    is interrupted, they are put back, so the folder holds either the whole
+    old set or the whole new one; the ``*.prev`` files are removed once the
+    new set is complete.
     """
     import shutil
 
@@ -422,10 +422,7 @@ def write_outputs_keeping_prev(out: Path, write: Callable[[], object], names: Se
         if not src.is_file():
             continue
         prev.unlink(missing_ok=True)
-        try:
-            os.link(src, prev)
-        except OSError:
-            shutil.copy2(src, prev)
+        shutil.copy2(src, prev)  # a copy, not a link: a writer that rewrites a file in place must not reach it
         kept.append(name)
     try:
         write()

@@ -162,7 +162,7 @@ def _fields(data: dict, required: tuple, optional: tuple = ()) -> dict:
     return data
 
 
-def create_app(session, *, token: str, allowed_hosts):
+def create_app(session, *, token: str, allowed_hosts, on_ready=None):
     """The editor's ASGI app for ``session``.
 
     Parameters
@@ -172,6 +172,8 @@ def create_app(session, *, token: str, allowed_hosts):
         The secret every request must carry.
     allowed_hosts : iterable of str
         ``Host`` values of this server (see :class:`Guard`).
+    on_ready : callable, optional
+        Called once the first preview is rendered, before the first request is served.
     """
     from starlette.applications import Starlette
     from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Response
@@ -288,6 +290,8 @@ def create_app(session, *, token: str, allowed_hosts):
     @contextlib.asynccontextmanager
     async def lifespan(app):
         await in_worker(session.preview_jpeg)  # the worker's renderer made, the first preview ready
+        if on_ready is not None:
+            on_ready()
         yield
         worker.shutdown(wait=False)
 

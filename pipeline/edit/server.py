@@ -79,7 +79,7 @@ def serve(session, *, host: str = "127.0.0.1", port: int = 0, token: str | None 
     token : str, optional
         Default a new random one.
     on_ready : callable, optional
-        ``on_ready(url)`` once the socket listens (the CLI prints it).
+        ``on_ready(url)`` once the server is ready to answer (the CLI prints the URL).
     """
     _require()
     import uvicorn
@@ -89,11 +89,11 @@ def serve(session, *, host: str = "127.0.0.1", port: int = 0, token: str | None 
     token = token or new_token()
     sock = bind(host, port)
     port = sock.getsockname()[1]
-    app = create_app(session, token=token, allowed_hosts=allowed_hosts(host, port))
+    url = url_of(host, port, token)
+    app = create_app(session, token=token, allowed_hosts=allowed_hosts(host, port),
+                     on_ready=None if on_ready is None else lambda: on_ready(url))
     config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", timeout_graceful_shutdown=3)
     server = uvicorn.Server(config)
-    if on_ready is not None:
-        on_ready(url_of(host, port, token))
     try:
         server.run(sockets=[sock])
     except KeyboardInterrupt:  # uvicorn stops gracefully on Ctrl-C, then raises the signal again: that is our normal end
