@@ -307,8 +307,6 @@ def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_cov
     >>> check_placements([a, b], floor)[0]["collision_pairs"]
     [['a', 'b']]
     """
-    from pipeline.run import measure_layout
-
     if floor_coverings is None:
         floor_coverings = _floor_coverings(placements)
     groups: dict[tuple, list[Placement]] = {}
@@ -316,15 +314,21 @@ def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_cov
         key = ("floor", 0.0) if p.support in FLOOR_SUPPORTS else (p.support, round(float(p.pos_m[2]), 2))
         groups.setdefault(key, []).append(p)
     on_floor = groups.get(("floor", 0.0), [])
-    report = dict(measure_layout(on_floor, floor, floor_coverings=floor_coverings))
+    # the rules of pipeline.run.measure_layout, with each footprint made once and candidate pairs from a tree
     pairs = []
     for g in groups.values():
-        for i in range(len(g)):
-            for j in range(i + 1, len(g)):
-                if measure_layout([g[i], g[j]], floor, floor_coverings=floor_coverings)["collisions"]:
-                    pairs.append([g[i].id, g[j].id])
-    report["collisions"] = len(pairs)
-    out_ids = [p.id for p in on_floor if measure_layout([p], floor)["out_of_floor"]]
+        fps = [p.footprint_m() for p in g]
+        rug = [p.id in floor_coverings for p in g]
+        near = shapely.STRtree(fps).query(fps, predicate="intersects")
+        for i, j in sorted({(int(a), int(b)) for a, b in near.T if a < b}):
+            if rug[i] == rug[j] and fps[i].intersection(fps[j]).area > 1e-6:
+                pairs.append([g[i].id, g[j].id])
+    grown = floor.polygon.buffer(1e-6)
+    shapely.prepare(grown)
+    floor_fps = [p.footprint_m() for p in on_floor]
+    out_ids = [p.id for p, fp in zip(on_floor, floor_fps) if not grown.contains(fp)]
+    forbidden = sum(1 for fp in floor_fps for z in floor.forbidden if fp.intersection(z).area > 1e-6)
+    report = {"collisions": len(pairs), "out_of_floor": len(out_ids), "in_forbidden": forbidden}
     off_support, support_problems = check_supports(placements)
     report.update(collision_pairs=pairs, out_of_floor_ids=out_ids, off_support=len(off_support), off_support_ids=off_support)
     problems = [f"`{a}` and `{b}` overlap" for a, b in pairs]

@@ -368,7 +368,8 @@ class EditSession:
 
         t0 = time.perf_counter()
         rgb, mask, light = self._preview_setup()
-        rr = render_objects(self.preview_camera, self._render_objects(self.placements), light=light, ssaa=1)
+        # split: depth at full size without MSAA, colour at half size with it (about half the time on llvmpipe)
+        rr = render_objects(self.preview_camera, self._render_objects(self.placements), light=light, ssaa=1, split=True)
         comp = composite(rgb, rr, mask, camera=self.preview_camera)
         data = encode_image(comp, ".jpg", jpeg_quality=88)
         self.last_seconds["preview"] = round(time.perf_counter() - t0, 5)

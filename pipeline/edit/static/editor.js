@@ -220,18 +220,25 @@ function drawPhoto() {
   }
 }
 
+// camera depth of a piece's box centre, metres
+function depth(p) {
+  const M = S.camera.cam_from_floor, X = [p.pos_m[0], p.pos_m[1], p.pos_m[2] + p.size_m[2] / 2];
+  return M[2][0] * X[0] + M[2][1] * X[1] + M[2][2] * X[2] + M[2][3];
+}
+
+// the piece under the pixel: of the boxes drawn there, those within half a metre of the nearest one,
+// and of these the smallest on the picture (a book on a table rather than the table)
 function pickOnPhoto(q) {
-  let best = null, bestArea = Infinity;
+  const hits = [];
   for (const p of S.pieces) {
     const pts = boxPixels(p);
     if (!pts) continue;
     const h = hull(pts);
-    if (inside(h, q)) {
-      const a = area(h);
-      if (a < bestArea) { best = p; bestArea = a; }
-    }
+    if (inside(h, q)) hits.push({ p, a: area(h), z: depth(p) });
   }
-  return best;
+  if (!hits.length) return null;
+  const near = Math.min(...hits.map((h) => h.z));
+  return hits.filter((h) => h.z <= near + 0.5).sort((x, y) => x.a - y.a)[0].p;
 }
 
 // --- the plan view ----------------------------------------------------------------------
