@@ -72,15 +72,16 @@ def big_room_photo(folder: Path) -> Path:
     return write_image_atomic(folder / "big-room.png", render_room(spec, cam).image)
 
 
-def drags(session, n: int, seed: int, *, preview: bool) -> tuple[list[float], int]:
-    """Seconds of ``n`` random drops (with the preview when asked), each undone; and how many were refused."""
+def drags(session, n: int, seed: int, *, preview: bool) -> tuple[list[float], list[float], int]:
+    """Wall and CPU seconds (all threads) of ``n`` random drops (with the preview when asked), each undone;
+    and how many were refused."""
     from pipeline.edit import EditRefused
     from pipeline.scene import replace
 
     rng = np.random.default_rng(seed)
     floor = session.scene.floor.polygon
     cands = [p for p in session.placements if p.support in (None, "", "floor")]
-    out, refused = [], 0
+    out, cpu, refused = [], [], 0
     while len(out) < n:
         p = cands[rng.integers(len(cands))]
         r, a = rng.uniform(0.3, 1.0), rng.uniform(0, 2 * math.pi)
@@ -88,7 +89,7 @@ def drags(session, n: int, seed: int, *, preview: bool) -> tuple[list[float], in
         yaw = p.yaw_rad + rng.uniform(-math.pi / 4, math.pi / 4)
         if not floor.contains(replace(p, pos_m=(*xy, 0.0), yaw_rad=yaw).footprint_m()):
             continue
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             session.drop(p.id, xy, yaw)
         except EditRefused:
@@ -97,8 +98,9 @@ def drags(session, n: int, seed: int, *, preview: bool) -> tuple[list[float], in
         if preview:
             session.preview_jpeg()
         out.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         session.undo()
-    return out, refused
+    return out, cpu, refused
 
 
 def main(argv=None) -> int:
@@ -126,22 +128,24 @@ def main(argv=None) -> int:
         session = EditSession(res.out_dir, furniture=lst, photo=photo)
         session.preview_jpeg()  # renderer and kernels warm
         drags(session, 3, 99, preview=False)
-        poses, refused = drags(session, args.drags, 1, preview=False)
-        previews, _ = drags(session, args.drags, 2, preview=True)
+        poses, poses_cpu, refused = drags(session, args.drags, 1, preview=False)
+        previews, previews_cpu, _ = drags(session, args.drags, 2, preview=True)
         placed = len(session.placements)
-        for what, t, goal in (("drop -> new poses", poses, target), ("drop -> preview 960 px", previews, 0.400)):
+        for what, t, c, goal in (("drop -> new poses", poses, poses_cpu, target),
+                                 ("drop -> preview 960 px", previews, previews_cpu, 0.400)):
             med, worst = float(np.median(t)), float(np.max(t))
-            rows.append((f"{name} ({placed} placed)", what, len(t), med, worst, goal, base))
+            rows.append((f"{name} ({placed} placed)", what, len(t), med, worst, float(np.median(c)), goal, base))
         if refused:
             print(f"note: {name}: {refused} drops refused (a small object off its support)")
-    print(f"{'scene':28s} {'what':24s} {'drags':>5s} {'median ms':>10s} {'worst ms':>9s} {'target ms':>9s} "
-          f"{'median met':>10s} {'worst met':>9s} {'layout ms':>9s} {'median/layout':>13s}")
-    for scene, what, n, med, worst, goal, base in rows:
-        print(f"{scene:28s} {what:24s} {n:5d} {1e3 * med:10.1f} {1e3 * worst:9.1f} {1e3 * goal:9.0f} "
+    print(f"{'scene':28s} {'what':24s} {'drags':>5s} {'median ms':>10s} {'worst ms':>9s} {'CPU ms':>7s} "
+          f"{'target ms':>9s} {'median met':>10s} {'worst met':>9s} {'layout ms':>9s} {'median/layout':>13s}")
+    for scene, what, n, med, worst, cpu, goal, base in rows:
+        print(f"{scene:28s} {what:24s} {n:5d} {1e3 * med:10.1f} {1e3 * worst:9.1f} {1e3 * cpu:7.1f} {1e3 * goal:9.0f} "
               f"{'yes' if med <= goal else 'NO':>10s} {'yes' if worst <= goal else 'NO':>9s} {1e3 * base:9.1f} "
               f"{med / base:13.3f}")
     print(f"layout = the run's from-scratch layout stage (pipeline.run.layout_stage), timed in the same process; "
-          f"{os.cpu_count()} cores")
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end; CPU ms = median CPU time of "
+          "the process, all threads")
     return 0
 
 

@@ -218,3 +218,36 @@ def test_cli_edit_warns_about_another_host_and_stops_on_ctrl_c(run_dir):
     err = proc.stderr.read()
     assert rc == 0, err
     assert "warning: listening on 0.0.0.0" in err
+
+
+def test_a_scene_without_floor_or_with_another_photo_is_refused(run_dir, tmp_path):
+    import json
+    import shutil
+
+    from pipeline.rerender import PhotoMismatch
+    from pipeline.scene import replace, write_scene
+
+    work = tmp_path / "nofloor"
+    shutil.copytree(run_dir, work)
+    write_scene(replace(read_scene(work / "scene.json"), floor=None), work / "scene.json")
+    with pytest.raises(RerenderError, match="holds no floor"):
+        EditSession(work, photo=ROOT / "examples" / "room.jpg")
+    work = tmp_path / "otherphoto"
+    shutil.copytree(run_dir, work)
+    d = json.loads((work / "scene.json").read_text())
+    d["photo"].pop("sha256")
+    (work / "scene.json").write_text(json.dumps(d))
+    import cv2
+
+    small = tmp_path / "small.png"
+    cv2.imwrite(str(small), np.zeros((48, 64, 3), np.uint8))
+    with pytest.raises(PhotoMismatch, match="is not the size of"):
+        EditSession(work, photo=small)
+
+
+def test_the_editor_says_how_to_install_its_extra(monkeypatch):
+    from pipeline.edit import server
+
+    monkeypatch.setitem(sys.modules, "uvicorn", None)
+    with pytest.raises(server.EditorUnavailable, match=r"pip install 'arlayout\[edit\]'"):
+        server._require()
