@@ -201,13 +201,15 @@ def test_cli_edit_usage_errors(run_dir, tmp_path):
     assert r.returncode == 2 and "--port must be" in r.stderr
 
 
-def test_cli_edit_warns_about_another_host_and_stops_on_ctrl_c(run_dir):
+def test_cli_edit_furnishes_a_photo_warns_about_another_host_and_stops_on_ctrl_c(run_dir, tmp_path):
     import os
     import re
     import signal
 
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([*CLI, "edit", str(run_dir), "--host", "0.0.0.0"], stdout=subprocess.PIPE,
+    (tmp_path / "list.yaml").write_text("items: [sofa, armchair]\n")
+    proc = subprocess.Popen([*CLI, "edit", str(ROOT / "examples" / "room.jpg"), "--furniture", str(tmp_path / "list.yaml"),
+                             "--out", str(tmp_path / "out"), "--host", "0.0.0.0"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
     try:
         line = proc.stdout.readline()
@@ -217,7 +219,8 @@ def test_cli_edit_warns_about_another_host_and_stops_on_ctrl_c(run_dir):
         rc = proc.wait(timeout=60)
     err = proc.stderr.read()
     assert rc == 0, err
-    assert "warning: listening on 0.0.0.0" in err
+    assert "warning: listening on 0.0.0.0" in err and "room.jpg: placed 2 objects" in err
+    assert read_scene(tmp_path / "out" / "scene.json").report["placed"] == 2
 
 
 def test_a_scene_without_floor_or_with_another_photo_is_refused(run_dir, tmp_path):
