@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import os
 import threading
+import weakref
 from dataclasses import dataclass
 
 import cv2
@@ -647,6 +648,23 @@ def _pyrender_mesh(pyrender, obj: RenderObject):
     return pyrender.Mesh.from_trimesh(mesh, smooth=False)
 
 
+def _cached_pyrender_mesh(renderer, pyrender, obj: RenderObject):
+    """:func:`_pyrender_mesh` of ``obj``, kept per renderer while ``obj.mesh`` lives.
+
+    A mesh rendered again (the editor's previews: the same pieces, moved)
+    keeps its pyrender mesh, whose buffers then stay in the GL context
+    between frames instead of being converted and uploaded anew.
+    """
+    cache = renderer.__dict__.setdefault("_mesh_cache", {})
+    key = (id(obj.mesh), None if obj.color_rgb is None else tuple(float(c) for c in obj.color_rgb))
+    hit = cache.get(key)
+    if hit is not None and hit[0]() is obj.mesh:
+        return hit[1]
+    m = _pyrender_mesh(pyrender, obj)
+    cache[key] = (weakref.ref(obj.mesh, lambda _, key=key: cache.pop(key, None)), m)
+    return m
+
+
 def _floor_quad(pyrender, x0, y0, x1, y1, albedo=0.5, texture=None):
     """A pyrender floor rectangle at z = 0, normal +z, uv spanning [0, 1]."""
     pos = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]], dtype=np.float32)
@@ -1018,7 +1036,7 @@ def render_objects(
               pose=_key_light_pose(light.key_dir_floor))
     meshes = []
     for o in objects:
-        m = _pyrender_mesh(pyrender, o)
+        m = _cached_pyrender_mesh(r, pyrender, o)
         _scene_add(scene, m, pose=o.floor_from_object)
         meshes.append(m)
 

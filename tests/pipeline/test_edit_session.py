@@ -254,3 +254,25 @@ def test_the_editor_says_how_to_install_its_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "uvicorn", None)
     with pytest.raises(server.EditorUnavailable, match=r"pip install 'arlayout\[edit\]'"):
         server._require()
+
+
+def test_a_mesh_rendered_again_keeps_its_pyrender_mesh_and_the_same_picture(run_dir):
+    import gc
+
+    from pipeline.meshes import furniture_mesh
+    from pipeline.render import RenderObject, get_renderer, render_objects
+
+    cam = read_scene(run_dir / "scene.json").camera
+    sofa = next(p for p in read_scene(run_dir / "scene.json").placements if p.id == "sofa")
+    mesh = furniture_mesh("sofa", sofa.size_m, None)
+    obj = RenderObject(mesh, sofa.floor_from_object())
+    a = render_objects(cam, [obj])
+    cache = get_renderer()._mesh_cache
+    n = len(cache)
+    b = render_objects(cam, [RenderObject(mesh, sofa.floor_from_object())])
+    assert len(cache) == n and np.array_equal(a.alpha, b.alpha) and np.array_equal(a.color, b.color)
+    key = (id(mesh), None)
+    assert key in cache
+    del obj, mesh
+    gc.collect()
+    assert key not in cache  # gone with its mesh
