@@ -31,7 +31,7 @@ import numpy as np
 from pipeline.edit.resolve import FLOOR_SUPPORTS, EditRefused, resolve_drop, resolve_layout
 from pipeline.scene import Camera, Placement, Scene
 
-__all__ = ["EditSession", "EditRefused", "HISTORY_LIMIT", "PREVIEW_WIDTH_PX"]
+__all__ = ["EditSession", "EditRefused", "HISTORY_LIMIT", "PREVIEW_WIDTH_PX", "scaled_camera", "check_pose", "check_id"]
 
 #: Undo steps kept.
 HISTORY_LIMIT = 200
