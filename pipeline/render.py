@@ -43,6 +43,8 @@ raster.
 from __future__ import annotations
 
 import os
+import threading
+import weakref
 from dataclasses import dataclass
 
 import cv2
@@ -446,15 +448,15 @@ def linear_depth(window_depth: np.ndarray, znear: float = ZNEAR_M, zfar: float =
     return np.where(d < 1.0, z, np.float32(0)).astype(np.float32, copy=False)
 
 
-_SHARED: Renderer | None = None
+_SHARED = threading.local()  # an EGL context is current in the thread that made it: one shared renderer per thread
 
 
 def get_renderer() -> Renderer:
-    """The module's shared :class:`Renderer` (created on first use)."""
-    global _SHARED
-    if _SHARED is None or _SHARED._r is None:
-        _SHARED = Renderer()
-    return _SHARED
+    """The calling thread's shared :class:`Renderer` (created on its first use in that thread)."""
+    r = getattr(_SHARED, "renderer", None)
+    if r is None or r._r is None:
+        r = _SHARED.renderer = Renderer()
+    return r
 
 
 _NODE_CLASS = None
@@ -646,6 +648,23 @@ def _pyrender_mesh(pyrender, obj: RenderObject):
         return pyrender.Mesh.from_trimesh(mesh, material=mat, smooth=False)
     # keep the mesh's vertex / face colours
     return pyrender.Mesh.from_trimesh(mesh, smooth=False)
+
+
+def _cached_pyrender_mesh(renderer, pyrender, obj: RenderObject):
+    """:func:`_pyrender_mesh` of ``obj``, kept per renderer while ``obj.mesh`` lives.
+
+    A mesh rendered again (the editor's previews: the same pieces, moved)
+    keeps its pyrender mesh, whose buffers then stay in the GL context
+    between frames instead of being converted and uploaded anew.
+    """
+    cache = renderer.__dict__.setdefault("_mesh_cache", {})
+    key = (id(obj.mesh), None if obj.color_rgb is None else tuple(float(c) for c in obj.color_rgb))
+    hit = cache.get(key)
+    if hit is not None and hit[0]() is obj.mesh:
+        return hit[1]
+    m = _pyrender_mesh(pyrender, obj)
+    cache[key] = (weakref.ref(obj.mesh, lambda _, key=key: cache.pop(key, None)), m)
+    return m
 
 
 def _floor_quad(pyrender, x0, y0, x1, y1, albedo=0.5, texture=None):
@@ -1019,7 +1038,7 @@ def render_objects(
               pose=_key_light_pose(light.key_dir_floor))
     meshes = []
     for o in objects:
-        m = _pyrender_mesh(pyrender, o)
+        m = _cached_pyrender_mesh(r, pyrender, o)
         _scene_add(scene, m, pose=o.floor_from_object)
         meshes.append(m)
 
