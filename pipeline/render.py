@@ -449,6 +449,9 @@ def linear_depth(window_depth: np.ndarray, znear: float = ZNEAR_M, zfar: float =
 
 
 _SHARED = threading.local()  # an EGL context is current in the thread that made it: one shared renderer per thread
+# every shared renderer stays referenced for the life of the process: when a thread ends, its thread-local
+# renderer would otherwise be finalised by pyrender's __del__, whose eglTerminate kills every other context
+_KEPT_ALIVE: list = []
 
 
 def get_renderer() -> Renderer:
@@ -456,6 +459,7 @@ def get_renderer() -> Renderer:
     r = getattr(_SHARED, "renderer", None)
     if r is None or r._r is None:
         r = _SHARED.renderer = Renderer()
+        _KEPT_ALIVE.append(r)
     return r
 
 
