@@ -610,7 +610,7 @@ def _radial_fit(obj, img, f0, cx, cy, size_wh):
     return float(K1[0, 0]), f_std, float(np.asarray(D1).ravel()[0]), rss
 
 
-def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int]):
+def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int], *, radial: str = "auto"):
     """Focal length and, where the view shows it, radial distortion from one view of the board.
 
     :func:`focal_from_board` first (principal point at the image centre,
@@ -625,6 +625,14 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     uncertainty of the second model is the largest of: its own (pose and k1
     marginalised), the first model's, half the gap between the two.
 
+    Parameters
+    ----------
+    corners_px : ndarray of shape (cols * rows, 2)
+    spec : BoardSpec
+    size_wh : (int, int)
+    radial : {"auto", "never"}
+        ``"never"`` keeps the first estimate without trying k1.
+
     Returns
     -------
     (float, float, ndarray of shape (5,), str or None)
@@ -636,7 +644,11 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     IntrinsicsUnreliable
         As :func:`focal_from_board`.
     """
+    if radial not in ("auto", "never"):
+        raise ValueError(f"`radial` must be 'auto' or 'never', got {radial!r}")
     f0, s0 = focal_from_board(corners_px, spec, size_wh)
+    if radial == "never":
+        return f0, s0, np.zeros(5), None
     w, h = size_wh
     cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
     img = np.ascontiguousarray(np.asarray(corners_px, dtype=np.float64).reshape(-1, 1, 2))

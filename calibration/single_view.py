@@ -74,6 +74,7 @@ def calibrate_single_view(
     exif_focal_mm: float | None = None,
     sensor_width_mm: float | None = None,
     detect_time_budget_s: float = 3.0,
+    radial: str = "auto",
 ) -> SingleViewCalibration:
     """Detect the board, get intrinsics, solve the floor pose.
 
@@ -134,6 +135,9 @@ def calibrate_single_view(
     detect_time_budget_s : float
         Wall time the board search may take (``detect_corners``'s
         ``time_budget_s``).
+    radial : {"auto", "never"}
+        Board-only intrinsics: ``"never"`` takes the lens as distortion-free
+        without trying the k1 fit (:func:`board_intrinsics`).
 
     Returns
     -------
@@ -181,7 +185,7 @@ def calibrate_single_view(
                 )
         board_f = board_err = None
         try:
-            board_f = board_intrinsics(det.corners_px, spec, (w, h))
+            board_f = board_intrinsics(det.corners_px, spec, (w, h), radial=radial)
         except IntrinsicsUnreliable as e:
             if exif is None:
                 raise
