@@ -35,6 +35,8 @@ __all__ = [
     "EXIF_SENSOR_REL_STD",
     "MIN_TILT_DEG",
     "MAX_REL_FOCAL_STD",
+    "PRINCIPAL_POINT_REL_STD",
+    "principal_point_focal_std",
 ]
 
 _K_KEYS = ("camera_matrix", "cameraMatrix", "M1", "K")
@@ -51,6 +53,19 @@ MAX_REL_FOCAL_STD = 0.10
 RADIAL_MIN_F = 25.0
 #: ... and |k1| below this (a normalised radius of 1 is about 45 degrees off axis).
 RADIAL_MAX_ABS_K1 = 0.5
+#: ... and k1 must also explain the corners better than a sheet that is not flat: its F statistic over
+#: the fit of f with the sheet's bend (a quadric height over the board, :func:`_fit_view`) must exceed
+#: this. A sheet bowed or curled by 3 mm gives 1 to 9 where the F test alone gives 120 to 140; OpenCV's
+#: left views (a lens with k1 = -0.27) give 390 to 6400.
+RADIAL_MIN_F_OVER_BEND = 25.0
+#: Where k1 is not adopted, f is fitted with the sheet's bend when that explains the corners better than a
+#: flat sheet with an F statistic (3 degrees of freedom) above this: flat renders give 0 to 5, renders of a
+#: sheet bent by 2 mm 100 to 580, real photos of sheets lying on a floor or a table up to 160.
+SHEET_MIN_F = 50.0
+#: One-sigma offset of a camera's principal point from the image centre, per axis, as a fraction of the
+#: image's size along it. Single-view estimates put the principal point at the centre; calibrated cameras
+#: put it 1.8 % and 3.3 % off (Learning OpenCV 3's phone), 3.6 % and 0.8 % (OpenCV's left views).
+PRINCIPAL_POINT_REL_STD = 0.025
 #: Diagonal of the 36 x 24 mm frame that 35 mm equivalent focal lengths refer to.
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 #: One-sigma relative error assumed for a focal length from ``FocalLengthIn35mmFilm``:
@@ -549,6 +564,37 @@ def focal_from_board(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     return float(f), float(std)
 
 
+def principal_point_focal_std(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int]) -> float:
+    """One-sigma focal uncertainty, pixels, from not knowing the principal point.
+
+    The single-view estimates take the principal point at the image
+    centre; a real camera's lies up to a few per cent of the frame off it
+    (:data:`PRINCIPAL_POINT_REL_STD`), and how much that moves the focal
+    length depends on the view: little for a board at the centre tilted
+    along one axis, several per cent for one in a corner of the frame. The
+    focal length is refined again with the principal point moved by one
+    sigma along each axis; the two shifts add in quadrature.
+
+    Parameters
+    ----------
+    corners_px : ndarray of shape (cols * rows, 2)
+    spec : BoardSpec
+    size_wh : (int, int)
+
+    Returns
+    -------
+    float
+    """
+    w, h = size_wh
+    cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    diag = math.hypot(w, h)
+    f = _grid_focal(corners_px, spec.cols, spec.rows, spec.square_m, cx, cy, diag)[0]
+    dx, dy = PRINCIPAL_POINT_REL_STD * w, PRINCIPAL_POINT_REL_STD * h
+    fx = _grid_focal(corners_px, spec.cols, spec.rows, spec.square_m, cx + dx, cy, diag)[0]
+    fy = _grid_focal(corners_px, spec.cols, spec.rows, spec.square_m, cx, cy + dy, diag)[0]
+    return float(math.hypot(fx - f, fy - f))
+
+
 def focal_from_board_fit(gray: np.ndarray, corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int]):
     """Focal length from the board's homography fitted to the photo's pixels (:mod:`calibration.photometric`).
 
@@ -610,20 +656,122 @@ def _radial_fit(obj, img, f0, cx, cy, size_wh):
     return float(K1[0, 0]), f_std, float(np.asarray(D1).ravel()[0]), rss
 
 
+def _project_view(params, board_xy, cx, cy, k1: bool, bend: bool, scale_m: float) -> np.ndarray:
+    """Pixels (n, 2) of board points ``board_xy`` (n, 2; metres) for :func:`_fit_view`'s ``params``.
+
+    ``params``: f, rvec (3), tvec (3), then k1 when ``k1``, then the bend's
+    three quadric coefficients when ``bend`` (height ``scale_m * (a u^2 + b v^2
+    + c u v)`` with ``(u, v) = board_xy / scale_m``).
+    """
+    f, R, t = params[0], cv2.Rodrigues(params[1:4])[0], params[4:7]
+    z = np.zeros(len(board_xy))
+    if bend:
+        u, v = board_xy[:, 0] / scale_m, board_xy[:, 1] / scale_m
+        a, b, c = params[-3:]
+        z = scale_m * (a * u * u + b * v * v + c * u * v)
+    X = np.column_stack([board_xy, z]) @ R.T + t
+    x, y = X[:, 0] / X[:, 2], X[:, 1] / X[:, 2]
+    radial = 1.0 + params[7] * (x * x + y * y) if k1 else 1.0
+    return np.column_stack([f * x * radial + cx, f * y * radial + cy])
+
+
+def _fit_view(obj, img, f0, cx, cy, *, k1: bool, bend: bool, max_iter: int = 60):
+    """One view, principal point at ``(cx, cy)``, square pixels: least-squares f and pose, with k1 and/or the sheet's bend.
+
+    The bend is a quadric height over the board (centred on it), the shape
+    of a sheet bowed, curled or sagging by a few millimetres; a sheet that
+    is not flat bends the board's rows in the photo as lens distortion
+    does, and this model lets the two be told apart. Levenberg-Marquardt
+    with a numerical Jacobian, started from ``f0`` and the pose of the flat
+    board.
+
+    Parameters
+    ----------
+    obj : ndarray of shape (n, 1, 3) or (n, 3)
+        Board points, metres (z = 0).
+    img : ndarray of shape (n, 1, 2) or (n, 2)
+        Their pixels.
+
+    Returns
+    -------
+    (ndarray, float, float) or None
+        The parameters (see :func:`_project_view`; ``board_xy`` centred on
+        the board), the residual sum of squares (px^2) and the one-sigma
+        uncertainty of f from the fit's covariance (the other parameters
+        marginalised), px; None when the pose cannot be started.
+    """
+    obj = np.asarray(obj, np.float64).reshape(-1, 3)
+    img = np.asarray(img, np.float64).reshape(-1, 2)
+    xy = obj[:, :2] - obj[:, :2].mean(axis=0)
+    scale = float(np.abs(xy).max()) or 1.0
+    K = np.array([[f0, 0, cx], [0, f0, cy], [0, 0, 1.0]])
+    ok, rvec, tvec = cv2.solvePnP(np.column_stack([xy, np.zeros(len(xy))]), img, K, None, flags=cv2.SOLVEPNP_IPPE)
+    if not ok:
+        return None
+    p = np.concatenate([[f0], rvec.ravel(), tvec.ravel(), [0.0] * k1, [0.0] * (3 * bend)])
+    step = np.concatenate([[1e-6 * f0], [1e-7] * 3, [1e-7 * float(np.linalg.norm(tvec))] * 3, [1e-7] * (k1 + 3 * bend)])
+
+    def residual(q):
+        return (_project_view(q, xy, cx, cy, k1, bend, scale) - img).ravel()
+
+    def jacobian(q):
+        return np.column_stack([(residual(q + d) - residual(q - d)) / (2 * s) for d, s in zip(np.eye(q.size) * step, step)])
+
+    r, damping = residual(p), 1e-3
+    for _ in range(max_iter):
+        J = jacobian(p)
+        A, g = J.T @ J, J.T @ r
+        while damping < 1e8:
+            dp = np.linalg.solve(A + damping * np.diag(np.diag(A) + 1e-12), -g)
+            r2 = residual(p + dp)
+            if r2 @ r2 < r @ r:
+                p, r, damping = p + dp, r2, damping * 0.3
+                break
+            damping *= 10
+        if damping >= 1e8 or abs(dp[0]) < 1e-9 * f0:
+            break
+    rss = float(r @ r)
+    J = jacobian(p)
+    try:
+        cov = np.linalg.inv(J.T @ J) * rss / max(r.size - p.size, 1)
+        f_std = math.sqrt(cov[0, 0]) if cov[0, 0] > 0 else float("inf")
+    except np.linalg.LinAlgError:
+        f_std = float("inf")
+    return p, rss, f_std
+
+
+def _sheet_height_range_m(params, obj) -> float:
+    """Height range (max - min) over the board's corners of :func:`_fit_view`'s fitted bend, metres."""
+    xy = np.asarray(obj, np.float64).reshape(-1, 3)[:, :2]
+    xy = xy - xy.mean(axis=0)
+    scale = float(np.abs(xy).max()) or 1.0
+    u, v = xy[:, 0] / scale, xy[:, 1] / scale
+    a, b, c = params[-3:]
+    z = scale * (a * u * u + b * v * v + c * u * v)
+    return float(z.max() - z.min())
+
+
 def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int], *, radial: str = "auto"):
-    """Focal length and, where the view shows it, radial distortion from one view of the board.
+    """Focal length and, where the view shows it, radial distortion or the sheet's bend from one view of the board.
 
     :func:`focal_from_board` first (principal point at the image centre,
-    square pixels, no distortion). Then f and the first radial coefficient
-    k1 are fitted together; that model is kept only when it explains the
-    corners significantly better (F statistic above :data:`RADIAL_MIN_F`,
-    |k1| below :data:`RADIAL_MAX_ABS_K1`): a board's straight rows bending
-    in the photo. A board small in the frame (or an undistorted lens) keeps
-    the first estimate. k1 here is an effective one-term model over the part
-    of the frame the board covers, not a lens calibration: its sign may
-    differ from a full calibration's k1 whose k2 and k3 are large. The
-    uncertainty of the second model is the largest of: its own (pose and k1
-    marginalised), the first model's, half the gap between the two.
+    square pixels, no distortion, a flat board). Two things bend the
+    board's straight rows in the photo: lens distortion, and a sheet that
+    does not lie flat (bowed, curled, sagging by a few millimetres). Both
+    are fitted (:func:`_fit_view`): f with the first radial coefficient k1,
+    and f with a quadric height over the board. k1 is adopted when it
+    explains the corners significantly better than the flat board (F above
+    :data:`RADIAL_MIN_F`, |k1| below :data:`RADIAL_MAX_ABS_K1`) and also
+    better than the bent sheet (F of k1 over the bend above
+    :data:`RADIAL_MIN_F_OVER_BEND`); k1 here is an effective one-term model
+    over the part of the frame the board covers, not a lens calibration.
+    Otherwise the bend is adopted when it explains the corners better than
+    the flat board (F above :data:`SHEET_MIN_F`): a bent sheet biases the
+    flat estimate by several per cent, and fitting k1 to it pulls f further
+    off. A board small in the frame keeps the first estimate. The
+    uncertainty with k1 is the largest of its own (pose and k1
+    marginalised), the first model's and half the gap between the two; with
+    the bend, its own.
 
     Parameters
     ----------
@@ -631,13 +779,13 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     spec : BoardSpec
     size_wh : (int, int)
     radial : {"auto", "never"}
-        ``"never"`` keeps the first estimate without trying k1.
+        ``"never"`` never adopts k1 (the bend may still be).
 
     Returns
     -------
     (float, float, ndarray of shape (5,), str or None)
-        ``(f_px, f_std_px, dist_coeffs, note)``; ``note`` says why k1 was
-        adopted (None when it was not).
+        ``(f_px, f_std_px, dist_coeffs, note)``; ``note`` says why k1 or
+        the bend was adopted (None when neither was).
 
     Raises
     ------
@@ -647,29 +795,56 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     if radial not in ("auto", "never"):
         raise ValueError(f"`radial` must be 'auto' or 'never', got {radial!r}")
     f0, s0 = focal_from_board(corners_px, spec, size_wh)
-    if radial == "never":
-        return f0, s0, np.zeros(5), None
     w, h = size_wh
     cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
     img = np.ascontiguousarray(np.asarray(corners_px, dtype=np.float64).reshape(-1, 1, 2))
     obj = np.ascontiguousarray(spec.object_points().reshape(-1, 1, 3))
     n = img.shape[0]
-    rss0 = _pnp_sse(obj, img, f0, cx, cy)[0]
-    fit = _radial_fit(obj, img, f0, cx, cy, size_wh) if n >= 8 else None
     none = (f0, s0, np.zeros(5), None)
-    if fit is None or not all(math.isfinite(v) for v in fit):
+    if n < 8:
         return none
+    flat = _fit_view(obj, img, f0, cx, cy, k1=False, bend=False)
+    bent = _fit_view(obj, img, f0, cx, cy, k1=False, bend=True)
+    if flat is None or bent is None or not (bent[1] > 0 and math.isfinite(flat[1])):
+        return none
+    if radial == "auto":
+        lens = _lens_model(obj, img, f0, s0, cx, cy, size_wh, bent[1])
+        if lens is not None:
+            return lens
+    F_sheet = (flat[1] - bent[1]) / 3 / (bent[1] / (2 * n - 10))
+    fb, sb = float(bent[0][0]), bent[2]
+    if not (F_sheet > SHEET_MIN_F and 0.8 * f0 < fb < 1.25 * f0 and sb / fb <= MAX_REL_FOCAL_STD):
+        return none
+    mm = 1000 * _sheet_height_range_m(bent[0], obj)
+    note = (f"the sheet is not flat (its corners lie on a surface {mm:.1f} mm high, F = {F_sheet:.0f}): f fitted "
+            f"with its bend, f = {fb:.0f} px against {f0:.0f} px for a flat sheet; lay the board flat for a better estimate")
+    return fb, sb, np.zeros(5), note
+
+
+def _lens_model(obj, img, f0, s0, cx, cy, size_wh, rss_bent):
+    """:func:`board_intrinsics`'s k1 model, or None when it is not adopted (module constants ``RADIAL_*``)."""
+    n = img.shape[0]
+    rss0 = _pnp_sse(obj, img, f0, cx, cy)[0]
+    fit = _radial_fit(obj, img, f0, cx, cy, size_wh)
+    if fit is None or not all(math.isfinite(v) for v in fit):
+        return None
     f1, s1, k1, rss1 = fit
     if not (rss1 > 0 and math.isfinite(rss0)):
-        return none
+        return None
     F = (rss0 - rss1) / (rss1 / max(2 * n - 8, 1))
     if not (F > RADIAL_MIN_F and abs(k1) < RADIAL_MAX_ABS_K1 and 0.8 * f0 < f1 < 1.25 * f0):
-        return none
+        return None
+    both = _fit_view(obj, img, f0, cx, cy, k1=True, bend=True)
+    if both is None or not both[1] > 0 or 2 * n <= 11:
+        return None
+    F_bend = (rss_bent - both[1]) / (both[1] / (2 * n - 11))
+    if not F_bend > RADIAL_MIN_F_OVER_BEND:
+        return None
     std = max(s1, s0, 0.5 * abs(f1 - f0))
     if not std / f1 <= MAX_REL_FOCAL_STD:
-        return none
+        return None
     dist = np.zeros(5)
     dist[0] = k1
-    note = (f"the board's rows bend (radial distortion k1 = {k1:+.3f}, F = {F:.0f}): f and k1 fitted together, "
-            f"f = {f1:.0f} px against {f0:.0f} px without distortion")
+    note = (f"the board's rows bend (radial distortion k1 = {k1:+.3f}, F = {F:.0f}, {F_bend:.0f} over a sheet that "
+            f"is not flat): f and k1 fitted together, f = {f1:.0f} px against {f0:.0f} px without distortion")
     return f1, std, dist, note

@@ -19,6 +19,7 @@ from .intrinsics import (
     focal_from_board_fit,
     focal_from_exif,
     load_camera_file,
+    principal_point_focal_std,
 )
 from .pose import Pose, solve_floor_pose
 
@@ -28,6 +29,7 @@ __all__ = [
     "EXIF_BOARD_MAX_DISAGREEMENT",
     "BOARD_OVERRIDES_EXIF_SIGMAS",
     "FIT_MAX_DISAGREEMENT_SIGMAS",
+    "VAGUE_FOCAL_REL_STD",
 ]
 
 #: EXIF and board focal estimates further apart than this (relative) are reported.
@@ -38,6 +40,8 @@ BOARD_OVERRIDES_EXIF_SIGMAS = 3.0
 #: The focal length from the board's pixels (:func:`focal_from_board_fit`) replaces the corners' own
 #: only within this many of the corners' standard deviations of it; further off, the fit is distrusted.
 FIT_MAX_DISAGREEMENT_SIGMAS = 3.0
+#: A board-only focal length whose relative one-sigma uncertainty exceeds this is flagged as vague in the warning.
+VAGUE_FOCAL_REL_STD = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,25 +102,20 @@ def calibrate_single_view(
     3. The board itself (:func:`board_intrinsics`): the focal length with
        the principal point at the centre and no distortion
        (:func:`focal_from_board`), replaced by a fit of f with radial
-       distortion k1 when the board's rows visibly bend (an F test on the
-       reprojection residuals). Lens distortion biases the first estimate,
-       most when the board lies far from the image centre: on the Learning
-       OpenCV 3 birdseye photos (phone, board in the lower half) it is
-       1754 px for IMG_0214 and 1817 px for IMG_0217 (+3.7 %) against the
-       book's 1752 px; the fit with k1 (F = 61 and 158) gives 1731 and
-       1749 px (-1.2 % and -0.2 %), k1 = -0.07, an effective one-term model
-       where the book's calibration has large k2 and k3. On the 23 views
-       of that phone's calibration set it is adopted for 18, and the error
-       against their joint calibration goes from median 1.6 %, p95 5.6 %,
-       max 7.9 % to 1.6 %, 3.4 %, 4.9 %; on 50 renders without distortion
-       the test never passes (F under 14). Where it does not pass, the
-       board's homography is also fitted to the photo's pixels
+       distortion k1 when the board's rows bend as a lens bends them, or by
+       a fit of f with the sheet's own bend when they bend as a sheet that
+       is not flat does (F tests on the reprojection residuals; a bent
+       sheet is never taken for lens distortion). Where neither is adopted,
+       the board's homography is also fitted to the photo's pixels
        (:func:`focal_from_board_fit`), which locates the grid about ten
        times more precisely than the corners; its focal length and pose are
        used unless it lies more than :data:`FIT_MAX_DISAGREEMENT_SIGMAS`
-       of the corners' uncertainty from their estimate. On the 50 renders
-       the focal error goes from median 0.30 %, max 4.1 % to median 0.07 %,
-       max 0.5 %, and the camera height follows.
+       of the corners' uncertainty from their estimate. The stated
+       uncertainty ``focal_std_px`` includes what not knowing the principal
+       point costs in this view (:func:`principal_point_focal_std`), and
+       the warning calls the estimate vague when it exceeds
+       :data:`VAGUE_FOCAL_REL_STD` of f. ``bench/single_view.py`` measures
+       the errors on real photos.
 
     Parameters
     ----------
@@ -200,6 +199,9 @@ def calibrate_single_view(
             if fit is not None:
                 board_f = (fit[0], fit[1], board_f[2], None)
                 fitted = fit[2]
+        if board_f is not None:  # the principal point is a guess: its uncertainty is the focal length's too
+            pp_std = principal_point_focal_std(det.corners_px if fitted is None else fitted, spec, (w, h))
+            board_f = (board_f[0], math.hypot(board_f[1], pp_std), *board_f[2:])
         K = dist = pose = None
         if exif is not None:
             f, fstd, how = exif
@@ -240,18 +242,22 @@ def calibrate_single_view(
         if pose is None:
             if board_f is None:
                 raise board_err
-            f, fstd, dist, radial = board_f
+            f, fstd, dist, model_note = board_f
             K = np.array([[f, 0, (w - 1) / 2.0], [0, f, (h - 1) / 2.0], [0, 0, 1.0]])
             pose = _floor_pose(det.corners_px, fitted, spec, K, dist)
             source = "board"
-            if radial is not None:
-                warnings.append(radial)
+            if model_note is not None:
+                warnings.append(model_note)
             if exif is None:
-                lens = "no lens distortion" if radial is None else f"radial distortion k1 = {dist[0]:+.3f}"
+                lens = "no lens distortion" if dist[0] == 0 else f"radial distortion k1 = {dist[0]:+.3f}"
                 how = "" if fitted is None else " (its homography fitted to the photo's pixels)"
+                vague = ""
+                if fstd > VAGUE_FOCAL_REL_STD * f:
+                    vague = (f" (+-{100 * fstd / f:.1f} %: this view of the board cannot pin the focal length down to "
+                             f"{100 * VAGUE_FOCAL_REL_STD:g} %, so sizes and distances may be off by as much)")
                 warnings.append(
-                    f"intrinsics estimated from the board alone{how}: f = {f:.0f} +- {fstd:.0f} px, principal point at "
-                    f"the image centre, {lens}; pass --camera for a calibrated camera"
+                    f"intrinsics estimated from the board alone{how}: f = {f:.0f} +- {fstd:.0f} px{vague}, principal "
+                    f"point at the image centre, {lens}; pass --camera for a calibrated camera"
                 )
     return SingleViewCalibration(
         K=np.array(K, dtype=np.float64),

@@ -58,6 +58,8 @@ __all__ = [
     "FLOOR_KINDS",
     "WALL_KINDS",
     "BOARD_Z_M",
+    "BENT_SHEET_LIFT_M",
+    "bent_sheet_xz",
     "main",
 ]
 
@@ -69,6 +71,8 @@ PHOTO_TEXTURES = ("brick", "grass", "gravel", "camera", "coffee", "astronaut", "
 """scikit-image bundled photographs usable as ``floor_kind``/``wall_kind`` ``"photo"`` textures."""
 BOARD_Z_M = 0.0
 """Height of the printed board above the floor plane: 0, as the floor has a hole where the board lies (no z-fighting)."""
+BENT_SHEET_LIFT_M = 5e-4
+"""A bent sheet (``RoomSpec.board_bend_m``) lies on the floor without a hole, this much above it where it touches."""
 
 _PAINTS = [
     (0.93, 0.92, 0.88), (0.90, 0.86, 0.78), (0.82, 0.84, 0.85), (0.75, 0.82, 0.88), (0.78, 0.84, 0.74),
@@ -164,6 +168,13 @@ class RoomSpec:
         objects standing on the floor (:data:`CLUTTER_KINDS`); they are not floor.
     board_visible : bool
         False renders the floor without the printed board.
+    board_bend_m : float
+        The printed sheet not lying flat: bent as a cylinder about the
+        board's y axis, its middle this much above its two ends (a bow), or,
+        when negative, its two ends this much above its middle (a curl).
+        The paper does not stretch: the squares keep their size along the
+        arc. 0 (default) lies flat in the floor's hole; a bent sheet lies on
+        the floor, lifted by :data:`BENT_SHEET_LIFT_M`.
     texture_max_px : int
         Longest side of the floor texture (lower is faster to render).
     """
@@ -205,6 +216,7 @@ class RoomSpec:
     clutter: tuple = ()
     board_visible: bool = True
     texture_max_px: int = 1024
+    board_bend_m: float = 0.0
 
     def __post_init__(self):
         poly = sg.Polygon(self.floor_polygon_m)
@@ -216,6 +228,10 @@ class RoomSpec:
         if int(cols) < 2 or int(rows) < 2 or not sq > 0:
             raise SynthError(f"`board` must be (cols >= 2, rows >= 2, square_m > 0), got {self.board}")
         object.__setattr__(self, "board", (int(cols), int(rows), float(sq)))
+        half_m = 0.5 * (self.board_footprint_m().bounds[2] - self.board_footprint_m().bounds[0])
+        if not (math.isfinite(self.board_bend_m) and abs(self.board_bend_m) <= 0.2 * half_m):
+            raise SynthError(f"`board_bend_m` must be a few millimetres, at most a fifth of the sheet's half length "
+                             f"({0.2 * half_m:.3f} m), got {self.board_bend_m}")
         if not poly.contains(self.board_footprint_m()):
             raise SynthError("the board (with its margin) must lie inside `floor_polygon_m`; move the room or the board")
         if self.floor_kind not in FLOOR_KINDS:
@@ -945,6 +961,33 @@ def _merge(quads, normal_list, uvs=None, **kw) -> Surface:
     return Surface(P, N, idx, **extra, **kw)
 
 
+def bent_sheet_xz(x_m: np.ndarray, x0_m: float, x1_m: float, bend_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where points printed at ``x_m`` on a sheet spanning ``x0_m..x1_m`` lie when it is bent by ``bend_m``.
+
+    The sheet is a circular arc about an axis parallel to y (``RoomSpec.board_bend_m``:
+    positive raises the middle, negative the ends), of the same length as the
+    flat sheet. Returns ``(x_m, z_m)``, each of the shape of ``x_m``; z is 0
+    where the sheet touches the floor.
+
+    >>> x, z = bent_sheet_xz(np.array([0.0, 0.5, 1.0]), 0.0, 1.0, 0.01)
+    >>> np.round(z, 4).tolist(), round(float(x[2] - x[0]), 4)
+    ([0.0, 0.01, 0.0], 0.9997)
+    """
+    x = np.asarray(x_m, np.float64)
+    if bend_m == 0:
+        return x.copy(), np.zeros_like(x)
+    half, mid, sag = 0.5 * (x1_m - x0_m), 0.5 * (x0_m + x1_m), abs(float(bend_m))
+    radius = half * half / (2 * sag)
+    for _ in range(30):  # sag = radius (1 - cos(half / radius)), solved for the radius by Newton's method
+        th = half / radius
+        g = radius * (1 - math.cos(th)) - sag
+        dg = (1 - math.cos(th)) - th * math.sin(th)
+        radius -= g / dg
+    th = (x - mid) / radius
+    z = radius * (np.cos(th) - math.cos(half / radius)) if bend_m > 0 else radius * (1 - np.cos(th))
+    return mid + radius * np.sin(th), z
+
+
 def _board_surface(spec: RoomSpec) -> Surface:
     cols, rows, sq = spec.board
     xs, ys, black = board_cells(cols, rows, sq, spec.board_margin_squares)
@@ -952,13 +995,19 @@ def _board_surface(spec: RoomSpec) -> Surface:
     quads = []
     colors = []
     paper, ink = 0.92, 0.004  # vertex colours multiply the lit colour (linear): 0.004 -> about 8 % grey
+    bx, bz = bent_sheet_xz(xs, xs[0], xs[-1], spec.board_bend_m)
+    if spec.board_bend_m != 0:
+        bz = bz + BENT_SHEET_LIFT_M
     for j in range(ny):
         for i in range(nx):
-            a, b, c, d = xs[i], xs[i + 1], ys[j], ys[j + 1]
-            quads.append([[a, c, BOARD_Z_M], [b, c, BOARD_Z_M], [b, d, BOARD_Z_M], [a, d, BOARD_Z_M]])
+            a, b, c, d = bx[i], bx[i + 1], ys[j], ys[j + 1]
+            za, zb = BOARD_Z_M + bz[i], BOARD_Z_M + bz[i + 1]
+            quads.append([[a, c, za], [b, c, zb], [b, d, zb], [a, d, za]])
             colors.append(ink if black[j, i] else paper)
     quads = np.array(quads)
-    surf = _merge(quads, np.tile([0, 0, 1.0], (len(quads), 1)))
+    e1, e2 = quads[:, 1] - quads[:, 0], quads[:, 3] - quads[:, 0]
+    normals = np.cross(e1, e2)
+    surf = _merge(quads, normals / np.linalg.norm(normals, axis=1, keepdims=True))
     vrgb = np.repeat(np.array(colors, np.float64), 4)[:, None] * np.ones(3)
     return Surface(surf.positions_m, surf.normals, surf.indices, vertex_rgb=vrgb, in_mask=True, roughness=0.95)
 
@@ -973,7 +1022,8 @@ def _board_outline(spec: RoomSpec) -> list:
 
 
 def _floor_surface(spec: RoomSpec, rng) -> Surface:
-    poly = sg.Polygon(spec.floor_polygon_m, [_board_outline(spec)] if spec.board_visible else None)
+    hole = spec.board_visible and spec.board_bend_m == 0  # a bent sheet lies on the floor, above it
+    poly = sg.Polygon(spec.floor_polygon_m, [_board_outline(spec)] if hole else None)
     tris = shapely.constrained_delaunay_triangles(poly)
     P = []
     for t in tris.geoms:

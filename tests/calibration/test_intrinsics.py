@@ -278,3 +278,81 @@ def test_board_intrinsics_keeps_the_plain_estimate_for_a_straight_lens():
         c, spec, size, _ = _bent_board(0.0, 0.1, seed)
         f0, s0 = focal_from_board(c, spec, size)
         assert board_intrinsics(c, spec, size) == (f0, s0, pytest.approx(np.zeros(5)), None)
+
+
+def _bent_sheet(bend_m, axis, noise_px, seed, f_px=1750.0, size=(1200, 1600)):
+    """Corners of the 12x12 board of :func:`_bent_board` through a pinhole lens, its sheet bent by ``bend_m``.
+
+    The sheet (board with a one-square margin) is bent as ``pipeline.synthroom`` bends it, about an axis
+    along y (``axis`` 0: the rows bend) or along x (``axis`` 1: the columns bend).
+    """
+    from pipeline.synthroom import bent_sheet_xz
+
+    w, h = size
+    K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1.0]])
+    spec = BoardSpec(12, 12, 0.02)
+    tgt = np.array([0.11, 0.11, 0])
+    T = look_at(tgt + [0.0, -0.35, 0.42], tgt + [0.0, 0.12, 0.0])
+    obj = spec.object_points().copy()
+    s = spec.square_m
+    lo, hi = -2 * s, (spec.cols - 1 + 2) * s
+    obj[:, axis], obj[:, 2] = bent_sheet_xz(obj[:, axis], lo, hi, bend_m)
+    c, _ = cv2.projectPoints(obj, cv2.Rodrigues(T[:3, :3])[0], T[:3, 3], K, np.zeros(5))
+    c = c.reshape(-1, 2) + np.random.default_rng(seed).normal(0, noise_px, (len(obj), 2))
+    return c, spec, size, f_px
+
+
+@pytest.mark.parametrize("bend_m, axis", [(0.003, 0), (-0.003, 0), (0.003, 1), (-0.004, 1)])
+def test_a_sheet_that_is_not_flat_does_not_pass_for_lens_distortion(bend_m, axis):
+    # a sheet bowed or curled by 3 mm: the F test alone took the rows' bend for k1 (F 120 to 140) and moved f
+    # by 3.5 %; the bend of the sheet explains it (k1 adds F under 10 to it), and f fitted with it is within 0.5 %
+    from calibration import board_intrinsics
+
+    for seed in range(2):
+        c, spec, size, f_true = _bent_sheet(bend_m, axis, 0.1, seed)
+        f, std, dist, note = board_intrinsics(c, spec, size)
+        assert np.all(dist == 0)
+        assert note is not None and "the sheet is not flat" in note
+        # the inner corners span 11 of the sheet's 15 squares: they rise by (11 / 15)^2 of its bend
+        assert f"{1000 * abs(bend_m) * (11 / 15) ** 2:.1f} mm high" in note
+        assert abs(f / f_true - 1) < 0.005 and abs(f - f_true) < 3 * std
+
+
+def test_lens_distortion_on_a_sheet_that_is_not_flat_is_still_found():
+    from calibration import board_intrinsics
+
+    c, spec, size, f_true = _bent_board(-0.08, 0.1, 0)
+    f, std, dist, note = board_intrinsics(c, spec, size)
+    assert note is not None and "rows bend" in note and dist[0] == pytest.approx(-0.08, abs=0.02)
+    assert abs(f / f_true - 1) < 0.01
+
+
+def test_radial_never_keeps_the_lens_distortion_free():
+    from calibration import board_intrinsics
+
+    c, spec, size, f_true = _bent_board(-0.08, 0.1, 0)
+    f0, s0 = focal_from_board(c, spec, size)
+    f, std, dist, note = board_intrinsics(c, spec, size, radial="never")
+    assert np.all(dist == 0) and (note is None or "rows bend" not in note)
+    with pytest.raises(ValueError, match="`radial` must be 'auto' or 'never', got 'always'"):
+        board_intrinsics(c, spec, size, radial="always")
+
+
+def test_principal_point_uncertainty_grows_with_the_boards_offset_in_the_frame():
+    from calibration.intrinsics import PRINCIPAL_POINT_REL_STD, principal_point_focal_std
+
+    w, h = 1600, 1200
+    K = np.array([[1500.0, 0, (w - 1) / 2], [0, 1500.0, (h - 1) / 2], [0, 0, 1]])
+    spec = BoardSpec(9, 6, 0.03)
+    tgt = np.array([0.12, 0.075, 0])
+    stds = []
+    for side_m in (0.0, 0.45):  # camera straight behind the board, then off to one side looking past it
+        T = look_at(tgt + [side_m, -0.8, 0.75], tgt + [side_m, 0.0, 0.0])
+        c = project(K, T, spec.object_points())
+        stds.append(principal_point_focal_std(c, spec, (w, h)))
+    assert 0 < stds[0] < stds[1]
+    # the shift of f for a principal point moved by PRINCIPAL_POINT_REL_STD, measured directly
+    from calibration.intrinsics import _grid_focal
+
+    moved = _grid_focal(c, 9, 6, 0.03, (w - 1) / 2 + PRINCIPAL_POINT_REL_STD * w, (h - 1) / 2, math.hypot(w, h))[0]
+    assert stds[1] >= abs(moved - _grid_focal(c, 9, 6, 0.03, (w - 1) / 2, (h - 1) / 2, math.hypot(w, h))[0])

@@ -29,20 +29,29 @@ def test_birdseye_with_book_camera_file(n):
 BOOK_FX_PORTRAIT = 1752.333
 
 
-@pytest.mark.parametrize("n, f_px", [("IMG_0214.jpg", 1731.0), ("IMG_0217.jpg", 1748.5)])
-def test_birdseye_from_board_alone_within_3_percent_of_the_book(n, f_px):
-    # without distortion the estimates are 1753.6 px (+0.07 %) and 1817.3 px (+3.7 %); the board's rows
-    # bend (F = 61 and 158), so f is fitted with k1: -1.2 % and -0.2 %
+@pytest.mark.parametrize("n, model", [("IMG_0214.jpg", "sheet"), ("IMG_0217.jpg", "k1")])
+def test_birdseye_from_board_alone_within_1_percent_of_the_book(n, model):
+    # flat and distortion-free the estimates are +0.8 % and +4.4 %. IMG_0217's rows bend as a lens bends them
+    # (F = 158, and 260 over a bent sheet): f fitted with k1, -0.2 %. IMG_0214's bend as its sheet would
+    # (F = 61, only 22 over a bent sheet): k1 there gave -1.2 %; f fitted with the sheet's bend gives -0.6 %
     img = cv2.imread(str(need(BIRDSEYE / n)), 0)
     cal = calibrate_single_view(img, BoardSpec(12, 12, 0.02), name=n)
     assert cal.intrinsics_source == "board"
-    assert abs(cal.K[0, 0] / BOOK_FX_PORTRAIT - 1) < 0.03
-    assert cal.K[0, 0] == pytest.approx(f_px, abs=2.0)
-    assert 0 < cal.focal_std_px < 0.05 * cal.K[0, 0]
-    assert -0.1 < cal.dist_coeffs[0] < -0.05 and np.all(cal.dist_coeffs[1:] == 0)
-    assert any("rows bend" in w and "k1 = -0.0" in w for w in cal.warnings)
-    assert any("radial distortion k1" in w and "pass --camera" in w for w in cal.warnings)
+    assert abs(cal.K[0, 0] / BOOK_FX_PORTRAIT - 1) < 0.01
+    assert abs(cal.K[0, 0] - BOOK_FX_PORTRAIT) < 2 * cal.focal_std_px < 0.05 * cal.K[0, 0]
+    if model == "k1":
+        assert -0.1 < cal.dist_coeffs[0] < -0.05 and np.all(cal.dist_coeffs[1:] == 0)
+        assert any("rows bend" in w and "k1 = -0.0" in w and "over a sheet that is not flat" in w for w in cal.warnings)
+        assert any("radial distortion k1" in w and "pass --camera" in w for w in cal.warnings)
+    else:
+        assert np.all(cal.dist_coeffs == 0)
+        assert not any("rows bend" in w for w in cal.warnings)
+        assert any("the sheet is not flat" in w and "lay the board flat" in w for w in cal.warnings)
+        assert any("no lens distortion" in w and "pass --camera" in w for w in cal.warnings)
     assert cal.reprojection_rms_px < 0.5
+    # IMG_0217's board lies off-centre: where the principal point lies moves f by 1.9 %, and the warning says so
+    vague = [w for w in cal.warnings if "this view of the board cannot pin the focal length down to 1 %" in w]
+    assert len(vague) == (n == "IMG_0217.jpg")
 
 
 @pytest.mark.parametrize(
@@ -124,3 +133,34 @@ def test_exif_disagreeing_within_the_uncertainties_is_kept_with_a_warning():
     assert cal2.intrinsics_source == "board"
     assert cal2.K[0, 0] == pytest.approx(b.K[0, 0])
     assert any("sigma): used the board's" in x for x in cal2.warnings)
+
+
+@pytest.mark.parametrize("bend_m", [0.003, -0.003])
+def test_rendered_sheet_that_is_not_flat_is_not_taken_for_lens_distortion(bend_m):
+    # a room rendered with its printed sheet bowed (its middle 3 mm up) or curled (its ends 3 mm up): flat and
+    # distortion-free the focal estimate is 6 to 9 % off; the F test alone fitted k1 to the bend (F about 200)
+    # and stayed 9 to 12 % off; the sheet's bend explains the rows, and f fitted with it is within 1 %
+    import dataclasses
+
+    from pipeline.synthroom import bent_sheet_xz, random_camera, random_room_spec, render_room
+
+    rng = np.random.default_rng(0)
+    spec = random_room_spec(rng)
+    cam = random_camera(rng, (1600, 1200), room=spec, min_square_px=12)
+    photo = render_room(dataclasses.replace(spec, board_bend_m=bend_m), cam)
+    cols, rows, sq = spec.board
+    board = BoardSpec(cols, rows, sq)
+    cal = calibrate_single_view(photo.image, board)
+    # the generator put the corners where the bent sheet has them
+    obj = board.object_points().copy()
+    lo, hi = -(1 + spec.board_margin_squares) * sq, (cols - 1) * sq + (1 + spec.board_margin_squares) * sq
+    obj[:, 0], z = bent_sheet_xz(obj[:, 0], lo, hi, bend_m)
+    from pipeline.synthroom import BENT_SHEET_LIFT_M
+
+    obj[:, 2] = z + BENT_SHEET_LIFT_M
+    assert np.abs(cal.corners_px - cam.project(obj)).max() < 0.3
+    f_true = cam.K[0, 0]
+    assert np.all(cal.dist_coeffs == 0) and not any("rows bend" in w for w in cal.warnings)
+    assert any("the sheet is not flat" in w for w in cal.warnings)
+    assert abs(cal.K[0, 0] / f_true - 1) < 0.01
+    assert abs(cal.K[0, 0] - f_true) < 2 * cal.focal_std_px

@@ -201,6 +201,8 @@ def _rect_spec(**kw):
         ({"door": (0, 3.5, 0.8, 2.0)}, "does not fit wall 0"),
         ({"board": (1, 6, 0.04)}, "`board` must be"),
         ({"board": (9, 6, 0.5)}, "must lie inside `floor_polygon_m`"),
+        ({"board_bend_m": 0.05}, r"`board_bend_m` must be a few millimetres, at most a fifth of the sheet's half"),
+        ({"board_bend_m": float("nan")}, "`board_bend_m` must be a few millimetres"),
     ],
 )
 def test_bad_room_specs_raise(kw, match):
