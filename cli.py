@@ -90,6 +90,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K (default 1)")
     p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
     p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
+    p.add_argument("--camera-clearance", type=_metres_arg, default=None, metavar="M", help="keep furniture this many metres from the point on the floor below the camera, where it would fill the picture (default 1.6)")
     p.add_argument("--strict", action="store_true", help="fail (exit 1, no outputs) when any item of the list does not fit, instead of placing what fits and naming the rest")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
@@ -101,6 +102,7 @@ def _options(args):
     return RunOptions.from_cli(
         board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels,
         segmenter_model=args.segmenter_model, scenario=args.scenario, variants=args.variants, format=args.format, strict=args.strict or None,
+        camera_clearance_m=args.camera_clearance,
     )
 
 
@@ -144,6 +146,16 @@ def _positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, got {text!r}")
     return n
+
+
+def _metres_arg(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = -1.0
+    if not (v >= 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a distance in metres, 0 or more, got {text!r}")
+    return v
 
 
 def _main_batch(argv: list[str]) -> int:

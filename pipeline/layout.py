@@ -17,10 +17,13 @@ import math
 import numpy as np
 import shapely.geometry
 
-from pipeline.errors import FurnitureListError
+from pipeline.errors import FurnitureListError, NoFloorFound
 from pipeline.scene import Floor, Placement
 
-__all__ = ["solve_furniture_layout", "layout_items", "solver_compiled"]
+__all__ = ["solve_furniture_layout", "layout_items", "solver_compiled", "check_free_floor", "MIN_FREE_FLOOR_M2"]
+
+#: Less floor than this left for furniture (after forbidden zones and the floor kept clear round the camera) is none.
+MIN_FREE_FLOOR_M2 = 0.01
 
 
 #: Classes whose yaw is free even when nothing else fixes it (round, or turned by whoever uses them).
@@ -360,6 +363,45 @@ def _unplaceable_pins(furniture, floor: Floor, keep_clear=()) -> dict[str, str]:
         elif any(fp.intersection(z).area > AREA_TOL_M2 for z in floor.forbidden):
             out[sid] = f"{where}, but that is in one of the floor's forbidden zones"
     return out
+
+
+def check_free_floor(floor: Floor, keep_clear=(), *, clearance_m: float = 0.0) -> float:
+    """The floor left for furniture, m2; :class:`NoFloorFound` when it is under :data:`MIN_FREE_FLOOR_M2`.
+
+    Parameters
+    ----------
+    floor : Floor
+    keep_clear : sequence of shapely Polygon
+        The floor kept clear round the point below the camera (:func:`pipeline.run.camera_keep_clear`).
+    clearance_m : float
+        Its radius, metres, for the message.
+
+    Raises
+    ------
+    NoFloorFound
+        Saying how much floor the photo shows, what took it, and what to change.
+    """
+    seen = float(floor.polygon.area)
+    allowed = floor.polygon
+    for z in floor.forbidden:
+        allowed = allowed.difference(z)
+    free = allowed
+    for z in keep_clear:
+        free = free.difference(z)
+    if free.area >= MIN_FREE_FLOOR_M2:
+        return float(free.area)
+    if seen < MIN_FREE_FLOOR_M2:
+        raise NoFloorFound(f"the floor seen is {seen:.2g} m2, too little for any furniture: photograph more of the floor")
+    if allowed.area >= MIN_FREE_FLOOR_M2:
+        raise NoFloorFound(
+            f"the floor seen is {seen:.1f} m2, all within {clearance_m:g} m of the point below the camera, which is "
+            "kept clear of furniture (it would fill the picture): step back so that more floor is in view, or lower "
+            f"--camera-clearance (now {clearance_m:g} m)"
+        )
+    raise NoFloorFound(
+        f"the floor seen is {seen:.1f} m2, all of it in the floor's forbidden zones: no furniture can stand on it; "
+        "photograph more of the floor"
+    )
 
 
 def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):

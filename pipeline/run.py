@@ -250,9 +250,11 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
     its own summary under ``caps``.
     """
     from pipeline.caps_stage import place_small_objects, split_furniture
-    from pipeline.layout import solve_furniture_layout
+    from pipeline.layout import check_free_floor, solve_furniture_layout
 
     keep_clear = camera_keep_clear(camera, options.camera_clearance_m)
+    if furniture.items:  # no floor left for any of it: a named error, not a solver's traceback
+        check_free_floor(floor, keep_clear, clearance_m=options.camera_clearance_m)
     floor_list, caps_items = split_furniture(furniture)
     if floor_list.items:
         placements, report = solve_furniture_layout(floor_list, floor, seed=options.seed, keep_clear=keep_clear)

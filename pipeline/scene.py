@@ -288,7 +288,7 @@ class Floor:
                 et = tuple(et[(n - 2 - j) % n] for j in range(n))
             poly = shapely.geometry.polygon.orient(shapely.geometry.Polygon(ext, [r.coords for r in poly.interiors]), 1.0)
         object.__setattr__(self, "polygon", poly)
-        n_edges = len(poly.exterior.coords) - 1
+        n_edges = len(poly.exterior.coords) - 1 if not poly.is_empty else 0  # an empty floor has no edges
         if len(et) != n_edges:
             raise ValueError(f"`edge_types` must have one entry per exterior edge ({n_edges}), got {len(et)}")
         bad = [e for e in et if e not in EDGE_TYPES]

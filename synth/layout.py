@@ -1305,6 +1305,11 @@ def solve_layout(
     k0, m_rate, mode = schedule_arrays(sch)
 
     region, fpolys = _as_region(container, forbidden)
+    if region.area <= AREA_TOL_M2 and (len(items) or len(groups)):
+        raise LayoutInputError(
+            f"no floor is left to lay furniture out on: the {container.area:.2f} m2 of `container` lie wholly in "
+            f"`forbidden` zones; shrink or remove them, or pass a larger container"
+        )
     solver_region = region
     if simplify_m > 0:
         shrunk = region.buffer(-simplify_m, join_style="mitre").simplify(simplify_m)
