@@ -14,10 +14,12 @@ its set:
   on a floor); truth: the book's ``intrinsics.xml`` rotated to portrait (fx 1752.3 px).
 
 Per set and mode: photos, refused (``IntrinsicsUnreliable``), how many
-adopted k1, median and worst |error|, how many within 1 %, and how many are
-``silent``: off by more than 1 % and by more than twice their own stated
-uncertainty (``focal_std_px``), i.e. wrong without the estimate saying so.
-``-v`` adds one line per photo.
+adopted k1, median and worst |error|, how many within 1 %, how many are
+``silent`` (off by more than 1 % and by more than twice their own stated
+uncertainty ``focal_std_px``), and how many are ``unflagged``: off by more
+than 1 % while the run's warning does not call the estimate vague (stated
+uncertainty above :data:`calibration.single_view.VAGUE_FOCAL_REL_STD`).
+The target is 0 unflagged. ``-v`` adds one line per photo.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ import cv2  # noqa: E402
 from calibration import BoardSpec, IntrinsicsUnreliable, calibrate_single_view  # noqa: E402
 from calibration.intrinsics import adapt_intrinsics, load_camera_file  # noqa: E402
 from calibration.multiview import calibrate_views  # noqa: E402
+from calibration.single_view import VAGUE_FOCAL_REL_STD  # noqa: E402
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 OPENCV_LEFT_FX = 535.916
@@ -83,6 +86,8 @@ def summary(rows: list[dict]) -> dict:
         "worst": max(errs) if errs else float("nan"),
         "within1": sum(e <= 0.01 for e in errs),
         "silent": sum(abs(r["err"]) > 0.01 and abs(r["err"]) > 2 * r["std"] for r in ok),
+        # std is relative to the truth, the warning's to the estimate: (1 + err) converts
+        "unflagged": sum(abs(r["err"]) > 0.01 and r["std"] <= VAGUE_FOCAL_REL_STD * (1 + r["err"]) for r in ok),
     }
 
 
@@ -109,10 +114,10 @@ def main(argv=None) -> int:
                 print(f"  {p.name:14s} " + "   ".join(cells))
         table += [(name, truth, m, summary(per[m])) for m in MODES]
     print(f"{'set':12s} {'truth px':>9s} {'k1 fit':>7s} {'photos':>6s} {'refused':>7s} {'k1 used':>7s} "
-          f"{'median':>7s} {'worst':>7s} {'<=1 %':>5s} {'silent':>6s}")
+          f"{'median':>7s} {'worst':>7s} {'<=1 %':>5s} {'silent':>6s} {'unflagged':>9s}")
     for name, truth, m, s in table:
         print(f"{name:12s} {truth:9.1f} {m:>7s} {s['n']:6d} {s['refused']:7d} {s['k1']:7d} "
-              f"{100 * s['median']:6.2f}% {100 * s['worst']:6.2f}% {s['within1']:5d} {s['silent']:6d}")
+              f"{100 * s['median']:6.2f}% {100 * s['worst']:6.2f}% {s['within1']:5d} {s['silent']:6d} {s['unflagged']:9d}")
     print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
 
