@@ -45,6 +45,18 @@ class ExportError(ArlayoutError):
     """A scene that cannot be exported (no placements and no floor, bad geometry)."""
 
 
+def _triangles(polygon):
+    """Triangles covering ``polygon``: its constrained Delaunay triangulation, or, where GEOS cannot make one
+    (holes touching the outline at a point, sub-millimetre slivers), the Delaunay triangles of its vertices
+    whose centres lie inside it."""
+    try:
+        return shapely.constrained_delaunay_triangles(polygon)
+    except shapely.errors.GEOSException:
+        tris = shapely.get_parts(shapely.delaunay_triangles(polygon))
+        inside = shapely.contains_xy(polygon, *np.asarray([t.centroid.coords[0] for t in tris]).reshape(-1, 2).T)
+        return shapely.GeometryCollection(list(tris[inside]))
+
+
 def floor_mesh(polygon: sg.Polygon, rgb=(0.78, 0.78, 0.76)) -> trimesh.Trimesh:
     """The floor polygon as triangles at z = 0 (floor frame), normals up.
 
@@ -61,7 +73,7 @@ def floor_mesh(polygon: sg.Polygon, rgb=(0.78, 0.78, 0.76)) -> trimesh.Trimesh:
     >>> round(float(m.area), 6), m.bounds.tolist()
     (2.0, [[0.0, 0.0, 0.0], [2.0, 1.0, 0.0]])
     """
-    tris = shapely.constrained_delaunay_triangles(polygon)
+    tris = _triangles(polygon)
     verts, faces = [], []
     for t in shapely.get_parts(tris):
         c = np.asarray(t.exterior.coords)[:3]

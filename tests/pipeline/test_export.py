@@ -93,3 +93,19 @@ def test_export_errors():
         scene_to_trimesh(scene, objects=objects_from_placements(scene.placements[:2]))
     with pytest.raises(ExportError, match="no area"):
         floor_mesh(sg.Polygon())
+
+
+def test_floor_mesh_of_a_polygon_geos_cannot_triangulate():
+    # found by tests/pipeline/test_small_floor.py's fuzzing: holes touching the outline at a point, on a
+    # 2 mm floor; GEOS's constrained triangulation stopped with "Unable to find a convex corner"
+    import shapely
+
+    from pipeline.export import floor_mesh
+
+    p = shapely.from_wkt(
+        "POLYGON ((0 0.002, 0 0, 0.001 0, 0.001 0.002, 0.0005 0.002, 0.0005 0.0015, 1.6e-21 0.0015, 1.6e-21 0.002, "
+        "0 0.002), (0.0005 0.001, 0.0005 0.0015, 0.00075 0.0015, 0.00075 0.001, 0.0005 0.001), (7.5e-227 0.00125, "
+        "0.00025 0.00125, 0.00025 0.001, 7.5e-227 0.001, 7.5e-227 0.00125))")
+    m = floor_mesh(p)
+    assert m.area == pytest.approx(p.area, rel=1e-6)
+    assert np.allclose(m.vertices[:, 2], 0)
