@@ -94,6 +94,29 @@ def test_floor_all_within_the_camera_clearance_names_what_to_change():
     assert len(placements) + len(report["unplaced"]) == len(fl.items)
 
 
+def test_cli_on_a_photo_of_a_small_floor_says_what_to_change(tmp_path, capsys):
+    # the issue's photo, rendered: a 20 mm board on the floor of a 1.6 x 1.8 m alcove, the camera 1.2 m up
+    # inside it; the floor seen (1.3 m2) lies within the 1.6 m kept clear round the camera's foot point
+    import cv2
+
+    import cli
+    from pipeline.synthroom import RoomSpec, random_camera, render_room
+
+    spec = RoomSpec(floor_polygon_m=((-0.7, -1.3), (0.9, -1.3), (0.9, 0.5), (-0.7, 0.5)), board=(9, 6, 0.02))
+    cam = random_camera(np.random.default_rng(0), (960, 720), room=spec, height_m=(1.1, 1.3),
+                        board_distance_m=(1.3, 1.7), pitch_down_deg=(45, 75), min_square_px=8)
+    photo = tmp_path / "alcove.png"
+    cv2.imwrite(str(photo), render_room(spec, cam).image[:, :, ::-1])
+    (tmp_path / "list.yaml").write_text(LISTS["living"])
+    out = tmp_path / "out"
+    argv = [str(photo), "-f", str(tmp_path / "list.yaml"), "--board", "9x6", "--square", "20mm", "--out", str(out)]
+    assert cli.main(argv) == 1
+    err = capsys.readouterr().err
+    assert "error: NoFloorFound: the floor seen is 1.3 m2, all within 1.6 m of the point below the camera" in err
+    assert "lower --camera-clearance (now 1.6 m)" in err and "Traceback" not in err
+    assert not out.exists() or not any(out.iterdir())
+
+
 def test_floor_all_in_forbidden_zones_names_it():
     fl = parse_furniture_list(LISTS["one"])
     box = sg.box(0, 2, 2, 4)
@@ -133,12 +156,16 @@ def test_cli_camera_clearance_error_message(capsys):
 
 
 @st.composite
-def floors(draw):
-    """A floor polygon as the floor stage could make one, from nothing to a hectare, possibly with holes."""
-    kind = draw(st.sampled_from(["star", "star", "box", "box", "holes", "holes", "sliver", "empty", "dot"]))
+def floors(draw, roomy=False):
+    """A floor polygon as the floor stage could make one, from nothing to a hectare, possibly with holes.
+
+    ``roomy``: only floors of a room's size round the board, where furniture may fit.
+    """
+    kinds = ["star", "box", "holes"] if roomy else ["star", "star", "box", "box", "holes", "holes", "sliver", "empty", "dot"]
+    kind = draw(st.sampled_from(kinds))
     # the floor frame's origin is the board's first corner: floors hold it, or lie anywhere (a far off pin)
-    cx, cy = (draw(st.one_of(st.floats(-1.5, 0.0), st.floats(-20, 20))) for _ in range(2))
-    scale = draw(st.sampled_from([1e-3, 0.05, 0.3, 1.0, 3.0, 3.0, 10.0, 10.0, 100.0]))
+    cx, cy = (draw(st.floats(-1.5, 0.0) if roomy else st.one_of(st.floats(-1.5, 0.0), st.floats(-20, 20))) for _ in range(2))
+    scale = draw(st.sampled_from([2.0, 3.0, 6.0] if roomy else [1e-3, 0.05, 0.3, 1.0, 3.0, 3.0, 10.0, 10.0, 100.0]))
     if kind == "empty":
         poly = sg.Polygon()
     elif kind == "dot":
@@ -270,7 +297,7 @@ def test_fuzz_from_the_layout_stage_down(data):
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
 def test_fuzz_rendered(data):
-    poly, types, forbidden = data.draw(floors())
+    poly, types, forbidden = data.draw(floors(roomy=True))
     floor = Floor(poly, types, "fuzz", forbidden=forbidden)
     cam, board_xy = data.draw(cameras(poly))
     fl = furniture(data.draw(st.sampled_from(LIST_NAMES)))
