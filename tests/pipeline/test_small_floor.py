@@ -125,6 +125,15 @@ def test_floor_all_in_forbidden_zones_names_it():
         layout_stage(fl, floor, camera_at(1.0, 0.0), RunOptions())
 
 
+def test_no_floor_at_all_names_it():
+    fl = parse_furniture_list(LISTS["one"])
+    for poly, seen in ((sg.Polygon(), "0"), (sg.box(0, 1, 0.05, 1.1), "0.005")):
+        floor = Floor(poly, ("wall",) * (0 if poly.is_empty else 4), "test")
+        with pytest.raises(NoFloorFound, match=rf"the floor seen is {seen} m2, too little for any furniture: "
+                                               "photograph more of the floor"):
+            layout_stage(fl, floor, camera_at(0.0, 0.0), RunOptions(camera_clearance_m=0.0))
+
+
 def test_solver_on_a_container_wholly_forbidden_names_it():
     box = sg.box(0, 0, 1, 1)
     with pytest.raises(LayoutInputError, match=r"no floor is left to lay furniture out on: the 1\.00 m2 of "
