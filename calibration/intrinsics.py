@@ -19,6 +19,7 @@ import numpy as np
 
 from .board import BoardSpec
 from .errors import CameraFileError, IntrinsicsUnreliable
+from .view_fit import fit_view, sheet_height_range_m
 
 __all__ = [
     "CameraIntrinsics",
@@ -54,7 +55,7 @@ RADIAL_MIN_F = 25.0
 #: ... and |k1| below this (a normalised radius of 1 is about 45 degrees off axis).
 RADIAL_MAX_ABS_K1 = 0.5
 #: ... and k1 must also explain the corners better than a sheet that is not flat: its F statistic over
-#: the fit of f with the sheet's bend (a quadric height over the board, :func:`_fit_view`) must exceed
+#: the fit of f with the sheet's bend (a quadric height over the board, :func:`calibration.view_fit.fit_view`) must exceed
 #: this. A sheet bowed or curled by 3 mm gives 1 to 9 where the F test alone gives 120 to 140; OpenCV's
 #: left views (a lens with k1 = -0.27) give 390 to 6400.
 RADIAL_MIN_F_OVER_BEND = 25.0
@@ -656,101 +657,6 @@ def _radial_fit(obj, img, f0, cx, cy, size_wh):
     return float(K1[0, 0]), f_std, float(np.asarray(D1).ravel()[0]), rss
 
 
-def _project_view(params, board_xy, cx, cy, k1: bool, bend: bool, scale_m: float) -> np.ndarray:
-    """Pixels (n, 2) of board points ``board_xy`` (n, 2; metres) for :func:`_fit_view`'s ``params``.
-
-    ``params``: f, rvec (3), tvec (3), then k1 when ``k1``, then the bend's
-    three quadric coefficients when ``bend`` (height ``scale_m * (a u^2 + b v^2
-    + c u v)`` with ``(u, v) = board_xy / scale_m``).
-    """
-    f, R, t = params[0], cv2.Rodrigues(params[1:4])[0], params[4:7]
-    z = np.zeros(len(board_xy))
-    if bend:
-        u, v = board_xy[:, 0] / scale_m, board_xy[:, 1] / scale_m
-        a, b, c = params[-3:]
-        z = scale_m * (a * u * u + b * v * v + c * u * v)
-    X = np.column_stack([board_xy, z]) @ R.T + t
-    x, y = X[:, 0] / X[:, 2], X[:, 1] / X[:, 2]
-    radial = 1.0 + params[7] * (x * x + y * y) if k1 else 1.0
-    return np.column_stack([f * x * radial + cx, f * y * radial + cy])
-
-
-def _fit_view(obj, img, f0, cx, cy, *, k1: bool, bend: bool, max_iter: int = 60):
-    """One view, principal point at ``(cx, cy)``, square pixels: least-squares f and pose, with k1 and/or the sheet's bend.
-
-    The bend is a quadric height over the board (centred on it), the shape
-    of a sheet bowed, curled or sagging by a few millimetres; a sheet that
-    is not flat bends the board's rows in the photo as lens distortion
-    does, and this model lets the two be told apart. Levenberg-Marquardt
-    with a numerical Jacobian, started from ``f0`` and the pose of the flat
-    board.
-
-    Parameters
-    ----------
-    obj : ndarray of shape (n, 1, 3) or (n, 3)
-        Board points, metres (z = 0).
-    img : ndarray of shape (n, 1, 2) or (n, 2)
-        Their pixels.
-
-    Returns
-    -------
-    (ndarray, float, float) or None
-        The parameters (see :func:`_project_view`; ``board_xy`` centred on
-        the board), the residual sum of squares (px^2) and the one-sigma
-        uncertainty of f from the fit's covariance (the other parameters
-        marginalised), px; None when the pose cannot be started.
-    """
-    obj = np.asarray(obj, np.float64).reshape(-1, 3)
-    img = np.asarray(img, np.float64).reshape(-1, 2)
-    xy = obj[:, :2] - obj[:, :2].mean(axis=0)
-    scale = float(np.abs(xy).max()) or 1.0
-    K = np.array([[f0, 0, cx], [0, f0, cy], [0, 0, 1.0]])
-    ok, rvec, tvec = cv2.solvePnP(np.column_stack([xy, np.zeros(len(xy))]), img, K, None, flags=cv2.SOLVEPNP_IPPE)
-    if not ok:
-        return None
-    p = np.concatenate([[f0], rvec.ravel(), tvec.ravel(), [0.0] * k1, [0.0] * (3 * bend)])
-    step = np.concatenate([[1e-6 * f0], [1e-7] * 3, [1e-7 * float(np.linalg.norm(tvec))] * 3, [1e-7] * (k1 + 3 * bend)])
-
-    def residual(q):
-        return (_project_view(q, xy, cx, cy, k1, bend, scale) - img).ravel()
-
-    def jacobian(q):
-        return np.column_stack([(residual(q + d) - residual(q - d)) / (2 * s) for d, s in zip(np.eye(q.size) * step, step)])
-
-    r, damping = residual(p), 1e-3
-    for _ in range(max_iter):
-        J = jacobian(p)
-        A, g = J.T @ J, J.T @ r
-        while damping < 1e8:
-            dp = np.linalg.solve(A + damping * np.diag(np.diag(A) + 1e-12), -g)
-            r2 = residual(p + dp)
-            if r2 @ r2 < r @ r:
-                p, r, damping = p + dp, r2, damping * 0.3
-                break
-            damping *= 10
-        if damping >= 1e8 or abs(dp[0]) < 1e-9 * f0:
-            break
-    rss = float(r @ r)
-    J = jacobian(p)
-    try:
-        cov = np.linalg.inv(J.T @ J) * rss / max(r.size - p.size, 1)
-        f_std = math.sqrt(cov[0, 0]) if cov[0, 0] > 0 else float("inf")
-    except np.linalg.LinAlgError:
-        f_std = float("inf")
-    return p, rss, f_std
-
-
-def _sheet_height_range_m(params, obj) -> float:
-    """Height range (max - min) over the board's corners of :func:`_fit_view`'s fitted bend, metres."""
-    xy = np.asarray(obj, np.float64).reshape(-1, 3)[:, :2]
-    xy = xy - xy.mean(axis=0)
-    scale = float(np.abs(xy).max()) or 1.0
-    u, v = xy[:, 0] / scale, xy[:, 1] / scale
-    a, b, c = params[-3:]
-    z = scale * (a * u * u + b * v * v + c * u * v)
-    return float(z.max() - z.min())
-
-
 def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int, int], *, radial: str = "auto"):
     """Focal length and, where the view shows it, radial distortion or the sheet's bend from one view of the board.
 
@@ -758,7 +664,7 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     square pixels, no distortion, a flat board). Two things bend the
     board's straight rows in the photo: lens distortion, and a sheet that
     does not lie flat (bowed, curled, sagging by a few millimetres). Both
-    are fitted (:func:`_fit_view`): f with the first radial coefficient k1,
+    are fitted (:func:`calibration.view_fit.fit_view`): f with the first radial coefficient k1,
     and f with a quadric height over the board. k1 is adopted when it
     explains the corners significantly better than the flat board (F above
     :data:`RADIAL_MIN_F`, |k1| below :data:`RADIAL_MAX_ABS_K1`) and also
@@ -803,8 +709,8 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     none = (f0, s0, np.zeros(5), None)
     if n < 8:
         return none
-    flat = _fit_view(obj, img, f0, cx, cy, k1=False, bend=False)
-    bent = _fit_view(obj, img, f0, cx, cy, k1=False, bend=True)
+    flat = fit_view(obj, img, f0, cx, cy, k1=False, bend=False)
+    bent = fit_view(obj, img, f0, cx, cy, k1=False, bend=True)
     if flat is None or bent is None or not (bent[1] > 0 and math.isfinite(flat[1])):
         return none
     if radial == "auto":
@@ -815,7 +721,7 @@ def board_intrinsics(corners_px: np.ndarray, spec: BoardSpec, size_wh: tuple[int
     fb, sb = float(bent[0][0]), bent[2]
     if not (F_sheet > SHEET_MIN_F and 0.8 * f0 < fb < 1.25 * f0 and sb / fb <= MAX_REL_FOCAL_STD):
         return none
-    mm = 1000 * _sheet_height_range_m(bent[0], obj)
+    mm = 1000 * sheet_height_range_m(bent[0], obj)
     note = (f"the sheet is not flat (its corners lie on a surface {mm:.1f} mm high, F = {F_sheet:.0f}): f fitted "
             f"with its bend, f = {fb:.0f} px against {f0:.0f} px for a flat sheet; lay the board flat for a better estimate")
     return fb, sb, np.zeros(5), note
@@ -834,7 +740,7 @@ def _lens_model(obj, img, f0, s0, cx, cy, size_wh, rss_bent):
     F = (rss0 - rss1) / (rss1 / max(2 * n - 8, 1))
     if not (F > RADIAL_MIN_F and abs(k1) < RADIAL_MAX_ABS_K1 and 0.8 * f0 < f1 < 1.25 * f0):
         return None
-    both = _fit_view(obj, img, f0, cx, cy, k1=True, bend=True)
+    both = fit_view(obj, img, f0, cx, cy, k1=True, bend=True)
     if both is None or not both[1] > 0 or 2 * n <= 11:
         return None
     F_bend = (rss_bent - both[1]) / (both[1] / (2 * n - 11))
