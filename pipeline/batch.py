@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Callable
 
 from pipeline.errors import ArlayoutError
+from pipeline.fitting import partial_summary
 from pipeline.layout import unmet_constraints
 from pipeline.run import OUTPUT_FILES, RunOptions
 
@@ -145,6 +146,7 @@ def _process_one(photo: str, furniture: str, out: str, options: RunOptions, key:
         status="ok",
         objects=int(r.get("placed", 0)),
         unplaced=list(r.get("unplaced", [])),
+        message=partial_summary(r),  # "partial: 2 of 11 dropped (...)", or "" when all was placed
         collisions=r.get("collisions"),
         out_of_floor=r.get("out_of_floor"),
         constraints_not_met=len(unmet_constraints(r)),
@@ -286,6 +288,7 @@ def run_batch(
                 status="skipped",
                 objects=int(prev.get("objects") or 0),
                 unplaced=[u for u in str(prev.get("unplaced", "")).split() if u],
+                message=str(prev.get("message") or ""),
                 collisions=prev.get("collisions"),
                 out_of_floor=prev.get("out_of_floor"),
                 constraints_not_met=prev.get("constraints_not_met"),
@@ -471,7 +474,8 @@ def _write_index(out: Path, outcomes: list[PhotoOutcome], rels: list[str], root:
                 cells.append('<td class="none">no picture</td>')
         status = "ok" if o.status in ("ok", "skipped") else "failed"
         unmet = f", {o.constraints_not_met} constraints not met" if o.constraints_not_met else ""
-        detail = (html.escape(f"{o.objects} objects, {o.collisions} collisions, {o.out_of_floor} off the floor{unmet}")
+        partial = f", {o.message}" if o.message.startswith("partial:") else ""
+        detail = (html.escape(f"{o.objects} objects, {o.collisions} collisions, {o.out_of_floor} off the floor{unmet}{partial}")
                   if status == "ok" else html.escape(f"{o.error}: {o.message}"))
         link = html.escape((sub / "composite.png").as_posix())
         rows.append(

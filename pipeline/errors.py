@@ -30,6 +30,10 @@ class FurnitureDidNotFit(ArlayoutError):
     """With ``--strict``: some items of the furniture list found no place on the floor."""
 
 
+class NothingFits(FurnitureDidNotFit):
+    """No item of the furniture list found a place on the floor (with or without ``--strict``)."""
+
+
 class RenderError(ArlayoutError):
     """Rendering could not start (for example Mesa's EGL libraries are missing)."""
 

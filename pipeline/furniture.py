@@ -85,7 +85,15 @@ Item keys
     ``{mesh: chair.obj, mesh_front: +x, mesh_up: +y}``.
 ``against_wall``
     ``true`` to put the item's back against a wall. Default: the
-    catalogue's (false for a custom class).
+    catalogue's (false for a custom class). The catalogue's default gives
+    way where it keeps the list's own constraints from being met (the
+    report says so); what the list says never does.
+``priority``
+    A number (default 0): the entry's importance when not everything fits
+    on the floor. Higher goes first; entries of equal priority count in
+    list order. Extra copies of a ``count`` are given up (the last first)
+    before the first copy of any entry, so ``{class: chair, count: 6}``
+    that does not fit becomes five chairs before another class is dropped.
 ``near``, ``face``, ``away``
     A reference (or a list of them): shortcuts for a constraint of that type
     with this entry's items as ``subject`` and the reference as ``target``,
@@ -301,6 +309,13 @@ class FurnitureItem:
         semantic database and the scenario send them; furniture: the floor).
     where : str
         ``"file, line N, items[i]"``: where the entry is, for messages.
+    priority : float
+        The entry's ``priority:`` (importance when not everything fits).
+    entry, copy : int
+        The entry's index in ``items`` and this item's 0-based copy within its ``count``.
+    wall_from_list : bool
+        Whether ``against_wall`` is the list's word (its key or an ``against_wall``
+        constraint) rather than the catalogue's default.
     """
 
     id: str
@@ -320,6 +335,10 @@ class FurnitureItem:
     where: str = field(default="", compare=False)
     mesh_front: str | None = None
     mesh_up: str | None = None
+    priority: float = 0.0
+    entry: int = field(default=0, compare=False)
+    copy: int = field(default=0, compare=False)
+    wall_from_list: bool = field(default=False, compare=False)
 
     @property
     def on_surface(self) -> bool:
@@ -1214,7 +1233,7 @@ def load_catalogue(path: str | os.PathLike | None = None) -> dict[str, Catalogue
 _TOP_KEYS = ("items", "constraints", "version", "semantics")
 _SHORTCUTS = ("near", "face", "away")
 _ITEM_KEYS = (("class", "id", "count", "size", "color", "mesh", "mesh_front", "mesh_up", "against_wall") + _SHORTCUTS
-              + ("at", "on"))
+              + ("at", "on", "priority"))
 
 
 @dataclass
@@ -1376,6 +1395,14 @@ def _read_entry(
         at = (m["at"][1], _sub(path, "at"))
         if count != 1:
             raise doc.error(m["at"][0], at[1], f"`at` pins one item, but this entry has count {count}; split the entry")
+    priority = 0.0
+    if "priority" in m:
+        pnode = m["priority"][1]
+        got_p = _number(doc, pnode, _sub(path, "priority"), units=False)
+        if got_p is None or not math.isfinite(got_p[0]):
+            raise doc.error(pnode, _sub(path, "priority"), f"must be a number (higher is more important), "
+                            f"got {doc.show(pnode)}")
+        priority = got_p[0]
     proto = FurnitureItem(
         id="",
         cls=cls,
@@ -1393,6 +1420,9 @@ def _read_entry(
         where=doc.where(node, path),
         mesh_front=mesh_front,
         mesh_up=mesh_up,
+        priority=priority,
+        entry=index,
+        wall_from_list=wall_node is not None,
     )
     on = (m["on"][1], _sub(path, "on")) if "on" in m else None
     return _Entry(index, node, cls, user_id, id_node, count, proto, shortcuts, at, wall_node, on=on)
@@ -1552,7 +1582,7 @@ def _parse_list(
     owner: dict[str, tuple[Node, str]] = {}
     items: list[FurnitureItem] = []
     for e in entries:
-        for _ in range(e.count):
+        for copy in range(e.count):
             k = seen_class[e.cls] = seen_class.get(e.cls, 0) + 1
             if e.user_id is not None:
                 iid, inode, ipath = e.user_id, e.id_node, f"items[{e.index}].id"
@@ -1569,7 +1599,7 @@ def _parse_list(
                 raise doc.error(inode, ipath, f"duplicate id `{iid}` (also on line {first}); give each item its own id")
             owner[iid] = (inode, ipath)
             e.ids.append(iid)
-            items.append(dataclasses.replace(e.proto, id=iid))
+            items.append(dataclasses.replace(e.proto, id=iid, copy=copy))
 
     resolver = _Resolver(doc, items, catalogue)
     items = _resolve_on(doc, resolver, entries, items)
@@ -1598,7 +1628,7 @@ def _parse_list(
                 e.wall_node, f"items[{e.index}].against_wall", "says false, but an `against_wall` constraint "
                 "names this item; remove one of the two"
             )
-    items = [dataclasses.replace(it, against_wall=True) if it.id in wall_ids else it for it in items]
+    items = [dataclasses.replace(it, against_wall=True, wall_from_list=True) if it.id in wall_ids else it for it in items]
     return FurnitureList(tuple(items), tuple(constraints), source, semantics)
 
 

@@ -121,7 +121,10 @@ def layout_items(furniture, *, exclude=()):
         TrafficLane, VisualBalance,
     )
 
+    from pipeline.fitting import solver_priorities
+
     by_id = {it.id: it for it in furniture.items}
+    rank = solver_priorities([it for it in furniture.items if it.id not in exclude])
     pins = {}
     wall = {it.id: it.against_wall for it in furniture.items}
     wall_gap: dict[str, tuple[float, float]] = {}
@@ -165,7 +168,7 @@ def layout_items(furniture, *, exclude=()):
                 pinned=pins.get(it.id),
                 clearance_front_m=float(it.min_clearance_front_m),
                 clearance_m=(float(it.min_clearance_back_m), 0.0, 0.0, 0.0) if it.min_clearance_back_m > 0 else None,
-                priority=float(np.prod(it.size_m[:2])) + (10.0 if it.large else 0.0),
+                priority=rank.get(it.id, 0.0),
                 parallel_to_wall=(free or it.id in parallel) and not on_wall and it.id not in pins,
                 wall_gap_m=wall_gap.get(it.id) if on_wall else None,
             )
@@ -362,6 +365,19 @@ def _unplaceable_pins(furniture, floor: Floor, keep_clear=()) -> dict[str, str]:
     return out
 
 
+def _cannot_fit(furniture, floor: Floor, keep_clear, exclude) -> dict[str, str]:
+    """``{id: reason}`` for floor pieces that no solve can place (:func:`pipeline.fitting.pre_drop`)."""
+    from pipeline.fitting import pre_drop
+
+    free = floor.polygon
+    for z in tuple(floor.forbidden) + tuple(keep_clear):
+        free = free.difference(z)
+    on_top = {c.refs["subject"][0] for c in furniture.constraints if c.type == "stack"}
+    pinned = {c.refs["subject"][0] for c in furniture.constraints if c.type == "at"}
+    ground = [it for it in furniture.items if it.id not in exclude and it.id not in on_top]
+    return pre_drop(ground, free, placeable={it.id for it in ground} - pinned)
+
+
 def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):
     """Lay ``furniture`` out on ``floor``.
 
@@ -379,6 +395,7 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
 
     coverings = [it for it in furniture.items if it.floor_covering]
     pin_reasons = _unplaceable_pins(furniture, floor, keep_clear)
+    pin_reasons.update(_cannot_fit(furniture, floor, keep_clear, {it.id for it in coverings} | set(pin_reasons)))
     items, constraints, _, groups = layout_items(furniture, exclude={it.id for it in coverings} | set(pin_reasons))
     res = solve_layout(
         items,

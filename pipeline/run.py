@@ -397,6 +397,20 @@ def run_photo(
             f"{floor.polygon.area:.1f} m2 of floor: {', '.join(unplaced)}" + (f" ({why})" if why else "")
             + "; shorten the list, or drop --strict to place what fits and name the rest"
         )
+    if unplaced and not placements:
+        from pipeline.errors import NothingFits
+
+        reasons = solver_report.get("unplaced_reasons", {})
+        why = "; ".join(f"{u}: {reasons[u]}" for u in unplaced[:4] if reasons.get(u))
+        raise NothingFits(
+            f"{Path(photo_path).name}: none of the {len(unplaced)} items fits on the {floor.polygon.area:.1f} m2 of "
+            f"floor found ({why}{'; ...' if len(unplaced) > 4 else ''}); shorten the list or use smaller pieces")
+    if unplaced:
+        from pipeline.fitting import partial_summary
+
+        reasons = solver_report.get("unplaced_reasons", {})
+        warnings.append(partial_summary({"unplaced": unplaced, "placed": len(placements)}) + ": "
+                        + "; ".join(f"{u}: {reasons.get(u, 'no reason given')}" for u in unplaced))
     with _timed(timings, "render"):
         comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first

@@ -874,6 +874,21 @@ def _constraint_report(constraints, source, rows, values) -> list[dict]:
     return out
 
 
+def _conflict_reason(chk, local, part, ids, n, solves) -> str:
+    """Why object ``local`` (an index into the solved ``part``) is dropped: the pieces it overlapped, or the floor."""
+    others = sorted({int(part[j if i == local else i]) for i, j, _ in chk["overlaps"] if local in (i, j)})
+    names = [ids[k] if k < n else "a group" for k in others]
+    what = []
+    if names:
+        what.append("overlapping " + ", ".join(names))
+    if chk["outside_m2"][local] > AREA_TOL_M2:
+        what.append("off the floor")
+    if chk["forbidden_m2"][local] > AREA_TOL_M2:
+        what.append("in a forbidden zone")
+    return (f"in conflict with the pieces kept before it: still {' and '.join(what) or 'in conflict'} "
+            f"after {solves} solve(s)")
+
+
 def _union(polys):
     """Union of polygons; furniture footprints are mostly pairwise disjoint, which GEOS's
     disjoint-subset union (shapely >= 2.1) exploits: 0.2 ms instead of 6 ms for 200 chairs."""
@@ -1667,10 +1682,7 @@ def solve_layout(
                 if cur == ids[d]:
                     active[gb.index[t]] = False
                     dropped_reason[t] = f"stands on {ids[d]!r}, which was dropped"
-        dropped_reason[ids[d]] = (
-            f"still {int(viol[drop_local])} hard-constraint violation(s) "
-            f"(overlap, off the floor or in a forbidden zone) after {solves} solve(s)"
-        )
+        dropped_reason[ids[d]] = _conflict_reason(chk, drop_local, part, ids, n, solves)
         # warm start the rest from this solve
         pos0 = pos0.copy()
         yaw0 = yaw0.copy()
