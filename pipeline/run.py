@@ -255,7 +255,10 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
     keep_clear = camera_keep_clear(camera, options.camera_clearance_m)
     floor_list, caps_items = split_furniture(furniture)
     if floor_list.items:
-        placements, report = solve_furniture_layout(floor_list, floor, seed=options.seed, keep_clear=keep_clear)
+        from pipeline.ranks import solve_with_ranks  # the list's constraints first: catalogue defaults give way
+
+        placements, report = solve_with_ranks(
+            floor_list, lambda fl: solve_furniture_layout(fl, floor, seed=options.seed, keep_clear=keep_clear))
     else:
         placements, report = [], {"unplaced": [], "unplaced_reasons": {}}
     small, caps_report = place_small_objects(

@@ -1,0 +1,108 @@
+"""Ranks of constraints: what the list says outranks the catalogue's defaults, and a default gives way.
+
+Three ranks, highest first:
+
+1. the list's own constraints (its ``constraints:`` and item shortcuts
+   ``face:``, ``near:``, ``away:``, ``at:``, ``on:``, and an item's own
+   ``against_wall:``);
+2. the catalogue's defaults (a class against a wall, clearances by class);
+3. aesthetic terms (balance, symmetry), weighed but never bargained for.
+
+Hard constraints (no overlap, on the floor, kept-clear zones) are not
+ranked: they never give way. The layout is solved as written first; when
+some of the list's constraints are not met, the catalogue's defaults of the
+pieces those constraints name are released, one piece at a time (the
+turning subject of a ``face`` first), then their clearances too, and each
+variant is solved again with the same seed. A variant is kept when it
+meets more of the list's constraints without leaving out more pieces; the
+report says which default gave way to which constraint.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+__all__ = ["solve_with_ranks", "unmet_entries", "DEFAULT_KINDS"]
+
+#: The catalogue defaults that may give way, in the order they are released.
+DEFAULT_KINDS = ("against_wall", "clearance")
+
+
+def unmet_entries(report) -> list[dict]:
+    """The list's constraints a solver report says are not met (``met is False``)."""
+    return [e for e in report.get("constraints", []) if e.get("met") is False]
+
+
+def _score(report) -> tuple[int, int, float]:
+    """Smaller is better: pieces left out, list constraints not met, energy."""
+    return len(report.get("unplaced", [])), len(unmet_entries(report)), float(report.get("energy", 0.0))
+
+
+def _released(furniture, ids, kinds):
+    """``furniture`` with the catalogue defaults ``kinds`` of items ``ids`` switched off."""
+    items = []
+    for it in furniture.items:
+        if it.id in ids:
+            if "against_wall" in kinds and it.against_wall and not it.wall_from_list:
+                it = dataclasses.replace(it, against_wall=False)
+            if "clearance" in kinds:
+                it = dataclasses.replace(it, min_clearance_front_m=0.0, min_clearance_back_m=0.0)
+        items.append(it)
+    return dataclasses.replace(furniture, items=tuple(items))
+
+
+def _candidates(furniture, unmet) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+    """``(item ids, default kinds)`` to try, in order: one piece's wall, then the clearances too."""
+    by_id = {it.id: it for it in furniture.items}
+    order: list[str] = []
+    for e in sorted(unmet, key=lambda e: e.get("type") != "Facing"):  # a face's subject turns: release it first
+        for iid in e.get("items", []):
+            if iid in by_id and iid not in order:
+                order.append(iid)
+    walls = [i for i in order if by_id[i].against_wall and not by_id[i].wall_from_list]
+    out = [((i,), ("against_wall",)) for i in walls]
+    clear = [i for i in order if by_id[i].min_clearance_front_m > 0 or by_id[i].min_clearance_back_m > 0]
+    if clear or walls:
+        out.append((tuple(dict.fromkeys(walls[:1] + clear)), DEFAULT_KINDS))
+    return out
+
+
+def solve_with_ranks(furniture, solve, *, max_tries: int = 4):
+    """Lay ``furniture`` out with ``solve(furniture) -> (placements, report)``, releasing defaults by rank.
+
+    Returns ``(placements, report)`` of the best variant; ``report["gave_way"]``
+    lists ``{"default", "item", "to"}`` (``to``: the labels of the list's
+    constraints that named the item and were not met with the default), and
+    ``report["gave_way_text"]`` says it in words.
+    """
+    placements, report = solve(furniture)
+    unmet = unmet_entries(report)
+    best = (_score(report), placements, report, ())
+    if unmet:
+        for ids, kinds in _candidates(furniture, unmet)[:max_tries]:
+            p2, r2 = solve(_released(furniture, set(ids), kinds))
+            s2 = _score(r2)
+            if s2[0] <= best[0][0] and s2[1] < best[0][1]:
+                best = (s2, p2, r2, (ids, kinds))
+            if s2[0] == 0 and s2[1] == 0:
+                break
+    _, placements, report, change = best
+    report = dict(report)
+    gave: list[dict] = []
+    if change:
+        ids, kinds = change
+        by_id = {it.id: it for it in furniture.items}
+        for iid in ids:
+            it = by_id[iid]
+            to = [f"{e.get('label') or e.get('type', '')} ({', '.join(e.get('items', []))})"
+                  for e in unmet if iid in e.get("items", [])]
+            for k in kinds:
+                if k == "against_wall" and not (it.against_wall and not it.wall_from_list):
+                    continue
+                if k == "clearance" and not (it.min_clearance_front_m > 0 or it.min_clearance_back_m > 0):
+                    continue
+                gave.append({"default": k, "item": iid, "to": to})
+    report["gave_way"] = gave
+    report["gave_way_text"] = [f"the catalogue's {g['default'].replace('_', ' ')} default of {g['item']} gave way to "
+                               + "; ".join(g["to"]) for g in gave]
+    return placements, report
