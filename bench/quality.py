@@ -31,7 +31,7 @@ BIRDSEYE = ROOT.parent / "shared" / "data" / "learning-opencv3" / "birdseye"
 
 #: (list, scenario, item class, support id, least share): the scenario's promise, from the list's comment.
 SCENARIOS = (
-    ("dinner-scenarios.yaml", "tea time", "cup", "sideboard", 0.75),
+    ("dinner-scenarios.yaml", "tea time", "cup", "sideboard", 1.0),
     ("dinner-scenarios.yaml", "before supper", "plate", "table", 0.5),
     ("dinner-scenarios.yaml", "after supper", "plate", "counter", 0.5),
 )
@@ -94,8 +94,17 @@ def _promise(name: str, scenario: str | None, placements) -> bool:
     """Whether a scenario's run keeps its list's promise (True when it has none)."""
     for lname, scen, cls, support, share in SCENARIOS:
         if name.startswith(lname) and scen == scenario:
+            under = {p.id: p.support for p in placements}
+
+            def root(i):  # a plate on a pile of plates on the counter is on the counter
+                seen = set()
+                while under.get(under.get(i)) not in (None, "floor") and i not in seen:
+                    seen.add(i)
+                    i = under[i]
+                return under.get(i)
+
             objs = [p for p in placements if p.cls == cls]
-            return bool(objs) and sum(p.support == support for p in objs) >= share * len(objs)
+            return bool(objs) and sum(root(p.id) == support for p in objs) >= share * len(objs)
     return True
 
 

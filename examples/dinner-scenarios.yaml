@@ -19,7 +19,9 @@ items:
   - {class: vase, on: sideboard}
 semantics:
   scenarios:
-    tea time:                     # a scenario of this list's own: cups on the sideboard
-      cup: {table: 0.2, sideboard: 1}
+    tea time:                     # a scenario of this list's own: cups on the sideboard (all 4)
+      # `table` is the class of every table (the counter is one), so it is switched off and the
+      # sideboard named alone; without that, the counter took most of the cups
+      cup: {table: 0, counter: 0, sideboard: 1}
 constraints:
   - {type: face, subject: chair, target: table}

@@ -12,10 +12,14 @@ Hard constraints (no overlap, on the floor, kept-clear zones) are not
 ranked: they never give way. The layout is solved as written first; when
 some of the list's constraints are not met, the catalogue's defaults of the
 pieces those constraints name are released, one piece at a time (the
-turning subject of a ``face`` first), then their clearances too, and each
-variant is solved again with the same seed. A variant is kept when it
-meets more of the list's constraints without leaving out more pieces; the
-report says which default gave way to which constraint.
+turning subject of a ``face`` first), then all of them, then their
+clearances too (a constraint on the whole layout names every piece), then
+every catalogue wall default of the list, and each
+variant is solved again with the same seed; if the list's constraints are
+still not met, the best variant is solved with the list's unmet
+constraints weighing more, from the run's seed and a few fresh starts. A variant is kept
+when it meets more of the list's constraints without leaving out more
+pieces; the report says which default gave way to which constraint.
 """
 
 from __future__ import annotations
@@ -51,41 +55,73 @@ def _released(furniture, ids, kinds):
     return dataclasses.replace(furniture, items=tuple(items))
 
 
+#: How much more the list's unmet constraints weigh in the last variants (against the defaults' fixed weights).
+STRENGTHEN = 4.0
+
+
+def _strengthened(furniture, unmet):
+    """``furniture`` with the list's unmet soft constraints weighing :data:`STRENGTHEN` times more."""
+    from pipeline.layout import _label
+
+    labels = {e.get("label") for e in unmet}
+    cons = []
+    for c in furniture.constraints:
+        if _label(c) in labels and "weight" in c.params:
+            c = dataclasses.replace(c, params={**c.params, "weight": float(c.params["weight"]) * STRENGTHEN})
+        cons.append(c)
+    return dataclasses.replace(furniture, constraints=tuple(cons))
+
+
 def _candidates(furniture, unmet) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
     """``(item ids, default kinds)`` to try, in order: one piece's wall, then the clearances too."""
     by_id = {it.id: it for it in furniture.items}
     order: list[str] = []
     for e in sorted(unmet, key=lambda e: e.get("type") != "Facing"):  # a face's subject turns: release it first
-        for iid in e.get("items", []):
+        for iid in e.get("items") or list(by_id):  # a constraint on the whole layout (balance) names them all
             if iid in by_id and iid not in order:
                 order.append(iid)
     walls = [i for i in order if by_id[i].against_wall and not by_id[i].wall_from_list]
-    out = [((i,), ("against_wall",)) for i in walls]
+    out = [((i,), ("against_wall",)) for i in walls[:3]]
+    if len(walls) > 1:
+        out.append((tuple(walls), ("against_wall",)))
     clear = [i for i in order if by_id[i].min_clearance_front_m > 0 or by_id[i].min_clearance_back_m > 0]
-    if clear or walls:
-        out.append((tuple(dict.fromkeys(walls[:1] + clear)), DEFAULT_KINDS))
+    if clear:
+        out.append((tuple(dict.fromkeys(walls + clear)), DEFAULT_KINDS))
+    # the pieces in the way may be others: every catalogue wall of the list
+    every = [it.id for it in furniture.items if it.against_wall and not it.wall_from_list]
+    if set(every) - set(walls):
+        out.append((tuple(every), ("against_wall",)))
     return out
 
 
-def solve_with_ranks(furniture, solve, *, max_tries: int = 4):
-    """Lay ``furniture`` out with ``solve(furniture) -> (placements, report)``, releasing defaults by rank.
+def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
+    """Lay ``furniture`` out with ``solve(furniture, attempt) -> (placements, report)``, releasing defaults by rank.
+
+    ``attempt`` 0 is the run's own seed; ``1 .. reseeds`` ask ``solve`` for
+    fresh starts (another seed) of the best variant when the list's
+    constraints are still not met.
 
     Returns ``(placements, report)`` of the best variant; ``report["gave_way"]``
     lists ``{"default", "item", "to"}`` (``to``: the labels of the list's
     constraints that named the item and were not met with the default), and
     ``report["gave_way_text"]`` says it in words.
     """
-    placements, report = solve(furniture)
+    placements, report = solve(furniture, 0)
     unmet = unmet_entries(report)
     best = (_score(report), placements, report, ())
-    if unmet:
-        for ids, kinds in _candidates(furniture, unmet)[:max_tries]:
-            p2, r2 = solve(_released(furniture, set(ids), kinds))
-            s2 = _score(r2)
-            if s2[0] <= best[0][0] and s2[1] < best[0][1]:
-                best = (s2, p2, r2, (ids, kinds))
-            if s2[0] == 0 and s2[1] == 0:
-                break
+    tries = [(ids, kinds, 0) for ids, kinds in _candidates(furniture, unmet)[:max_tries]] if unmet else []
+    tries += [(None, None, k) for k in range(0, reseeds + 1)] if unmet else []
+    for ids, kinds, attempt in tries:
+        if best[0][1] == 0:
+            break
+        variant = furniture
+        if ids is None:  # the best variant so far, its unmet constraints strengthened, from fresh starts
+            ids, kinds = best[3] or ((), ())
+            variant = _strengthened(furniture, unmet_entries(best[2]))
+        p2, r2 = solve(_released(variant, set(ids), kinds), attempt)
+        s2 = _score(r2)
+        if s2[0] <= best[0][0] and s2[1] < best[0][1]:
+            best = (s2, p2, r2, (ids, kinds) if ids else ())
     _, placements, report, change = best
     report = dict(report)
     gave: list[dict] = []
@@ -94,8 +130,8 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 4):
         by_id = {it.id: it for it in furniture.items}
         for iid in ids:
             it = by_id[iid]
-            to = [f"{e.get('label') or e.get('type', '')} ({', '.join(e.get('items', []))})"
-                  for e in unmet if iid in e.get("items", [])]
+            to = [f"{e.get('label') or e.get('type', '')}" + (f" ({', '.join(e['items'])})" if e.get("items") else "")
+                  for e in unmet if iid in (e.get("items") or [iid])]
             for k in kinds:
                 if k == "against_wall" and not (it.against_wall and not it.wall_from_list):
                     continue

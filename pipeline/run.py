@@ -258,7 +258,8 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
         from pipeline.ranks import solve_with_ranks  # the list's constraints first: catalogue defaults give way
 
         placements, report = solve_with_ranks(
-            floor_list, lambda fl: solve_furniture_layout(fl, floor, seed=options.seed, keep_clear=keep_clear))
+            floor_list,
+            lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt, keep_clear=keep_clear))
     else:
         placements, report = [], {"unplaced": [], "unplaced_reasons": {}}
     small, caps_report = place_small_objects(
