@@ -10,7 +10,9 @@ for seeds 0..N-1 (layout and CAPS only; no rendering). One row per list and
 photo: the share of runs with every constraint of the list met (and the
 scenario's promise kept), the catalogue defaults that gave way (per run),
 collisions and pieces off the floor (sums), pieces dropped (per run, with
-the first reason), navigability (median) and layout seconds (median).
+the first reason), the visible fraction of the floor pieces' silhouettes
+(:mod:`pipeline.visibility`; mean and minimum), navigability (median) and
+layout seconds (median).
 """
 
 from __future__ import annotations
@@ -119,6 +121,11 @@ def run_one(name, path, scenario, photo, camera, floor, options, seed) -> dict:
     placements, report = layout_stage(fl, floor, camera, opts)
     secs = time.perf_counter() - t
     met = not unmet_constraints(report) and _promise(name, scenario, placements)
+    from pipeline.visibility import visible_fractions
+
+    floor_pieces = [p for p in placements if p.support in (None, "floor")]
+    rugs = {it.id for it in fl.items if it.floor_covering}
+    vis = list(visible_fractions(camera, floor_pieces, skip_ids=rugs).values())
     reasons = report.get("unplaced_reasons", {})
     return {
         "list": name, "photo": photo, "seed": seed, "explicit_met": bool(met),
@@ -126,7 +133,9 @@ def run_one(name, path, scenario, photo, camera, floor, options, seed) -> dict:
         "out_of_floor": int(report.get("out_of_floor", 0)), "dropped": len(report.get("unplaced", [])),
         "dropped_ids": list(report.get("unplaced", [])),
         "why_dropped": next((f"{u}: {reasons[u]}" for u in report.get("unplaced", []) if u in reasons), ""),
-        "navigability": float(report.get("navigability", 1.0)), "seconds": secs, "visible_mean": None,
+        "navigability": float(report.get("navigability", 1.0)), "seconds": secs,
+        "visible_mean": float(sum(vis) / len(vis)) if vis else None, "visible_min": min(vis) if vis else None,
+        "floor_m2": float(floor.polygon.area),
     }
 
 
@@ -141,16 +150,29 @@ def summarise(rows) -> dict:
         "navigability": statistics.median(r["navigability"] for r in rows),
         "seconds": statistics.median(r["seconds"] for r in rows),
         "why_dropped": next((r["why_dropped"] for r in rows if r["why_dropped"]), ""),
+        "visible_mean": _mean([r["visible_mean"] for r in rows]),
+        "visible_min": min((r["visible_min"] for r in rows if r["visible_min"] is not None), default=None),
+        "floor_m2": rows[0]["floor_m2"],
     }
 
 
+def _mean(v):
+    v = [x for x in v if x is not None]
+    return sum(v) / len(v) if v else None
+
+
+def _f(v, fmt=".2f"):
+    return "-" if v is None else format(v, fmt)
+
+
 def _table(summary) -> str:
-    head = ("list", "photo", "met", "gave way", "coll", "off", "dropped", "nav", "s", "why dropped (first)")
+    head = ("list", "photo", "floor m2", "met", "gave way", "coll", "off", "dropped", "vis mean", "vis min", "nav", "s",
+            "why dropped (first)")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in summary:
-        lines.append(f"| {s['list']} | {s['photo']} | {s['explicit_met']:.0%} | {s['gave_way']:.1f} | "
-                     f"{s['collisions']} | {s['out_of_floor']} | {s['dropped']:.1f} | {s['navigability']:.2f} | "
-                     f"{s['seconds']:.2f} | {s['why_dropped'][:90]} |")
+        lines.append(f"| {s['list']} | {s['photo']} | {s['floor_m2']:.1f} | {s['explicit_met']:.0%} | {s['gave_way']:.1f} | "
+                     f"{s['collisions']} | {s['out_of_floor']} | {s['dropped']:.1f} | {_f(s['visible_mean'])} | "
+                     f"{_f(s['visible_min'])} | {s['navigability']:.2f} | {s['seconds']:.2f} | {s['why_dropped'][:90]} |")
     return "\n".join(lines)
 
 
