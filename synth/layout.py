@@ -885,8 +885,8 @@ def _conflict_reason(chk, local, part, ids, n, solves) -> str:
         what.append("off the floor")
     if chk["forbidden_m2"][local] > AREA_TOL_M2:
         what.append("in a forbidden zone")
-    return (f"in conflict with the pieces kept before it: still {' and '.join(what) or 'in conflict'} "
-            f"after {solves} solve(s)")
+    head = "in conflict with the pieces kept before it" if names else "no place found on the free floor"
+    return f"{head}: still {' and '.join(what) or 'in conflict'} after {solves} solve(s)"
 
 
 def _union(polys):
