@@ -85,3 +85,25 @@ def test_nothing_placed_is_a_named_error_with_no_outputs(tmp_path):
     with pytest.raises(NothingFits, match=r"none of the 1 items fits .* too big for any free region"):
         run_photo(EXAMPLES / "room.jpg", f, out_dir=out, options=RunOptions())
     assert not out.exists() or not any(out.iterdir())
+
+
+@needs_photo
+def test_batch_says_partial_with_the_names(tmp_path):
+    import csv
+    import shutil
+
+    from pipeline.batch import run_batch
+    from pipeline.run import RunOptions
+
+    d = tmp_path / "photos"
+    d.mkdir()
+    shutil.copy(EXAMPLES / "room.jpg", d / "room.jpg")
+    f = tmp_path / "beds.yaml"
+    f.write_text("items:\n  - {class: bed, count: 6}\n")
+    out = tmp_path / "out"
+    res = run_batch(d, f, out, options=RunOptions(), workers=1)
+    (o,) = res.outcomes
+    assert o.status == "ok" and o.unplaced
+    row = next(csv.DictReader((out / "summary.csv").open()))
+    assert row["message"].startswith(f"partial: {len(o.unplaced)} of 6 dropped (") and o.unplaced[0] in row["message"]
+    assert f"partial: {len(o.unplaced)} of 6 dropped" in (out / "index.html").read_text()
