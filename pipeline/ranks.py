@@ -10,7 +10,8 @@ Three ranks, highest first:
 
 Hard constraints (no overlap, on the floor, kept-clear zones) are not
 ranked: they never give way. The layout is solved as written first; when
-some of the list's constraints are not met, the catalogue's defaults of the
+some of the list's constraints are not met, they are first made to weigh
+more (the defaults kept, two starts); if that is not enough, the catalogue's defaults of the
 pieces those constraints name are released, one piece at a time (the
 turning subject of a ``face`` first), then all of them, then their
 clearances too (a constraint on the whole layout names every piece), then
@@ -109,15 +110,18 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
     placements, report = solve(furniture, 0)
     unmet = unmet_entries(report)
     best = (_score(report), placements, report, ())
-    tries = [(ids, kinds, 0) for ids, kinds in _candidates(furniture, unmet)[:max_tries]] if unmet else []
+    # first the defaults kept, the unmet list constraints strengthened; then defaults released; then
+    # the best variant strengthened from fresh starts
+    tries = [((), (), k) for k in range(2)] if unmet else []
+    tries += [(ids, kinds, 0) for ids, kinds in _candidates(furniture, unmet)[:max_tries]] if unmet else []
     tries += [(None, None, k) for k in range(0, reseeds + 1)] if unmet else []
     for ids, kinds, attempt in tries:
         if best[0][1] == 0:
             break
         variant = furniture
-        if ids is None:  # the best variant so far, its unmet constraints strengthened, from fresh starts
-            ids, kinds = best[3] or ((), ())
-            variant = _strengthened(furniture, unmet_entries(best[2]))
+        if not ids:  # the best variant so far (or the list as is), its unmet constraints strengthened
+            ids, kinds = (best[3] or ((), ())) if ids is None else ((), ())
+            variant = _strengthened(furniture, unmet_entries(best[2]) or unmet)
         p2, r2 = solve(_released(variant, set(ids), kinds), attempt)
         s2 = _score(r2)
         if s2[0] <= best[0][0] and s2[1] < best[0][1]:
@@ -132,6 +136,9 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
             it = by_id[iid]
             to = [f"{e.get('label') or e.get('type', '')}" + (f" ({', '.join(e['items'])})" if e.get("items") else "")
                   for e in unmet if iid in (e.get("items") or [iid])]
+            if not to:  # a piece in the way of constraints on others
+                to = [f"{e.get('label') or e.get('type', '')}" + (f" ({', '.join(e['items'])})" if e.get("items") else "")
+                      for e in unmet]
             for k in kinds:
                 if k == "against_wall" and not (it.against_wall and not it.wall_from_list):
                     continue
