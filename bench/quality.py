@@ -62,11 +62,11 @@ def _photo(name: str, tmp: Path):
         for seed in range(40):  # the first draw of the wanted kind
             rng = np.random.default_rng(seed)
             spec = random_room_spec(rng, board=(9, 6, 0.04), shape="L" if name == "gen-L" else "rect",
-                                    size_m=(4.5, 6.0))
+                                    size_m=(5.0, 6.5))
             if name == "gen-door" and spec.door is None:
                 continue
-            cam = random_camera(rng, (1280, 960), room=spec, hfov_deg=(70, 70), pitch_down_deg=(25, 25),
-                                height_m=(1.6, 1.6), board_distance_m=(2.4, 2.4))
+            cam = random_camera(rng, (1280, 960), room=spec, hfov_deg=(80, 80), pitch_down_deg=(35, 35),
+                                height_m=(1.7, 1.7), board_distance_m=(3.2, 3.2))
             shot = render_room(spec, cam)
             return write_image_atomic(tmp / f"{name}.png", shot.image), RunOptions(board="9x6", square="0.04")
     raise SystemExit(f"unknown photo {name!r}")
