@@ -274,7 +274,11 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
         check_free_floor(floor, keep_clear, clearance_m=options.camera_clearance_m)
     floor_list, caps_items = split_furniture(furniture)
     if floor_list.items:
-        placements, report = solve_furniture_layout(floor_list, floor, seed=options.seed, keep_clear=keep_clear)
+        from pipeline.ranks import solve_with_ranks  # the list's constraints first: catalogue defaults give way
+
+        placements, report = solve_with_ranks(
+            floor_list,
+            lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt, keep_clear=keep_clear))
     else:
         placements, report = [], {"unplaced": [], "unplaced_reasons": {}}
     small, caps_report = place_small_objects(
@@ -417,6 +421,20 @@ def run_photo(
             f"{floor.polygon.area:.1f} m2 of floor: {', '.join(unplaced)}" + (f" ({why})" if why else "")
             + "; shorten the list, or drop --strict to place what fits and name the rest"
         )
+    if unplaced and not placements:
+        from pipeline.errors import NothingFits
+
+        reasons = solver_report.get("unplaced_reasons", {})
+        why = "; ".join(f"{u}: {reasons[u]}" for u in unplaced[:4] if reasons.get(u))
+        raise NothingFits(
+            f"{Path(photo_path).name}: none of the {len(unplaced)} items fits on the {floor.polygon.area:.1f} m2 of "
+            f"floor found ({why}{'; ...' if len(unplaced) > 4 else ''}); shorten the list or use smaller pieces")
+    if unplaced:
+        from pipeline.fitting import partial_summary
+
+        reasons = solver_report.get("unplaced_reasons", {})
+        warnings.append(partial_summary({"unplaced": unplaced, "placed": len(placements)}) + ": "
+                        + "; ".join(f"{u}: {reasons.get(u, 'no reason given')}" for u in unplaced))
     with _timed(timings, "render"):
         comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
