@@ -171,11 +171,17 @@ class RenderObject:
     color_rgb : (float, float, float) or None
         Base colour in [0, 1] (values over 1 are read as 0..255). None keeps
         the mesh's own vertex or face colours.
+    parts : tuple of pipeline.meshes.Part or None
+        The procedural piece's parts with their PBR materials
+        (:func:`pipeline.meshes.furniture_parts`); when given (and
+        ``color_rgb`` is None) they are drawn instead of ``mesh``, which is
+        then their union (for the crop, the shadows and the export).
     """
 
     mesh: trimesh.Trimesh
     floor_from_object: np.ndarray
     color_rgb: tuple[float, float, float] | None = None
+    parts: tuple | None = None
 
     def __post_init__(self):
         T = np.asarray(self.floor_from_object, dtype=np.float64)
@@ -231,22 +237,24 @@ def objects_from_placements(placements) -> list[RenderObject]:
     Returns
     -------
     list of RenderObject
-        In the order given; colours baked into the meshes.
+        In the order given; procedural pieces carry their parts and materials (``parts``), user meshes their
+        own colours.
 
     Raises
     ------
     pipeline.meshes.MeshLoadError
         (a RenderError) when a placement's mesh file cannot be read; the message names the file.
     """
-    from pipeline.meshes import furniture_mesh, load_user_mesh
+    from pipeline.meshes import furniture_mesh, furniture_parts, load_user_mesh
 
     out = []
     for p in placements:
-        if p.mesh:
+        if p.mesh:  # a user mesh keeps its own visuals
             m = load_user_mesh(p.mesh, p.size_m, front_axis=p.mesh_front, up_axis=p.mesh_up, color_rgb=p.color_rgb)
+            out.append(RenderObject(m, p.floor_from_object()))
         else:
-            m = furniture_mesh(p.cls, p.size_m, p.color_rgb)
-        out.append(RenderObject(m, p.floor_from_object()))
+            parts = furniture_parts(p.cls, p.size_m, p.color_rgb)
+            out.append(RenderObject(furniture_mesh(p.cls, p.size_m, p.color_rgb), p.floor_from_object(), parts=parts))
     return out
 
 
@@ -634,8 +642,38 @@ def _as_unit_rgb(color) -> np.ndarray:
     return np.clip(c, 0.0, 1.0)
 
 
-def _pyrender_mesh(pyrender, obj: RenderObject):
+def _pbr_material(pyrender, mat, textures: dict):
+    """A pyrender material for a :class:`pipeline.meshes.Material`, its textures shared through ``textures``.
+
+    ``baseColorFactor`` is the part's albedo decoded from sRGB to **linear** (glTF's meaning, and what
+    pyrender's shader multiplies in linear light before it writes ``pow(colour, 1 / 2.2)``); the texture is
+    an sRGB-encoded modulation around 1 (see :mod:`pipeline.meshes.textures`).
+    """
+    base_tex = normal_tex = None
+    if mat.texture is not None:
+        if mat.texture not in textures:
+            from pipeline.meshes.textures import texture_maps
+
+            albedo, normal = texture_maps(mat.texture)
+            textures[mat.texture] = (pyrender.Texture(source=np.array(albedo), source_channels="RGBA"),
+                                     pyrender.Texture(source=np.array(normal), source_channels="RGBA"))
+        base_tex, normal_tex = textures[mat.texture]
+    return pyrender.MetallicRoughnessMaterial(
+        baseColorFactor=mat.base_color_factor(), metallicFactor=float(mat.metallic),
+        roughnessFactor=float(mat.roughness), baseColorTexture=base_tex, normalTexture=normal_tex,
+    )
+
+
+def _pyrender_mesh(pyrender, obj: RenderObject, textures: dict | None = None):
     mesh = obj.mesh
+    if obj.parts is not None and obj.color_rgb is None:  # procedural parts: one primitive per material
+        from pipeline.meshes import primitive_arrays
+
+        textures = {} if textures is None else textures
+        prims = [pyrender.Primitive(positions=pos, normals=nrm, texcoord_0=uv, indices=idx,
+                                    material=_pbr_material(pyrender, mat, textures))
+                 for mat, pos, nrm, uv, idx in primitive_arrays(tuple(obj.parts))]
+        return pyrender.Mesh(prims)
     if obj.color_rgb is not None:
         c = _as_unit_rgb(obj.color_rgb)
         mat = pyrender.MetallicRoughnessMaterial(
@@ -759,29 +797,59 @@ def _raster_maps(xy, hits, x0, y0, res_m, nx, ny):
     return mx, my, (r0, r1, c0, c1)
 
 
-def _contact_raster(fr: _FloorRaster, world_verts, *, blur_m: float) -> np.ndarray:
-    """Occlusion of the floor by what stands on it: blurred footprints near the floor, in [0, 1]."""
-    occ = fr.zeros()
-    for v in world_verts:
-        if v[:, 2].min() > 0.3:  # floating (stacked) objects make no contact shadow on the floor
+def _apply_piece_contact(camera: Camera, objects, world_verts, origin_px, depth_c, color_c, strength: float) -> None:
+    """Darken, in place, the rendered colour of pieces where other pieces stand on them (see :mod:`pipeline.contact`).
+
+    A piece stands on another when its lowest point is above the floor (on a table, a shelf), or when it
+    stands on the floor inside a flat covering (a rug, under 5 cm thick) that its feet sink into.
+    ``color_c`` is pyrender's gamma-encoded colour (``linear ** (1 / 2.2)``), so the linear-light occlusion
+    factor is applied to it raised to 1 / 2.2.
+    """
+    from pipeline.contact import piece_occlusion
+
+    flat = [(v[:, :2].min(0), v[:, :2].max(0), float(v[:, 2].max())) for v in world_verts
+            if v[:, 2].max() < 0.05 and v[:, 2].min() < 0.005]
+    pieces = []
+    for o, v in zip(objects, world_verts):
+        z0 = float(v[:, 2].min())
+        base = None
+        if z0 > 0.005:
+            base = z0
+        elif v[:, 2].max() >= 0.05:
+            lo, hi = v[:, :2].min(0), v[:, :2].max(0)
+            tops = [top for a, b, top in flat if np.all(lo < b) and np.all(hi > a)]
+            base = max(tops) if tops else None
+        if base is None:
             continue
-        low = v[v[:, 2] < max(0.5, v[:, 2].min() + 0.05)]
-        if len(low) < 3:
-            continue
-        hull = cv2.convexHull(fr.to_px(low[:, :2]).reshape(-1, 1, 2))
-        layer = fr.zeros()
-        cv2.fillConvexPoly(layer, hull, 1.0, lineType=cv2.LINE_AA, shift=4)
-        occ = np.maximum(occ, layer)
-    sigma = blur_m / fr.res_m
-    return cv2.GaussianBlur(occ, (0, 0), sigmaX=sigma, sigmaY=sigma, borderType=cv2.BORDER_CONSTANT)
+        T = o.floor_from_object
+        pieces.append((np.asarray(o.mesh.vertices, np.float64), T, base - float(T[2, 3])))
+    if not pieces:
+        return
+    f = piece_occlusion(camera.K, camera.cam_from_floor, origin_px, np.asarray(depth_c, np.float32), pieces,
+                        strength=float(strength))
+    if f is not None:
+        color_c *= np.power(f, np.float32(1 / 2.2))[..., None]
 
 
-def _shadow_raster(fr: _FloorRaster, world_tris, direction, *, penumbra_m: float) -> np.ndarray:
-    """Hard shadow of the triangles on the floor plane along ``direction``, softened; in [0, 1]."""
+def _shadow_raster(fr: _FloorRaster, world_tris, direction, *, penumbra_m: float, world_parts=None) -> np.ndarray:
+    """Hard shadow of the triangles on the floor plane along ``direction``, softened; in [0, 1].
+
+    ``world_parts`` (per object, a list of its parts' world vertices, or None) stands in for an object's
+    triangles: a procedural part is (nearly) convex, so its shadow is the convex hull of its vertices slid
+    down the light, one polygon instead of hundreds of triangles.
+    """
     d = np.asarray(direction, np.float64)
     d = d / np.linalg.norm(d)
     occ = fr.zeros()
-    for tris in world_tris:  # (m, 3, 3)
+    if world_parts is None:
+        world_parts = [None] * len(world_tris)
+    for tris, parts in zip(world_tris, world_parts):  # (m, 3, 3)
+        if parts is not None:
+            for v in parts:
+                proj = v[:, :2] - d[:2] * (np.maximum(v[:, 2], 0.0) / d[2])[:, None]
+                cv2.fillConvexPoly(occ, cv2.convexHull(fr.to_px(proj).reshape(-1, 1, 2)), 1.0, lineType=cv2.LINE_8,
+                                   shift=4)
+            continue
         z = np.maximum(tris[..., 2], 0.0)
         proj = tris[..., :2] - d[:2] * (z / d[2])[..., None]  # slide each vertex down the light ray to z = 0
         pts = fr.to_px(proj.reshape(-1, 2)).reshape(-1, 3, 2)
@@ -997,11 +1065,14 @@ def render_objects(
     dist = _distortion_maps(camera)
     left, top, cw, ch = (0, 0, w, h) if dist is None else dist[2]
 
-    world_verts, world_tris = [], []
+    world_verts, world_tris, world_parts = [], [], []
     for o in objects:
-        v = np.asarray(o.mesh.vertices, dtype=np.float64) @ o.floor_from_object[:3, :3].T + o.floor_from_object[:3, 3]
+        Rt = o.floor_from_object
+        v = np.asarray(o.mesh.vertices, dtype=np.float64) @ Rt[:3, :3].T + Rt[:3, 3]
         world_verts.append(v)
         world_tris.append(v[np.asarray(o.mesh.faces)])
+        world_parts.append(None if o.parts is None or o.color_rgb is not None else
+                           [np.asarray(p.mesh.vertices, np.float64) @ Rt[:3, :3].T + Rt[:3, 3] for p in o.parts])
     # only the part of the pinhole canvas that the objects cover is rendered
     x0c, y0c, x1c, y1c = _canvas_crop(camera, world_verts, left, top, cw, ch)
     crop_w, crop_h = x1c - x0c, y1c - y0c
@@ -1016,8 +1087,9 @@ def render_objects(
     _scene_add(scene, pyrender.DirectionalLight(color=np.asarray(light.key_rgb, float), intensity=light.key_intensity),
               pose=_key_light_pose(light.key_dir_floor))
     meshes = []
+    textures = r.__dict__.setdefault("_mesh_textures", {})  # pyrender Textures live in one GL context: per Renderer
     for o in objects:
-        m = _pyrender_mesh(pyrender, o)
+        m = _pyrender_mesh(pyrender, o, textures)
         _scene_add(scene, m, pose=o.floor_from_object)
         meshes.append(m)
 
@@ -1058,6 +1130,9 @@ def render_objects(
             d_c = dep
         del col, wdep, dep
         c_c = None
+    if crop_w > 0 and crop_h > 0 and contact_strength > 0:
+        _apply_piece_contact(camera, objects, world_verts, (x0c - left, y0c - top), d_c,
+                             pm_c if pm_c is not None else c_c, contact_strength)
     if crop_w > 0 and crop_h > 0:
         if dist is None and not split:  # the canvas is the image: paste the crop
             sl = (slice(y0c, y1c), slice(x0c, x1c))
@@ -1099,12 +1174,16 @@ def render_objects(
     fr = _FloorRaster(camera, allxy, pad_m=max(4 * contact_blur_m, 3 * penumbra_m) + reach + 0.05, dist=dist)
     # both ratios are worked out on the (small) floor raster, then looked up per pixel
     if shadows and shadow is None:
-        shadow = fr.sample(_lambert_ratio(light, _shadow_raster(fr, world_tris, d, penumbra_m=penumbra_m)), border=1.0)
+        shadow = fr.sample(_lambert_ratio(light, _shadow_raster(fr, world_tris, d, penumbra_m=penumbra_m,
+                                                                world_parts=world_parts)), border=1.0)
     if shadow is None:
         shadow = ones
     contact = ones
     if contact_strength > 0:
-        occ = _contact_raster(fr, world_verts, blur_m=contact_blur_m)
+        from pipeline.contact import floor_occlusion
+
+        occ = floor_occlusion(fr, [p if p is not None else [v] for p, v in zip(world_parts, world_verts)],
+                              blur_m=contact_blur_m)
         contact = fr.sample((1.0 - contact_strength * np.clip(occ, 0, 1)).astype(np.float32), border=1.0)
     in_range = split and dist is None  # _compose_split's output is already in [0, 1]
     return RenderResult(
