@@ -27,7 +27,7 @@ import numpy as np
 
 __all__ = ["floor_occlusion", "piece_occlusion", "FALLOFF_M", "BANDS_M", "STACKED_MIN_Z_M"]
 
-FALLOFF_M = 0.12
+FALLOFF_M = 0.2
 """Height above the floor over which a part's occlusion of the floor falls to 1/e."""
 
 BANDS_M = (0.0, 0.03, 0.12, 0.3, 0.6)
@@ -61,8 +61,9 @@ def floor_occlusion(fr, parts_world, *, blur_m: float) -> np.ndarray:
         without parts: one array, its whole mesh, whose vertices within
         5 cm of its lowest make the footprint).
     blur_m : float
-        Blur of the lowest band (parts touching the floor), metres; band
-        ``k`` is blurred by ``blur_m`` plus half its bottom height.
+        Twice the blur (Gaussian sigma) of the lowest band (parts touching the
+        floor), metres; band ``k`` is blurred by half of ``blur_m`` plus half
+        its bottom height.
     """
     layers = [fr.zeros() for _ in BANDS_M[:-1]]
     for parts in parts_world:
@@ -82,26 +83,50 @@ def floor_occlusion(fr, parts_world, *, blur_m: float) -> np.ndarray:
             if weight < 0.02:
                 continue
             _fill_max(layers[band], cv2.convexHull(fr.to_px(v[:, :2]).reshape(-1, 1, 2)), weight)
-    out = fr.zeros()
+    free = None  # the unoccluded fraction: independent occluders' fractions multiply
     for k, layer in enumerate(layers):
         if not layer.any():
             continue
-        sigma = (blur_m + 0.5 * BANDS_M[k]) / fr.res_m
-        blurred = cv2.GaussianBlur(layer, (0, 0), sigmaX=sigma, sigmaY=sigma, borderType=cv2.BORDER_CONSTANT)
-        out = 1.0 - (1.0 - out) * (1.0 - blurred)  # independent occluders: the unoccluded fractions multiply
-    return out
+        blurred = _blur(layer, (0.5 * blur_m + 0.5 * BANDS_M[k]) / fr.res_m)
+        free = 1.0 - blurred if free is None else free * (1.0 - blurred)
+    return fr.zeros() if free is None else 1.0 - free
 
 
-def _footprint_raster(v_obj: np.ndarray, res_m: float, sigma_m: float):
-    """A piece's blurred footprint in its own frame: (raster, x0, y0) with raster float32 in [0, 1]."""
-    low = v_obj[v_obj[:, 2] < v_obj[:, 2].min() + 0.01]
+def _blur(layer: np.ndarray, sigma_px: float) -> np.ndarray:
+    """Gaussian blur of a raster; wide blurs run on a raster shrunk by up to ``sigma / 3`` (same result, smooth)."""
+    f = int(max(1, min(8, sigma_px // 3)))
+    if f == 1:
+        return cv2.GaussianBlur(layer, (0, 0), sigmaX=sigma_px, sigmaY=sigma_px, borderType=cv2.BORDER_CONSTANT)
+    h, w = layer.shape
+    hs, ws = -(-h // f), -(-w // f)
+    pad = np.zeros((hs * f, ws * f), np.float32)
+    pad[:h, :w] = layer
+    small = cv2.resize(pad, (ws, hs), interpolation=cv2.INTER_AREA)
+    s = np.sqrt(max(sigma_px**2 - (f**2 - 1) / 12.0, 0.25)) / f  # the box average already blurred a little
+    small = cv2.GaussianBlur(small, (0, 0), sigmaX=s, sigmaY=s, borderType=cv2.BORDER_CONSTANT)
+    # back to full size: pixel centres of the small raster sit at (i + 0.5) * f - 0.5 of the big one
+    xs = ((np.arange(w, dtype=np.float32) + 0.5) / f - 0.5)[None, :].repeat(h, 0)
+    ys = ((np.arange(h, dtype=np.float32) + 0.5) / f - 0.5)[:, None].repeat(w, 1)
+    return cv2.remap(small, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+def _footprint_raster(parts_obj, res_m: float, sigma_m: float):
+    """A piece's blurred footprint in its own frame: (raster, x0, y0) with raster float32 in [0, 1].
+
+    ``parts_obj`` holds vertex arrays (n, 3) in the object frame; each part within 1 cm of the piece's
+    lowest point adds the convex hull of its lowest vertices (four legs make four spots, not one rectangle).
+    """
+    z_min = min(float(v[:, 2].min()) for v in parts_obj)
+    lows = [v[v[:, 2] < z_min + 0.01] for v in parts_obj if v[:, 2].min() < z_min + 0.01]
+    allxy = np.concatenate([v[:, :2] for v in lows])
     pad = 3.0 * sigma_m + 2 * res_m
-    x0, y0 = low[:, :2].min(0) - pad
-    x1, y1 = low[:, :2].max(0) + pad
+    x0, y0 = allxy.min(0) - pad
+    x1, y1 = allxy.max(0) + pad
     nx, ny = int(np.ceil((x1 - x0) / res_m)) + 1, int(np.ceil((y1 - y0) / res_m)) + 1
     ras = np.zeros((ny, nx), np.float32)
-    pts = np.round((low[:, :2] - [x0, y0]) / res_m * 16).astype(np.int32)
-    cv2.fillConvexPoly(ras, cv2.convexHull(pts.reshape(-1, 1, 2)), 1.0, lineType=cv2.LINE_AA, shift=4)
+    for low in lows:
+        pts = np.round((low[:, :2] - [x0, y0]) / res_m * 16).astype(np.int32)
+        cv2.fillConvexPoly(ras, cv2.convexHull(pts.reshape(-1, 1, 2)), 1.0, lineType=cv2.LINE_AA, shift=4)
     s = sigma_m / res_m
     return cv2.GaussianBlur(ras, (0, 0), sigmaX=s, sigmaY=s, borderType=cv2.BORDER_CONSTANT), x0, y0
 
@@ -119,8 +144,9 @@ def piece_occlusion(K, cam_from_floor, origin_px, depth_m: np.ndarray, pieces, *
         Image pixel ``(u, v)`` of the frame's pixel (0, 0).
     depth_m : ndarray of shape (h, w) and dtype float32
         Camera z of the rendered pieces (0 where none).
-    pieces : sequence of (vertices_obj (n, 3), floor_from_object (4, 4), base_z_obj)
-        The pieces that stand on others: their vertices in their own frame,
+    pieces : sequence of (vertices_obj, floor_from_object (4, 4), base_z_obj)
+        The pieces that stand on others: their vertices in their own frame
+        (an array (n, 3), or a list of such, one per part),
         their pose, and the height (object frame) of the surface they stand
         on (their lowest point, or the top of a rug their feet sink into).
     strength : float
@@ -140,11 +166,16 @@ def piece_occlusion(K, cam_from_floor, origin_px, depth_m: np.ndarray, pieces, *
     R, t = T[:3, :3], T[:3, 3]
     factor = None
     for v_obj, floor_from_object, z_base in pieces:
-        v_obj = np.asarray(v_obj, np.float64)
-        size = np.ptp(v_obj, axis=0)
-        sigma = float(np.clip(0.08 * size[2] + 0.004, 0.004, 0.03))
+        parts_obj = [np.asarray(v, np.float64) for v in (v_obj if isinstance(v_obj, (list, tuple)) else [v_obj])]
+        allv = np.concatenate(parts_obj)
+        size = np.ptp(allv, axis=0)
+        # the shade reaches about as far as the foot is wide (a leg: a small spot; a vase: a ring), and no
+        # further than the piece is tall
+        z_min = float(allv[:, 2].min())
+        feet = [np.ptp(v[v[:, 2] < z_min + 0.01][:, :2], axis=0).min() for v in parts_obj if v[:, 2].min() < z_min + 0.01]
+        sigma = float(np.clip(min(0.5 * min(feet), 0.08 * size[2] + 0.004), 0.004, 0.03))
         res = 0.002 if max(size[:2]) < 0.6 else 0.005
-        ras, rx0, ry0 = _footprint_raster(v_obj, res, sigma)
+        ras, rx0, ry0 = _footprint_raster(parts_obj, res, sigma)
         # the image box of the footprint region at the base height
         ny, nx = ras.shape
         z_base = float(z_base)

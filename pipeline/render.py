@@ -655,8 +655,11 @@ def _pbr_material(pyrender, mat, textures: dict):
             from pipeline.meshes.textures import texture_maps
 
             albedo, normal = texture_maps(mat.texture)
-            textures[mat.texture] = (pyrender.Texture(source=np.array(albedo), source_channels="RGBA"),
-                                     pyrender.Texture(source=np.array(normal), source_channels="RGBA"))
+            # bilinear within the nearest mipmap level: half the texel reads of trilinear filtering, on a CPU renderer
+            # a tenth of the frame's time, and the textures' detail is small anyway
+            sampler = pyrender.Sampler(magFilter=0x2601, minFilter=0x2701)  # GL_LINEAR, GL_LINEAR_MIPMAP_NEAREST
+            textures[mat.texture] = (pyrender.Texture(source=np.array(albedo), source_channels="RGBA", sampler=sampler),
+                                     pyrender.Texture(source=np.array(normal), source_channels="RGBA", sampler=sampler))
         base_tex, normal_tex = textures[mat.texture]
     return pyrender.MetallicRoughnessMaterial(
         baseColorFactor=mat.base_color_factor(), metallicFactor=float(mat.metallic),
@@ -822,7 +825,9 @@ def _apply_piece_contact(camera: Camera, objects, world_verts, origin_px, depth_
         if base is None:
             continue
         T = o.floor_from_object
-        pieces.append((np.asarray(o.mesh.vertices, np.float64), T, base - float(T[2, 3])))
+        verts = (np.asarray(o.mesh.vertices, np.float64) if o.parts is None or o.color_rgb is not None else
+                 [np.asarray(p.mesh.vertices, np.float64) for p in o.parts])
+        pieces.append((verts, T, base - float(T[2, 3])))
     if not pieces:
         return
     f = piece_occlusion(camera.K, camera.cam_from_floor, origin_px, np.asarray(depth_c, np.float32), pieces,

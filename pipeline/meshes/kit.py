@@ -96,4 +96,4 @@ def bar_pull(x: float, y_front: float, z: float, length: float, mat, *, vertical
         lo, hi = (x - t, y_front, z - length / 2), (x + t, y_front + 0.025, z + length / 2)
     else:
         lo, hi = (x - length / 2, y_front, z - t), (x + length / 2, y_front + 0.025, z + t)
-    return box("pull", lo, hi, mat, r=0.9 * t, seg=2)
+    return box("pull", lo, hi, mat, r=0.9 * t, seg=1)

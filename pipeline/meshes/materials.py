@@ -26,9 +26,10 @@ from functools import lru_cache
 import numpy as np
 import trimesh
 
+from pipeline.meshes.errors import MeshError
 from pipeline.meshes.textures import mean_linear, srgb_to_linear
 
-__all__ = ["Material", "Part", "MATERIAL_KINDS", "material", "primitive_arrays", "SMOOTH_ANGLE_DEG"]
+__all__ = ["Material", "Part", "MATERIAL_KINDS", "MAX_ALBEDO_LINEAR", "material", "primitive_arrays", "SMOOTH_ANGLE_DEG"]
 
 
 @dataclass(frozen=True)
@@ -60,14 +61,20 @@ class Material:
     def base_color_factor(self) -> np.ndarray:
         """glTF ``baseColorFactor``, (4,) float32: the sRGB albedo decoded to **linear** light, over the texture's mean.
 
+        The linear albedo is capped at :data:`MAX_ALBEDO_LINEAR`.
+
         >>> [round(float(v), 4) for v in material("glass", (1.0, 0.5, 0.0)).base_color_factor()]
-        [1.0, 0.214, 0.0, 1.0]
+        [0.9, 0.214, 0.0, 1.0]
         """
-        lin = srgb_to_linear(np.clip(np.asarray(self.albedo_srgb, np.float64), 0, 1))
+        # real surfaces reflect at most about 90 % (printer paper is about 85 %): brighter sRGB values are clipped
+        lin = np.minimum(srgb_to_linear(np.clip(np.asarray(self.albedo_srgb, np.float64), 0, 1)), MAX_ALBEDO_LINEAR)
         if self.texture is not None:
             lin = lin / np.asarray(mean_linear(self.texture))
         return np.array([*lin, 1.0], np.float32)
 
+
+MAX_ALBEDO_LINEAR = 0.9
+"""Largest mean linear albedo a material gets (white sRGB is clipped to it)."""
 
 # kind: (metallic, roughness, texture, tile_m)
 MATERIAL_KINDS = {
@@ -88,6 +95,8 @@ MATERIAL_KINDS = {
 
 def material(kind: str, albedo_srgb, **overrides) -> Material:
     """The preset material of ``kind`` in colour ``albedo_srgb`` (sRGB, [0, 1]); ``overrides`` replace fields."""
+    if kind not in MATERIAL_KINDS:
+        raise MeshError(f"unknown material kind {kind!r}; use one of {sorted(MATERIAL_KINDS)}")
     metallic, roughness, texture, tile = MATERIAL_KINDS[kind]
     fields = dict(metallic=metallic, roughness=roughness, texture=texture, tile_m=tile)
     fields.update(overrides)

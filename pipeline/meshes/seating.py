@@ -117,9 +117,9 @@ def office_chair(w, d, h, c, rng):
     parts.append(Part("seat_shell", prim.bevel_box((-0.18, -0.18, seat_z - 0.08), (0.18, 0.18, seat_z - 0.055),
                                                    radius=0.01), plastic))
     parts.append(box("seat_cushion", (-0.45 * w, -0.4 * d, seat_z - 0.06), (0.45 * w, 0.45 * d, seat_z), cover,
-                     r=0.03, seg=3, inner=4, puff=0.01))
+                     r=0.03, seg=2, inner=3, puff=0.01))
     parts.append(box("back_spine", (-0.03, -0.47 * d, seat_z - 0.06), (0.03, -0.4 * d, seat_z + 0.18), plastic, r=0.01))
-    back = prim.bevel_box((-0.4 * w, -0.035, 0.0), (0.4 * w, 0.035, h - seat_z - 0.14), radius=0.03, segments=3, inner=4,
+    back = prim.bevel_box((-0.4 * w, -0.035, 0.0), (0.4 * w, 0.035, h - seat_z - 0.14), radius=0.03, segments=2, inner=4,
                           puff_m=0.01, puff_faces="y")
     v = back.vertices
     v[:, 1] -= 0.18 * (v[:, 0] / (0.4 * w)) ** 2 * 0.4 * w * 0.5  # curved round the sitter
@@ -156,10 +156,10 @@ def ottoman(w, d, h, c, rng):
     """An upholstered footstool: a padded body with a puffed top on four short legs."""
     cover = fabric(c)
     foot = min(0.06, 0.15 * h)
-    parts = [box("body", (-w / 2, -d / 2, foot), (w / 2, d / 2, h - 0.07 * h), cover, r=0.03, seg=3, inner=3,
+    parts = [box("body", (-w / 2, -d / 2, foot), (w / 2, d / 2, h - 0.07 * h), cover, r=0.03, seg=2, inner=2,
                  puff=0.01, puff_faces="xy"),
              box("top_cushion", (-w / 2 + 0.005, -d / 2 + 0.005, h - 0.09 * h), (w / 2 - 0.005, d / 2 - 0.005, h), cover,
-                 r=0.035, seg=3, inner=4, puff=0.012)]
+                 r=0.035, seg=2, inner=3, puff=0.012)]
     parts += legs(w, d, 0, foot + 0.01, 0.035, 0.04, wood(DARK_WOOD), square=False)
     return parts
 

@@ -30,6 +30,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from pipeline.meshes.errors import MeshError
+
 __all__ = ["TEXTURE_PX", "TEXTURE_NAMES", "texture_maps", "mean_linear", "srgb_to_linear", "linear_to_srgb"]
 
 TEXTURE_PX = 256
@@ -148,7 +150,7 @@ def _normal_map(height: np.ndarray, strength: float) -> np.ndarray:
 @lru_cache(maxsize=None)
 def _maps(name: str) -> tuple[np.ndarray, np.ndarray, float]:
     if name not in _MAKERS:
-        raise KeyError(f"no procedural texture {name!r}; one of {list(_MAKERS)}")
+        raise MeshError(f"no procedural texture {name!r}; use one of {list(_MAKERS)}")
     albedo, height, strength = _MAKERS[name](TEXTURE_PX)
     albedo = np.clip(albedo, 0, 1)
     if albedo.ndim == 2:

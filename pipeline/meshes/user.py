@@ -11,18 +11,10 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from pipeline.errors import RenderError
 from pipeline.meshes.assembly import fit_meshes
+from pipeline.meshes.errors import MeshError, MeshLoadError
 
 __all__ = ["AXES", "MESH_SUFFIXES", "MeshError", "MeshLoadError", "load_user_mesh", "fit_to_size"]
-
-
-class MeshError(ValueError):
-    """A furniture size or colour that cannot make a mesh."""
-
-
-class MeshLoadError(RenderError):
-    """A user mesh file that cannot be read, is empty, or has bad axes; the message names the file."""
 
 
 AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}

@@ -203,3 +203,144 @@ def test_example_mesh_is_what_its_script_writes_and_stands_up_with_the_declared_
     # the OBJ's own default axes (z up, front +y) would lay it on its back
     lying = load_user_mesh(chair.mesh, chair.size_m)
     assert lying.vertices[lying.vertices[:, 2] > 0.7 * h][:, 1].max() > 0
+
+
+# --- parts, materials, textures ---------------------------------------------------------------------------------
+
+from pipeline.meshes import MATERIAL_KINDS, furniture_parts, material, primitive_arrays  # noqa: E402
+from pipeline.meshes.textures import TEXTURE_NAMES, _maps, mean_linear, srgb_to_linear, texture_maps  # noqa: E402
+
+
+@pytest.mark.parametrize("cls", KNOWN_CLASSES)
+def test_parts_are_closed_fit_the_size_and_stand_on_the_floor(cls):
+    w, d, h = SIZES[cls]
+    parts = furniture_parts(cls, (w, d, h))
+    assert len(parts) >= 1
+    lo = np.min([p.mesh.bounds[0] for p in parts], axis=0)
+    hi = np.max([p.mesh.bounds[1] for p in parts], axis=0)
+    assert np.allclose(lo, [-w / 2, -d / 2, 0], atol=1e-3) and np.allclose(hi, [w / 2, d / 2, h], atol=1e-3)
+    assert min(p.mesh.bounds[0, 2] for p in parts) == pytest.approx(0.0, abs=1e-9)  # sits on z = 0
+    for p in parts:
+        assert p.mesh.is_watertight, (cls, p.name)
+        assert p.material.kind in MATERIAL_KINDS
+    assert furniture_parts(cls, (w, d, h)) is parts  # cached: built once per size and colour
+
+
+# part (by name) that lies at the front (+1) or at the back (-1) of the object
+FRONT_MARKERS = {
+    "sofa": ("back", -1), "armchair": ("back", -1), "chair": ("back_post", -1), "office_chair": ("back_cushion", -1),
+    "bed": ("headboard", -1), "single_bed": ("pillow", -1), "bookshelf": ("back_panel", -1),
+    "wardrobe": ("pull", 1), "nightstand": ("knob", 1), "dresser": ("drawer", 1), "sideboard": ("pull", 1),
+    "tv_stand": ("knob", 1), "desk": ("pull", 1), "console_table": ("knob", 1),
+}
+
+
+@pytest.mark.parametrize("cls", sorted(FRONT_MARKERS))
+def test_pieces_face_plus_y(cls):
+    name, sign = FRONT_MARKERS[cls]
+    d = SIZES[cls][1]
+    marked = [p for p in furniture_parts(cls, SIZES[cls]) if p.name == name]
+    assert marked, (cls, name)
+    for p in marked:
+        assert sign * p.mesh.centroid[1] > 0.25 * d, (cls, name, p.mesh.centroid)
+
+
+def test_the_monitor_screen_faces_plus_y():
+    parts = {p.name: p for p in furniture_parts("monitor", SIZES["monitor"])}
+    assert parts["screen"].mesh.bounds[1, 1] > parts["panel"].mesh.bounds[1, 1]
+
+
+MATERIALS_BY_CLASS = {
+    "sofa": {"fabric", "wood"}, "chair": {"wood", "fabric"}, "dining_table": {"wood"}, "floor_lamp": {"metal", "fabric"},
+    "plant": {"foliage", "terracotta"}, "wardrobe": {"wood", "metal"}, "tv_stand": {"wood", "metal"},
+    "office_chair": {"fabric", "plastic", "metal"}, "plate": {"ceramic"}, "carafe": {"glass"}, "book": {"paper", "fabric"},
+    "monitor": {"screen", "plastic"}, "laptop": {"metal"},
+}
+
+
+@pytest.mark.parametrize("cls", sorted(MATERIALS_BY_CLASS))
+def test_materials_by_part(cls):
+    kinds = {p.material.kind for p in furniture_parts(cls, SIZES[cls])}
+    assert MATERIALS_BY_CLASS[cls] <= kinds, kinds
+
+
+def test_the_list_colour_is_the_main_part_albedo_in_linear_light():
+    c = (0.61, 0.48, 0.33)  # #9c7a54
+    top = next(p for p in furniture_parts("dining_table", SIZES["dining_table"], c) if p.name == "top")
+    assert top.material.albedo_srgb == pytest.approx(c)
+    factor = top.material.base_color_factor()
+    # factor x the texture's mean linear modulation = the sRGB colour decoded to linear (glTF baseColorFactor is linear)
+    assert np.allclose(factor[:3] * np.array(mean_linear("wood")), srgb_to_linear(np.array(c)), atol=1e-6)
+    assert np.all(factor[:3] < np.array(c))  # linear values of mid-tones are darker than their sRGB codes
+    white = material("ceramic", (1.0, 1.0, 1.0)).base_color_factor()
+    assert np.allclose(white[:3], 0.9)  # no surface brighter than 90 %
+
+
+def test_primitive_arrays_group_parts_by_material():
+    parts = furniture_parts("sofa", SIZES["sofa"])
+    prims = primitive_arrays(parts)
+    assert {m.kind for m, *_ in prims} == {"fabric", "wood"}
+    n_tri = sum(len(p.mesh.faces) for p in parts)
+    assert sum(len(idx) for *_, idx in prims) == n_tri
+    for mat, pos, nrm, uv, idx in prims:
+        assert pos.dtype == np.float32 and pos.shape == nrm.shape and uv.shape == (len(pos), 2)
+        assert np.allclose(np.linalg.norm(nrm, axis=1), 1, atol=1e-4)
+        assert idx.max() < len(pos)
+    assert primitive_arrays(parts) is prims  # cached
+
+
+@pytest.mark.parametrize("name", TEXTURE_NAMES)
+def test_textures_are_deterministic_tileable_and_modest(name):
+    a, n = texture_maps(name)
+    _maps.cache_clear()
+    a2, n2 = texture_maps(name)
+    assert a is not a2 and np.array_equal(a, a2) and np.array_equal(n, n2)  # the same pixels when made again
+    assert a.shape[0] in (256, 512) and a.shape[:2] == n.shape[:2] and a.dtype == np.uint8
+    nv = n[..., :3].astype(float) / 255 * 2 - 1
+    assert np.allclose(np.linalg.norm(nv, axis=-1), 1, atol=0.02) and nv[..., 2].min() > 0.2  # unit, facing out
+    # tileable: the step across the seam is like the step across the middle column (a weave cell boundary too)
+    g = a[..., :3].astype(float).mean(-1)
+    half = g.shape[1] // 2
+    middle = np.abs(g[:, half] - g[:, half - 1]).mean()
+    seam = np.abs(g[:, 0] - g[:, -1]).mean()
+    assert seam < 1.5 * middle + 1
+
+
+def test_material_and_texture_errors():
+    with pytest.raises(MeshError, match="unknown material kind 'velvet'"):
+        material("velvet", (0.5, 0.5, 0.5))
+    with pytest.raises(MeshError, match="no procedural texture 'marble'"):
+        texture_maps("marble")
+
+
+# --- rendered silhouettes are not boxes --------------------------------------------------------------------------
+
+# the rendered mask's fill of its bounding box, over a plain box's of the same size and view, stays below this
+NOT_A_BOX = {"sofa": 0.94, "armchair": 0.92, "bed": 0.92, "chair": 0.6, "dining_table": 0.5, "coffee_table": 0.8,
+             "side_table": 0.6, "desk": 0.8, "office_chair": 0.6, "floor_lamp": 0.5, "plant": 0.85, "bench": 0.7,
+             "console_table": 0.6, "table_lamp": 0.85}
+
+
+def _fill(alpha):
+    r, c = np.nonzero(alpha > 0.5)
+    return (alpha > 0.5).sum() / ((np.ptp(r) + 1) * (np.ptp(c) + 1))
+
+
+@pytest.mark.parametrize("cls", sorted(NOT_A_BOX))
+def test_rendered_silhouette_is_not_a_box(cls):
+    from pipeline.render import RenderObject, render_objects
+    from tests.pipeline.test_render import make_camera
+
+    w, d, h = SIZES[cls]
+    s = max(w, d, h)
+    cam = make_camera((240, 180), eye=(1.3 * s, 2.2 * s, 1.0 * s), target=(0, 0, 0.4 * h))
+    piece = RenderObject(furniture_mesh(cls, SIZES[cls]), np.eye(4), parts=furniture_parts(cls, SIZES[cls]))
+    box = trimesh.creation.box((w, d, h))
+    box.apply_translation((0, 0, h / 2))
+    a = render_objects(cam, [piece], shadows=False, contact_strength=0.0)
+    b = render_objects(cam, [RenderObject(box, np.eye(4))], shadows=False, contact_strength=0.0)
+    assert a.alpha.sum() > 300
+    assert _fill(a.alpha) / _fill(b.alpha) < NOT_A_BOX[cls]
+    # drawn with its materials: more than one colour, and the textures show (not one flat colour per part)
+    solid = a.alpha > 0.99
+    assert a.color[solid].std(axis=0).max() > 0.02
