@@ -1,6 +1,6 @@
 """Render every catalogue class with arlayout's own renderer into one contact sheet: ``docs/catalogue.png``.
 
-    python docs/make_catalogue.py [--out docs/catalogue.png] [--cell 200x170] [--cols 7]
+    python docs/make_catalogue.py [--out docs/catalogue.png] [--cell 200x170] [--cols 6]
 
 Each piece stands at its catalogue size and colour on a grey floor, seen
 from in front and to the right, with its shadow and contact shadow, the
@@ -25,6 +25,8 @@ from pipeline.render import Lighting, RenderObject, render_objects  # noqa: E402
 from pipeline.scene import Camera  # noqa: E402
 
 FLOOR_SRGB = 0.62
+EXTRA = [("tv_stand", (1.6, 0.42, 1.15), "tv stand, 1.15 m: with its TV")]
+"""Pieces shown again at another size: (class, size_m, label)."""
 
 
 def _look_at(eye, target) -> np.ndarray:
@@ -54,7 +56,7 @@ def _catalogue() -> dict:
     return out
 
 
-def render_cell(cls: str, size, rgb, cell_wh, ssaa: int = 2) -> np.ndarray:
+def render_cell(cls: str, size, rgb, cell_wh, ssaa: int = 2, label: str | None = None) -> np.ndarray:
     """One class on a floor, (h, w, 3) uint8 RGB."""
     w, h = cell_wh
     sz = np.asarray(size, float)
@@ -73,7 +75,7 @@ def render_cell(cls: str, size, rgb, cell_wh, ssaa: int = 2) -> np.ndarray:
     floor = np.full((h, w, 3), FLOOR_SRGB, np.float32) * (r.shadow * r.contact)[..., None]
     img = r.color * r.alpha[..., None] + floor * (1 - r.alpha[..., None])
     out = np.clip(img * 255 + 0.5, 0, 255).astype(np.uint8)
-    cv2.putText(out, cls.replace("_", " "), (6, h - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (25, 25, 25), 1, cv2.LINE_AA)
+    cv2.putText(out, label or cls.replace("_", " "), (6, h - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (25, 25, 25), 1, cv2.LINE_AA)
     return out
 
 
@@ -81,7 +83,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(ROOT / "docs" / "catalogue.png"))
     ap.add_argument("--cell", default="200x170")
-    ap.add_argument("--cols", type=int, default=7)
+    ap.add_argument("--cols", type=int, default=6)
     ap.add_argument("--only", nargs="*", default=None, help="render these classes only")
     args = ap.parse_args()
     cw, ch = (int(v) for v in args.cell.split("x"))
@@ -89,6 +91,7 @@ def main() -> int:
     if args.only:
         items = {k: v for k, v in items.items() if k in args.only}
     cells = [render_cell(cls, size, rgb, (cw, ch)) for cls, (size, rgb) in items.items()]
+    cells += [render_cell(cls, size, items[cls][1], (cw, ch), label=label) for cls, size, label in EXTRA if cls in items]
     rows = -(-len(cells) // args.cols)
     sheet = np.full((rows * ch, args.cols * cw, 3), 255, np.uint8)
     for k, c in enumerate(cells):
