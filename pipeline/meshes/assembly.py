@@ -56,11 +56,15 @@ def fit_parts(parts: list[Part], size_m) -> tuple[Part, ...]:
 
 
 def colored_mesh(parts) -> trimesh.Trimesh:
-    """The parts as one mesh, each face coloured with its part's albedo (sRGB, as uint8 face colours)."""
-    meshes = []
+    """The parts as one new mesh, each face coloured with its part's albedo (sRGB, as uint8 face colours)."""
+    verts, faces, colors, base = [], [], [], 0
     for p in parts:
-        m = trimesh.Trimesh(p.mesh.vertices.copy(), p.mesh.faces.copy(), process=False)
-        rgb = np.round(np.asarray(p.material.albedo_srgb) * 255)
-        m.visual.face_colors = np.array([*rgb, 255], np.uint8)
-        meshes.append(m)
-    return trimesh.util.concatenate(meshes) if len(meshes) > 1 else meshes[0]
+        v = np.asarray(p.mesh.vertices, np.float64)
+        f = np.asarray(p.mesh.faces, np.int64)
+        verts.append(v)
+        faces.append(f + base)
+        rgba = np.array([*np.round(np.asarray(p.material.albedo_srgb) * 255), 255], np.uint8)
+        colors.append(np.broadcast_to(rgba, (len(f), 4)))
+        base += len(v)
+    return trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces), face_colors=np.concatenate(colors),
+                           process=False)
