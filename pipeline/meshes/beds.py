@@ -52,7 +52,7 @@ def bed(w, d, h, c, rng):
         x0 = -w / 2 + inset + 0.03 + i * (pw + gap)
         pillow = prim.bevel_box((x0, -d / 2 + head_d + 0.03, matt_top - 0.01), (x0 + pw, -d / 2 + head_d + 0.03 + 0.45
                                 * min(1.0, d / 2.0) + 0.05, matt_top + min(0.14, 0.14 * h)), radius=0.045, segments=2,
-                                inner=3, puff_m=0.03)
+                                inner=2, puff_m=0.03)
         v = pillow.vertices
         v[:, 2] -= 0.03 * np.clip(1 - np.abs(v[:, 0] - (x0 + pw / 2)) / (pw / 2), 0, 1) * (v[:, 2] > matt_top + 0.05)
         pillow.vertices = v

@@ -10,19 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.meshes import primitives as prim
-from pipeline.meshes.kit import BLACK_METAL, BRASS, box, fabric, material, mix, shade
+from pipeline.meshes.kit import BLACK_METAL, BRASS, box, fabric, material, mix, shade, unit_lathe
 from pipeline.meshes.materials import Part
 
 __all__ = ["BUILDERS"]
 
 TERRACOTTA = (0.66, 0.40, 0.28)
-
-
-def _unit_lathe(profile, w, d, h, sections=28):
-    """A lathe from a profile in units of the half width and the height, stretched to ``w x d x h``."""
-    m = prim.lathe([(r, z) for r, z in profile], sections=sections)
-    m.vertices = m.vertices * [w, d, h]
-    return m
 
 
 def plant(w, d, h, c, rng):
@@ -35,7 +28,7 @@ def plant(w, d, h, c, rng):
                   material("terracotta", TERRACOTTA)),
              Part("soil", prim.cylinder((0, 0), 0.95 * r, 0.9 * pot_h, 0.94 * pot_h, sections=24),
                   material("terracotta", (0.16, 0.12, 0.09), roughness=1.0))]
-    n = 7 if h > 0.6 else 5
+    n = 5 if h > 0.6 else 4
     crown = h - pot_h
     for k in range(n):
         a = 2 * np.pi * (k / n) + rng.uniform(-0.3, 0.3)
@@ -69,10 +62,10 @@ def floor_lamp(w, d, h, c, rng):
 
 def table_lamp(w, d, h, c, rng):
     """A lamp for a table: a turned ceramic base, a brass neck and a tapered shade in the list's colour."""
-    base = _unit_lathe([(0.2, 0), (0.26, 0.04), (0.33, 0.2), (0.3, 0.38), (0.12, 0.48), (0.08, 0.5)], w, d, h)
+    base = unit_lathe([(0.2, 0), (0.26, 0.04), (0.33, 0.2), (0.3, 0.38), (0.12, 0.48), (0.08, 0.5)], w, d, h)
     parts = [Part("base", base, material("ceramic", mix((0.35, 0.45, 0.5), (0.2, 0.2, 0.22), 0.3))),
              Part("neck", prim.cylinder((0, 0), 0.01, 0.49 * h, 0.62 * h, sections=10), material("metal", BRASS))]
-    shade_m = _unit_lathe([(0.5, 0.0), (0.32, 0.42), (0.31, 0.41), (0.48, 0.005)], w, d, h, sections=36)
+    shade_m = unit_lathe([(0.5, 0.0), (0.32, 0.42), (0.31, 0.41), (0.48, 0.005)], w, d, h, sections=36)
     shade_m.apply_translation((0, 0, 0.58 * h))
     parts.append(Part("shade", shade_m, fabric(c, tile_m=0.03)))
     return parts
@@ -99,14 +92,14 @@ def cushion(w, d, h, c, rng):
 
 def vase(w, d, h, c, rng):
     """A glazed vase with a belly, a neck, a lip and a dark opening."""
-    body = _unit_lathe([(0.3, 0), (0.38, 0.04), (0.48, 0.3), (0.5, 0.45), (0.38, 0.68), (0.2, 0.84), (0.19, 0.93),
+    body = unit_lathe([(0.3, 0), (0.38, 0.04), (0.48, 0.3), (0.5, 0.45), (0.38, 0.68), (0.2, 0.84), (0.19, 0.93),
                         (0.26, 0.99), (0.25, 1.0), (0.17, 1.0), (0.15, 0.96)], w, d, h, sections=32)
     return [Part("body", body, material("ceramic", c))]
 
 
 def carafe(w, d, h, c, rng):
     """A glass carafe with a narrow neck and a lip."""
-    body = _unit_lathe([(0.44, 0), (0.5, 0.06), (0.5, 0.5), (0.3, 0.68), (0.18, 0.8), (0.17, 0.94), (0.24, 1.0),
+    body = unit_lathe([(0.44, 0), (0.5, 0.06), (0.5, 0.5), (0.3, 0.68), (0.18, 0.8), (0.17, 0.94), (0.24, 1.0),
                         (0.2, 1.0), (0.14, 0.93)], w, d, h, sections=32)
     return [Part("glass", body, material("glass", c))]
 

@@ -15,7 +15,7 @@ from pipeline.meshes import primitives as prim
 from pipeline.meshes.materials import Part, material
 
 __all__ = ["shade", "mix", "box", "legs", "round_leg", "DARK_WOOD", "BLACK_METAL", "STEEL", "BRASS", "LINEN",
-           "WHITE_LINEN", "wood", "fabric", "material", "knob", "bar_pull"]
+           "WHITE_LINEN", "wood", "fabric", "material", "knob", "bar_pull", "unit_lathe"]
 
 DARK_WOOD = (0.30, 0.21, 0.14)
 BLACK_METAL = (0.09, 0.09, 0.10)
@@ -56,7 +56,7 @@ def legs(w: float, d: float, z0: float, z1: float, t: float, inset: float, mat, 
         for sy in (-1, 1):
             cx, cy = sx * (w / 2 - inset - t / 2), sy * (d / 2 - inset - t / 2)
             if square:
-                m = prim.bevel_box((cx - t / 2, cy - t / 2, z0), (cx + t / 2, cy + t / 2, z1), radius=0.06 * t)
+                m = prim.bevel_box((cx - t / 2, cy - t / 2, z0), (cx + t / 2, cy + t / 2, z1))  # sharp: thin, and 12 triangles
                 if taper < 1:  # narrow the foot towards the leg's centre
                     v = m.vertices
                     f = taper + (1 - taper) * (v[:, 2] - z0) / max(z1 - z0, 1e-9)
@@ -96,4 +96,12 @@ def bar_pull(x: float, y_front: float, z: float, length: float, mat, *, vertical
         lo, hi = (x - t, y_front, z - length / 2), (x + t, y_front + 0.025, z + length / 2)
     else:
         lo, hi = (x - length / 2, y_front, z - t), (x + length / 2, y_front + 0.025, z + t)
-    return box("pull", lo, hi, mat, r=0.9 * t, seg=1)
+    return box("pull", lo, hi, mat)
+
+
+def unit_lathe(profile, w: float, d: float, h: float, sections: int = 28):
+    """A solid of revolution from a ``(radius, z)`` profile in units of the width and the height, stretched to
+    ``w x d x h`` (a radius of 0.5 reaches the bounding box's sides)."""
+    m = prim.lathe(profile, sections=sections)
+    m.vertices = m.vertices * [w, d, h]
+    return m

@@ -42,9 +42,9 @@ def _upholstered(w, d, h, c, *, arm_w: float, seats: int | None = None) -> list[
     for i in range(n):
         x0 = -w / 2 + arm_w + i * (cw + gap)
         parts.append(box("seat_cushion", (x0, -d / 2 + back_t - 0.02, base_top), (x0 + cw, d / 2 + 0.0, seat_top),
-                         cover, r=min(0.05, 0.35 * cushion_t), seg=2, inner=3, puff=0.018))
+                         cover, r=min(0.05, 0.35 * cushion_t), seg=2, inner=2, puff=0.018))
         cush = prim.bevel_box((x0 + 0.005, -back_d / 2, 0), (x0 + cw - 0.005, back_d / 2, 0.895 * h - seat_top),
-                              radius=min(0.07, 0.4 * back_d), segments=2, inner=3, puff_m=0.025, puff_faces="y")
+                              radius=min(0.07, 0.4 * back_d), segments=2, inner=2, puff_m=0.025, puff_faces="y")
         tilt = trimesh.transformations.rotation_matrix(np.radians(-9), (1, 0, 0))  # the top leans back
         cush.apply_transform(tilt)
         cush.apply_translation((0, -d / 2 + back_t - 0.01 - cush.bounds[0, 1], seat_top - 0.01 - cush.bounds[0, 2]))
@@ -107,7 +107,7 @@ def office_chair(w, d, h, c, rng):
         arm.apply_transform(trimesh.transformations.rotation_matrix(a, (0, 0, 1)))
         parts.append(Part("star_arm", arm, plastic))
         cx, cy = 0.9 * r * np.cos(a), 0.9 * r * np.sin(a)
-        wheel = prim.cylinder((0, 0), 0.025, -0.012, 0.012, sections=14, bevel_m=0.004)
+        wheel = prim.cylinder((0, 0), 0.025, -0.012, 0.012, sections=10, bevel_m=0.004)
         wheel.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (np.cos(a), np.sin(a), 0)))
         wheel.apply_translation((cx, cy, 0.025))
         parts.append(Part("castor", wheel, material("rubber", (0.05, 0.05, 0.05))))
@@ -132,7 +132,7 @@ def office_chair(w, d, h, c, rng):
         parts.append(box("arm_post", (x - 0.015, -0.12 * d, seat_z - 0.04), (x + 0.015, -0.05 * d, seat_z + 0.2), plastic,
                          r=0.006))
         parts.append(box("arm_pad", (x - 0.035, -0.3 * d, seat_z + 0.2), (x + 0.035, 0.2 * d, seat_z + 0.23), plastic,
-                         r=0.012, seg=2))
+                         r=0.012))
     return parts
 
 
@@ -141,7 +141,7 @@ def bench(w, d, h, c, rng):
     frame = wood(c)
     top_t = min(0.05, 0.12 * h)
     t = min(0.05, 0.14 * d)
-    parts = [box("top", (-w / 2, -d / 2, h - top_t), (w / 2, d / 2, h), frame, r=0.008, seg=2)]
+    parts = [box("top", (-w / 2, -d / 2, h - top_t), (w / 2, d / 2, h), frame, r=0.008)]
     parts += legs(w, d, 0, h - top_t, t, 0.04, frame, taper=0.75)
     for sy in (-1, 1):
         y = sy * (d / 2 - 0.04 - t / 2)

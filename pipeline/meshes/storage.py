@@ -55,7 +55,7 @@ def _carcass(w, d, h, z0, mat, *, top_overhang: float = 0.01) -> list[Part]:
             box("side", (w / 2 - top_overhang - t, -d / 2, z0), (w / 2 - top_overhang, fy, h - 0.02), mat, r=0.002),
             box("body", (-w / 2 + top_overhang + t, -d / 2, z0), (w / 2 - top_overhang - t, fy - 0.016, h - 0.02),
                 mat, r=0.002),
-            box("top", (-w / 2, -d / 2, h - 0.022), (w / 2, fy + 0.006, h), mat, r=0.004, seg=2)]
+            box("top", (-w / 2, -d / 2, h - 0.022), (w / 2, fy + 0.006, h), mat, r=0.004)]
 
 
 def wardrobe(w, d, h, c, rng):

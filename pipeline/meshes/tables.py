@@ -7,21 +7,20 @@ is at exactly its height (CAPS puts small objects there).
 from __future__ import annotations
 
 from pipeline.meshes.kit import BLACK_METAL, BRASS, box, knob, legs, material, shade, wood
-from pipeline.meshes import primitives as prim
 from pipeline.meshes.materials import Part
 
 __all__ = ["BUILDERS"]
 
 
 def _top(w, d, h, mat, t):
-    return box("top", (-w / 2, -d / 2, h - t), (w / 2, d / 2, h), mat, r=min(0.006, 0.3 * t), seg=2)
+    return box("top", (-w / 2, -d / 2, h - t), (w / 2, d / 2, h), mat, r=min(0.006, 0.3 * t))
 
 
 def _aprons(w, d, z0, z1, inset, t, mat) -> list[Part]:
     """Rails under a table top between the legs: two long, two short."""
     x, y = w / 2 - inset, d / 2 - inset
-    return [box("apron", (-x, sy * y - t / 2, z0), (x, sy * y + t / 2, z1), mat, r=0.003) for sy in (-1, 1)] + \
-           [box("apron", (sx * x - t / 2, -y, z0), (sx * x + t / 2, y, z1), mat, r=0.003) for sx in (-1, 1)]
+    return [box("apron", (-x, sy * y - t / 2, z0), (x, sy * y + t / 2, z1), mat) for sy in (-1, 1)] + \
+           [box("apron", (sx * x - t / 2, -y, z0), (sx * x + t / 2, y, z1), mat) for sx in (-1, 1)]
 
 
 def dining_table(w, d, h, c, rng):

@@ -9,28 +9,22 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.meshes import primitives as prim
-from pipeline.meshes.kit import BLACK_METAL, STEEL, box, material, shade
+from pipeline.meshes.kit import box, material, shade, unit_lathe
 from pipeline.meshes.materials import Part
 
 __all__ = ["BUILDERS"]
 
 
-def _unit_lathe(profile, w, d, h, sections=28):
-    m = prim.lathe(profile, sections=sections)
-    m.vertices = m.vertices * [w, d, h]
-    return m
-
-
 def plate(w, d, h, c, rng):
     """A dinner plate: a foot ring, a flat well and a raised rim."""
-    m = _unit_lathe([(0.34, 0.0), (0.36, 0.25), (0.4, 0.3), (0.5, 0.92), (0.49, 1.0), (0.46, 1.0), (0.38, 0.5),
+    m = unit_lathe([(0.34, 0.0), (0.36, 0.25), (0.4, 0.3), (0.5, 0.92), (0.49, 1.0), (0.46, 1.0), (0.38, 0.5),
                      (0.0, 0.42)], w, d, h, sections=40)
     return [Part("plate", m, material("ceramic", c))]
 
 
 def _cup_body(w, d, h):
     """An open cup: outer wall, a rounded lip and an inner wall down to a floor (a closed solid)."""
-    return _unit_lathe([(0.36, 0.0), (0.42, 0.05), (0.5, 0.95), (0.49, 1.0), (0.45, 1.0), (0.43, 0.93), (0.35, 0.12),
+    return unit_lathe([(0.36, 0.0), (0.42, 0.05), (0.5, 0.95), (0.49, 1.0), (0.45, 1.0), (0.43, 0.93), (0.35, 0.12),
                         (0.0, 0.1)], w, d, h, sections=28)
 
 
