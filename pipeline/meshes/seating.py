@@ -26,8 +26,9 @@ def _upholstered(w, d, h, c, *, arm_w: float, seats: int | None = None) -> list[
     arm_top = 0.7 * h
     back_t = min(0.2, 0.22 * d)
     parts = legs(w, d, 0, leg_h + 0.01, min(0.045, 0.06 * w), 0.05, wood(DARK_WOOD), taper=0.75, square=False)
-    parts.append(box("base", (-w / 2 + arm_w - 0.01, -d / 2 + 0.02, leg_h), (w / 2 - arm_w + 0.01, d / 2 - 0.01, base_top),
-                     cover, r=0.02, seg=2))
+    # the base starts inside the back frame, so the frame's rounded bottom edge does not bare it from behind
+    parts.append(box("base", (-w / 2 + arm_w - 0.01, -d / 2 + 0.6 * back_t, leg_h), (w / 2 - arm_w + 0.01, d / 2 - 0.01,
+                     base_top), cover, r=0.02, seg=2))
     for sx in (-1, 1):
         x0, x1 = (-w / 2, -w / 2 + arm_w) if sx < 0 else (w / 2 - arm_w, w / 2)
         parts.append(box("arm", (x0, -d / 2, leg_h), (x1, d / 2, arm_top), cover, r=min(0.06, 0.45 * arm_w), seg=2,
