@@ -969,6 +969,38 @@ def _canvas_crop(camera: Camera, world_verts, left: int, top: int, cw: int, ch: 
     return x0, y0, x1, y1
 
 
+FLAT_COVERING_M = 0.05
+"""A piece lower than this (a rug) is a floor covering: it casts no shadow and takes the floor's shadows."""
+
+
+def _shade_coverings(camera: Camera, dist, covering_verts, color, depth, shadow, contact) -> None:
+    """Darken, in place, the rendered pixels of floor coverings (and what stands on the floor within a few cm)
+    by the floor's shadow and contact ratios, as the composite darkens the floor (both are sRGB ratios).
+
+    A pixel counts when its rendered depth is within a few centimetres of the floor plane's depth there.
+    """
+    h, w = depth.shape
+    pts = np.concatenate([np.c_[v[:, :2], np.zeros(len(v))] for v in covering_verts])
+    uv = camera.project(pts)
+    uv = uv[np.all(np.isfinite(uv), axis=1)]
+    if not len(uv):
+        return
+    c0, r0 = np.maximum(np.floor(uv.min(0)).astype(int) - 2, 0)
+    c1, r1 = np.minimum(np.ceil(uv.max(0)).astype(int) + 3, [w, h])
+    if c1 <= c0 or r1 <= r0:
+        return
+    xy, hits = _pixel_floor_xy(camera, dist)
+    win = (slice(r0, r1), slice(c0, c1))
+    R, t = camera.R, camera.t
+    z_floor = R[2, 0] * xy[win][..., 0] + R[2, 1] * xy[win][..., 1] + np.float32(t[2])
+    z = depth[win]
+    on = hits[win] & (z > 0) & (z > z_floor - np.float32(0.06) * np.maximum(z_floor, 1.0) / 3.0)
+    if not on.any():
+        return
+    f = (shadow[win] * contact[win]).astype(np.float32)
+    color[win] *= np.where(on, f, np.float32(1.0))[..., None]
+
+
 def _lambert_ratio(light: "Lighting", occ: np.ndarray) -> np.ndarray:
     """sRGB ratio of a matte floor's shade with the key light blocked by ``occ`` over unblocked."""
     d = np.asarray(light.key_dir_floor, np.float64)
@@ -1178,18 +1210,25 @@ def render_objects(
     reach = float(max(v[:, 2].max() for v in world_verts)) * np.linalg.norm(d[:2]) / -d[2]
     fr = _FloorRaster(camera, allxy, pad_m=max(4 * contact_blur_m, 3 * penumbra_m) + reach + 0.05, dist=dist)
     # both ratios are worked out on the (small) floor raster, then looked up per pixel
+    # flat coverings (rugs) lie on the floor: they cast nothing, and receive the floor's shadows (below)
+    flat = [bool(v[:, 2].max() < FLAT_COVERING_M) for v in world_verts]
+    casters = [k for k, f in enumerate(flat) if not f]
     if shadows and shadow is None:
-        shadow = fr.sample(_lambert_ratio(light, _shadow_raster(fr, world_tris, d, penumbra_m=penumbra_m,
-                                                                world_parts=world_parts)), border=1.0)
+        shadow = fr.sample(_lambert_ratio(light, _shadow_raster(fr, [world_tris[k] for k in casters], d,
+                                                                penumbra_m=penumbra_m,
+                                                                world_parts=[world_parts[k] for k in casters])),
+                           border=1.0)
     if shadow is None:
         shadow = ones
     contact = ones
     if contact_strength > 0:
         from pipeline.contact import floor_occlusion
 
-        occ = floor_occlusion(fr, [p if p is not None else [v] for p, v in zip(world_parts, world_verts)],
+        occ = floor_occlusion(fr, [world_parts[k] if world_parts[k] is not None else [world_verts[k]] for k in casters],
                               blur_m=contact_blur_m)
         contact = fr.sample((1.0 - contact_strength * np.clip(occ, 0, 1)).astype(np.float32), border=1.0)
+    if any(flat) and (shadow is not ones or contact is not ones):
+        _shade_coverings(camera, dist, [v for v, f in zip(world_verts, flat) if f], color, depth, shadow, contact)
     in_range = split and dist is None  # _compose_split's output is already in [0, 1]
     return RenderResult(
         color=color if in_range else np.clip(color, 0, 1, out=color),

@@ -99,3 +99,18 @@ def test_piece_occlusion_is_one_far_from_the_footprint_and_needs_depth():
     f = piece_occlusion(K, T, (0, 0), depth, [(v, np.eye(4), 0.0)], strength=0.5)
     assert f is not None and f.min() < 0.75 and f[0, 0] == 1.0 and f.max() == 1.0
     assert piece_occlusion(K, T, (0, 0), np.zeros_like(depth), [(v, np.eye(4), 0.0)]) is None  # nothing rendered
+
+
+def test_a_rug_casts_no_shadow_and_takes_the_shadows_of_what_stands_on_it():
+    from pipeline.render import Lighting
+
+    cam = make_camera((480, 360), eye=(0.4, 2.4, 1.8), target=(0.0, 0.0, 0.1))
+    light = Lighting(key_dir_floor=(0.6, 0.0, -1.0))  # from -x: shadows fall towards +x
+    rug = piece("rug", (2.0, 1.4, 0.01))
+    alone = render_objects(cam, [rug], light=light)
+    assert np.all(alone.shadow == 1.0) and np.all(alone.contact == 1.0)
+    table = piece("coffee_table", (1.0, 0.55, 0.42))
+    both = render_objects(cam, [rug, table], light=light)
+    pt = [[0.62, 0.0, 0.01]]  # on the rug, in the table top's shadow (0.42 m up, cast 0.25 m beyond its +x edge)
+    assert at(both.alpha, cam, pt)[0] > 0.99 and at(both.shadow, cam, pt)[0] < 0.9
+    assert at(both.color.mean(-1), cam, pt)[0] < 0.92 * at(alone.color.mean(-1), cam, pt)[0]
