@@ -40,7 +40,7 @@ import numpy as np
 from pipeline.errors import ArlayoutError
 from pipeline.render import RenderResult
 
-__all__ = ["CompositeError", "composite", "floor_shading", "occluded_pixels"]
+__all__ = ["CompositeError", "composite", "composite_look", "floor_shading", "occluded_pixels"]
 
 
 class CompositeError(ArlayoutError):
@@ -434,3 +434,187 @@ def _composite_into(img, color, alpha, shadow, contact, floor_mask, shadow_stren
                 v = color[y, x, c] * a + (p * f) * (one - a)
                 v = np.float32(np.rint(v * np.float32(255.0)))
                 img[y, x, c] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
+
+
+# --- the photo's look: linear light through the photo's response ---------------------
+
+
+def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.ndarray, look, camera=None, *,
+                   shadow_strength: float = 1.0, contact_strength: float = 1.0, seed: int = 0) -> np.ndarray:
+    """Composite the furniture in the photo's own light, response, blur, noise and JPEG softness.
+
+    In this order, on the window of pixels the furniture or its shadows touch:
+
+    1. the rendered colour (pyrender's ``x ** (1 / 2.2)`` of linear light,
+       lights from :func:`pipeline.look.linear_lighting`) is decoded to
+       radiance relative to the paper (``x ** 2.2 / PAPER_RENDER_LEVEL``),
+       premultiplied by its (antialiased) coverage;
+    2. colour and coverage are blurred with ``look.blur_sigma_px`` (the lens,
+       in linear light);
+    3. the photo is decoded with the inverse of ``look.response``, floor
+       pixels darkened by the shadow and contact ratios (read as ratios of
+       encoded values, as :func:`composite`), the layer laid over it, and the
+       sum encoded with ``look.response``;
+    4. noise of ``look.noise_std`` levels is added in proportion to coverage;
+    5. with ``look.jpeg_quality``, the window goes through a JPEG round trip
+       at that quality and is kept in proportion to coverage.
+
+    Parameters
+    ----------
+    photo_rgb, render, floor_mask, camera, shadow_strength, contact_strength
+        As :func:`composite`.
+    look : pipeline.look.PhotoLook
+    seed : int
+        Seed of the noise (the same seed, the same pixels).
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3) and dtype uint8
+        Pixels the furniture and its shadows do not touch are the photo's, bit for bit.
+
+    Raises
+    ------
+    CompositeError
+        As :func:`composite`.
+    """
+    from pipeline.look import PAPER_RENDER_LEVEL
+
+    for name, v in (("shadow_strength", shadow_strength), ("contact_strength", contact_strength)):
+        if not 0.0 <= float(v) <= 1.0:
+            raise CompositeError(f"`{name}` must be in [0, 1], got {v}")
+    _check(photo_rgb, render, floor_mask)
+    photo = np.asarray(photo_rgb)
+    result = np.array(photo, dtype=np.uint8, order="C", copy=True)
+    alpha, shadow, contact = _f32(render.alpha), _f32(render.shadow), _f32(render.contact)
+    mask = np.ascontiguousarray(floor_mask)
+    box = _active_box(alpha, shadow, contact, mask)
+    if box[1] <= box[0]:
+        return result
+    sigma = float(look.blur_sigma_px)
+    pad = int(math.ceil(3 * sigma)) + 2
+    H, W = alpha.shape
+    r0, r1, c0, c1 = max(box[0] - pad, 0), min(box[1] + pad, H), max(box[2] - pad, 0), min(box[3] + pad, W)
+    win = (slice(r0, r1), slice(c0, c1))
+    a = alpha[win]
+    # 1. straight encoded colour -> premultiplied radiance relative to the paper
+    pm = _decode_premultiplied(np.ascontiguousarray(render.color[win], np.float32), a,
+                               np.float32(1.0 / PAPER_RENDER_LEVEL))
+    ab = a
+    if sigma > 0.05:  # 2. the lens
+        pm = cv2.GaussianBlur(pm, (0, 0), sigma)
+        ab = cv2.GaussianBlur(a, (0, 0), sigma)
+    to_lin, from_lin = _response_luts(look.response)
+    rng = np.random.default_rng(seed)
+    noise_seed = np.uint64(rng.integers(1, 2**63))
+    out = result[win]
+    _look_into(out, photo[win], pm, np.ascontiguousarray(ab), shadow[win], contact[win],
+               np.ascontiguousarray(mask[win]), np.float32(shadow_strength), np.float32(contact_strength),
+               to_lin, from_lin, np.float32(_T_MAX), np.float32(look.noise_std), noise_seed)
+    if look.jpeg_quality is not None:  # 5. the photo's compression
+        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(look.jpeg_quality)])
+        if ok:
+            soft = cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
+            k = np.clip(ab, 0, 1)[..., None]
+            out[...] = np.clip(np.rint(soft * k + out * (1 - k)), 0, 255).astype(np.uint8)
+    result[win] = out
+    if camera is not None:
+        rows, cols = occluded_pixels(render, floor_mask, camera)
+        result[rows, cols] = photo[rows, cols]
+    return result
+
+
+_T_MAX = 4.0
+"""Brightest radiance (relative to the paper) the encoding table reaches; brighter is encoded as this."""
+_N_LUT = 4096
+_LUT_CACHE: dict = {}
+
+
+def _response_luts(response):
+    """``to_lin`` (3, 256) float32 and ``from_lin`` (3, _N_LUT) float32 levels at ``t = T_MAX * (i / (n - 1)) ** 2``
+    (square-spaced: fine steps in the dark, where the curve is steep)."""
+    key = (response.offset, response.scale, response.gamma)
+    if _LUT_CACHE.get("key") != key:
+        to_lin = np.ascontiguousarray(response.to_linear(np.arange(256.0)).T, np.float32)
+        t = _T_MAX * np.linspace(0.0, 1.0, _N_LUT) ** 2
+        from_lin = np.ascontiguousarray(response.from_linear(t).T, np.float32)
+        _LUT_CACHE.update(key=key, value=(to_lin, from_lin))
+    return _LUT_CACHE["value"]
+
+
+@numba.njit(cache=True)
+def _active_box(alpha, shadow, contact, floor_mask):
+    """Rows and columns ``(r0, r1, c0, c1)`` of the pixels with coverage, or floor pixels with shadow or contact."""
+    H, W = alpha.shape
+    r0, r1, c0, c1 = H, 0, W, 0
+    for y in range(H):
+        for x in range(W):
+            if alpha[y, x] > 0 or (floor_mask[y, x] and (shadow[y, x] < 1 or contact[y, x] < 1)):
+                r0 = min(r0, y)
+                r1 = max(r1, y + 1)
+                c0 = min(c0, x)
+                c1 = max(c1, x + 1)
+    return r0, r1, c0, c1
+
+
+@numba.njit(cache=True)
+def _decode_premultiplied(color, alpha, inv_level):
+    """``(color ** 2.2) * inv_level * alpha`` (h, w, 3) float32; pyrender encodes with ``x ** (1 / 2.2)``."""
+    h, w = alpha.shape
+    out = np.zeros((h, w, 3), np.float32)
+    g = np.float32(2.2)
+    for y in range(h):
+        for x in range(w):
+            a = alpha[y, x]
+            if a <= 0:
+                continue
+            for c in range(3):
+                v = color[y, x, c]
+                if v > 0:
+                    out[y, x, c] = (v ** g) * inv_level * a
+    return out
+
+
+@numba.njit(cache=True)
+def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength, contact_strength, to_lin, from_lin,
+               t_max, noise_std, seed):
+    """Step 3 and 4 of :func:`composite_look`, in place on ``out`` (h, w, 3) uint8; pixels with no coverage and
+    no shading are left as they are."""
+    h, w = ab.shape
+    n = from_lin.shape[1]
+    one = np.float32(1.0)
+    state = np.uint64(seed)
+    scale = np.float32(n - 1)
+    for y in range(h):
+        for x in range(w):
+            a = min(max(ab[y, x], np.float32(0.0)), one)
+            f = one
+            if floor_mask[y, x]:
+                f = (one - shadow_strength * (one - shadow[y, x])) * (one - contact_strength * (one - contact[y, x]))
+                f = min(max(f, np.float32(0.0)), one)
+            if a <= 0 and f >= one:
+                continue
+            f_lin = f ** np.float32(2.2)
+            for c in range(3):
+                p = to_lin[c, photo[y, x, c]]
+                v = pm[y, x, c] + p * f_lin * (one - a)
+                if v < 0:
+                    v = np.float32(0.0)
+                q = math.sqrt(min(v, t_max) / t_max) * scale
+                i = int(q)
+                if i >= n - 1:
+                    lvl = from_lin[c, n - 1]
+                else:
+                    fr = np.float32(q - i)
+                    lvl = from_lin[c, i] * (one - fr) + from_lin[c, i + 1] * fr
+                if noise_std > 0 and a > 0:  # a normal draw (Box-Muller on a xorshift stream) per channel
+                    state ^= state << np.uint64(13)
+                    state ^= state >> np.uint64(7)
+                    state ^= state << np.uint64(17)
+                    u1 = (np.float64(state >> np.uint64(11)) + 0.5) / 9007199254740992.0
+                    state ^= state << np.uint64(13)
+                    state ^= state >> np.uint64(7)
+                    state ^= state << np.uint64(17)
+                    u2 = (np.float64(state >> np.uint64(11)) + 0.5) / 9007199254740992.0
+                    z = np.float32(math.sqrt(-2.0 * math.log(u1)) * math.cos(6.283185307179586 * u2))
+                    lvl += noise_std * a * z
+                out[y, x, c] = np.uint8(min(max(np.rint(lvl), np.float32(0.0)), np.float32(255.0)))

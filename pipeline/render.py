@@ -73,6 +73,7 @@ __all__ = [
     "board_mesh",
     "board_alignment_px",
     "BoardAlignmentError",
+    "linear_albedo_mesh",
 ]
 
 EGL_INSTALL_HINT = "apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libopengl0"
@@ -246,7 +247,37 @@ def objects_from_placements(placements) -> list[RenderObject]:
             m = load_user_mesh(p.mesh, p.size_m, front_axis=p.mesh_front, up_axis=p.mesh_up, color_rgb=p.color_rgb)
         else:
             m = furniture_mesh(p.cls, p.size_m, p.color_rgb)
+        m = linear_albedo_mesh(m)
         out.append(RenderObject(m, p.floor_from_object()))
+    return out
+
+
+def linear_albedo_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """``mesh`` with its face or vertex colours (sRGB, as meshes and files give them) as linear albedo.
+
+    The render is in linear light: pyrender multiplies vertex colours into the
+    light as they are. A mesh whose ``metadata["albedo"]`` is ``"linear"``, or
+    whose visual is not colours (textured PBR materials are linear already),
+    is returned as it is; otherwise a new mesh (the cached one is not touched).
+    """
+    from pipeline.look import srgb_to_linear_u8
+
+    vis = mesh.visual
+    if mesh.metadata.get("albedo") == "linear" or not isinstance(vis, trimesh.visual.ColorVisuals):
+        return mesh
+    kw = {}
+    if vis.kind == "face":
+        fc = np.array(vis.face_colors, np.uint8)
+        fc[:, :3] = srgb_to_linear_u8(fc[:, :3])
+        kw["face_colors"] = fc
+    elif vis.kind == "vertex":
+        vc = np.array(vis.vertex_colors, np.uint8)
+        vc[:, :3] = srgb_to_linear_u8(vc[:, :3])
+        kw["vertex_colors"] = vc
+    else:
+        return mesh
+    out = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False, **kw)
+    out.metadata.update(mesh.metadata, albedo="linear")
     return out
 
 

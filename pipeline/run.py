@@ -301,10 +301,14 @@ of the run's rendering and compositing together.
 
 
 def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, *, board: Board | None = None,
-                 light_override: dict | None = None):
+                 light_override: dict | None = None, jpeg_quality: int | None = None):
     """Render the placements with the photo's camera (lens distortion included) and composite them with shadows.
 
-    The light is estimated from the photo (:func:`pipeline.light.estimate_lighting`);
+    The board is the light meter (:func:`pipeline.look.estimate_look`): the
+    furniture is rendered in linear light under the photo's light
+    (:func:`pipeline.light.estimate_photo_light`) and composited through the
+    photo's response, blur, noise and ``jpeg_quality``
+    (:func:`pipeline.composite.composite_look`);
     frames up to 4 Mpx are supersampled 2x on top of 4x MSAA. With a
     ``board``, a virtual copy of it is rendered at the recovered pose and its
     corners measured against the detected ones (``board_alignment_px``).
@@ -316,17 +320,26 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
         ``lighting``, ``render_ssaa``, ``lens_distortion_rendered`` and,
         with a board, ``board_alignment_px`` (None when it cannot be measured).
     """
-    from pipeline.composite import composite
-    from pipeline.light import estimate_lighting
+    from pipeline.composite import composite_look
+    from pipeline.light import estimate_lighting, estimate_photo_light
+    from pipeline.look import estimate_look, linear_lighting
     from pipeline.render import BoardAlignmentError, board_alignment_px, objects_from_placements, render_objects
 
     w, h = camera.size_wh
     ssaa = 2 if w * h <= SSAA_MAX_PIXELS else 1
-    light = estimate_lighting(rgb, mask, camera, override=light_override)
+    # the board is the light meter: the photo's response, blur and noise, then its light in linear terms
+    look = estimate_look(rgb, camera, board, jpeg_quality=jpeg_quality)
+    target = np.mean([p.pos_m[:2] for p in placements], axis=0) if len(placements) else None
+    plight = estimate_photo_light(rgb, mask, camera, look, board=board, target_xy_m=target)
+    light, penumbra = plight.lighting, plight.penumbra_m
+    if light_override:  # the override's direction wins; the levels stay normalised to the paper
+        o = estimate_lighting(rgb, mask, camera, override=light_override)
+        light = linear_lighting(o.key_dir_floor, plight.ambient_share, source="override")
     objects = objects_from_placements(placements)
-    rr = render_objects(camera, objects, light=light, ssaa=ssaa)
+    rr = render_objects(camera, objects, light=light, ssaa=ssaa, penumbra_m=penumbra)
     extra = {
-        "lighting": light.to_dict(),
+        "lighting": {**light.to_dict(), **{k: v for k, v in plight.to_dict().items() if k not in light.to_dict()}},
+        "photometry": look.to_dict(),
         "render_ssaa": ssaa,
         "lens_distortion_rendered": bool(np.any(np.asarray(camera.dist_coeffs) != 0)),
     }
@@ -336,7 +349,7 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
         except BoardAlignmentError as e:
             log.warning("board alignment not measured: %s", e)
             extra["board_alignment_px"] = None
-    return composite(rgb, rr, mask, camera=camera), extra
+    return composite_look(rgb, rr, mask, look, camera=camera), extra
 
 
 # --- the whole run ---------------------------------------------------------------
@@ -371,6 +384,7 @@ def run_photo(
     """
     from pipeline.furniture import load_furniture_list
     from pipeline.imageio import read_photo
+    from pipeline.look import read_jpeg_quality
 
     options = options or RunOptions()
     timings: dict[str, float] = {}
@@ -398,7 +412,8 @@ def run_photo(
             + "; shorten the list, or drop --strict to place what fits and name the rest"
         )
     with _timed(timings, "render"):
-        comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
+        comp, render_report = render_stage(rgb, camera, placements, mask, board=board,
+                                           jpeg_quality=read_jpeg_quality(photo.path))
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
     for k in range(1, max(1, options.variants)):
         with _timed(timings, f"variant{k + 1}"):

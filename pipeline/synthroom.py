@@ -39,6 +39,7 @@ import shapely
 import shapely.affinity
 import shapely.geometry as sg
 
+from calibration.board_photometry import PAPER_ALBEDO, TONER_ALBEDO
 from pipeline.errors import ArlayoutError
 from pipeline.render import Renderer, SceneLights, Surface, render_surfaces
 from pipeline.scene import Camera, board_object_points
@@ -58,6 +59,9 @@ __all__ = [
     "FLOOR_KINDS",
     "WALL_KINDS",
     "BOARD_Z_M",
+    "CameraLook",
+    "random_photo_spec",
+    "light_truth",
     "main",
 ]
 
@@ -84,6 +88,54 @@ _FLOOR_BASE = {
 
 class SynthError(ArlayoutError):
     """A synthetic room that cannot be made as asked (bad spec, no camera pose fits)."""
+
+
+@dataclass(frozen=True)
+class CameraLook:
+    """A known camera applied to a render: exposure, white balance, lens blur, tone curve, noise, JPEG.
+
+    In this order, on the render's linear light (pyrender's output decoded with
+    its ``x ** 2.2``): times ``gain * wb_rgb``; a Gaussian blur of
+    ``blur_sigma_px``; ``y = offset + (255 - offset) * clip(x, 0, 1) ** (1 / gamma)``;
+    Gaussian noise of ``noise_std`` levels; rounding to 8 bits; a JPEG round trip
+    at ``jpeg_quality`` (None: none).
+    """
+
+    gamma: float = 2.2
+    offset: float = 0.0
+    gain: float = 1.0
+    wb_rgb: tuple = (1.0, 1.0, 1.0)
+    blur_sigma_px: float = 0.0
+    noise_std: float = 0.0
+    jpeg_quality: int | None = None
+
+    def __post_init__(self):
+        if not (1.0 <= self.gamma <= 3.2 and 0 <= self.offset < 128 and self.gain > 0 and self.blur_sigma_px >= 0
+                and self.noise_std >= 0 and len(self.wb_rgb) == 3 and min(self.wb_rgb) > 0):
+            raise SynthError(f"bad CameraLook {self}: gamma in [1, 3.2], offset in [0, 128), gain > 0, "
+                             "blur and noise >= 0, three positive white-balance gains")
+        if self.jpeg_quality is not None and not 1 <= int(self.jpeg_quality) <= 100:
+            raise SynthError(f"`jpeg_quality` must be 1..100 or None, got {self.jpeg_quality}")
+
+    def apply(self, rgb: np.ndarray, seed: int) -> np.ndarray:
+        """The photo (H, W, 3) uint8 from pyrender's colour (H, W, 3) float in [0, 1]."""
+        lin = np.power(np.clip(rgb, 0, 1).astype(np.float32), np.float32(2.2))
+        lin *= (np.float32(self.gain) * np.asarray(self.wb_rgb, np.float32))
+        if self.blur_sigma_px > 0:
+            lin = cv2.GaussianBlur(lin, (0, 0), self.blur_sigma_px)
+        y = self.offset + (255.0 - self.offset) * np.power(np.clip(lin, 0, 1), np.float32(1.0 / self.gamma))
+        if self.noise_std > 0:
+            y = y + np.random.default_rng(seed + 1).normal(0, self.noise_std, y.shape).astype(np.float32)
+        img = np.clip(y + 0.5, 0, 255).astype(np.uint8)
+        if self.jpeg_quality is not None:
+            ok, buf = cv2.imencode(".jpg", img[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(self.jpeg_quality)])
+            img = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+        return img
+
+    def illuminant_rgb(self, light_rgb) -> tuple[float, float, float]:
+        """The paper's colour in linear light as this camera records it under ``light_rgb``, mean 1."""
+        c = np.asarray(self.wb_rgb, float) * np.asarray(light_rgb, float)
+        return tuple(float(v) for v in c / c.mean())
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,6 +218,11 @@ class RoomSpec:
         False renders the floor without the printed board.
     texture_max_px : int
         Longest side of the floor texture (lower is faster to render).
+    look : CameraLook or None
+        A known camera response, white balance, blur and JPEG compression
+        applied to the render (see :class:`CameraLook`); the board is then
+        printed with :data:`calibration.board_photometry.PAPER_ALBEDO` and
+        ``TONER_ALBEDO``. None (default): the render as pyrender writes it.
     """
 
     floor_polygon_m: tuple
@@ -205,6 +262,7 @@ class RoomSpec:
     clutter: tuple = ()
     board_visible: bool = True
     texture_max_px: int = 1024
+    look: "CameraLook | None" = None
 
     def __post_init__(self):
         poly = sg.Polygon(self.floor_polygon_m)
@@ -436,6 +494,53 @@ def random_room_spec(
         noise_std=_u(rng, (0.5, 3.0)),
         vignette=_u(rng, (0.0, 0.35)),
     )
+
+
+def random_photo_spec(rng: np.random.Generator, *, board=(9, 6, 0.04)) -> RoomSpec:
+    """A room lit by one ceiling lamp plus ambient light, photographed through a random known :class:`CameraLook`.
+
+    The lamp hangs 5 cm under the ceiling, 0.6 to 2.5 m (horizontally) from
+    the board's centre; the sun (directional key) is off, so the lamp is the
+    main light (see :func:`light_truth`).
+    """
+    spec = random_room_spec(rng, board=board)
+    cols, rows, sq = spec.board
+    centre = np.array([(cols - 1) * sq / 2, (rows - 1) * sq / 2])
+    inner = spec.polygon.buffer(-0.3)
+    for _ in range(200):
+        ang, r = rng.uniform(0, 2 * math.pi), rng.uniform(0.6, 2.5)
+        lamp = centre + r * np.array([math.cos(ang), math.sin(ang)])
+        if inner.contains(sg.Point(lamp)):
+            break
+    else:
+        lamp = np.asarray(spec.polygon.centroid.coords[0])
+    look = CameraLook(
+        gamma=_u(rng, (1.8, 2.6)), offset=_u(rng, (0.0, 4.0)), gain=_u(rng, (1.0, 1.8)),
+        wb_rgb=(_u(rng, (0.85, 1.15)), 1.0, _u(rng, (0.8, 1.2))), blur_sigma_px=_u(rng, (0.5, 1.8)),
+        noise_std=_u(rng, (0.8, 3.0)), jpeg_quality=None if rng.random() < 0.4 else int(rng.integers(80, 96)),
+    )
+    return replace(spec, key_intensity=0.0, ambient=_u(rng, (0.08, 0.2)),
+                   point_light_m=(float(lamp[0]), float(lamp[1]), spec.wall_height_m - 0.05),
+                   point_intensity=_u(rng, (6.0, 12.0)), vignette=0.0, noise_std=0.0, look=look)
+
+
+def light_truth(spec: RoomSpec) -> dict:
+    """What the generator knows of a :func:`random_photo_spec` room's light at the board.
+
+    Returns ``direction_floor`` (unit 3-vector the lamp's light travels at the
+    board's centre), ``lamp_m`` (the lamp's position) and ``illuminant_rgb``
+    (the paper's colour as the camera records it, mean 1; needs ``spec.look``).
+    """
+    cols, rows, sq = spec.board
+    centre = np.array([(cols - 1) * sq / 2, (rows - 1) * sq / 2, 0.0])
+    out = {}
+    if spec.point_light_m is not None:
+        d = centre - np.asarray(spec.point_light_m, float)
+        out["direction_floor"] = tuple(float(v) for v in d / np.linalg.norm(d))
+        out["lamp_m"] = tuple(float(v) for v in spec.point_light_m)
+    if spec.look is not None:
+        out["illuminant_rgb"] = spec.look.illuminant_rgb(spec.light_rgb)
+    return out
 
 
 def _irregular_outline(rng, W, D):
@@ -952,6 +1057,8 @@ def _board_surface(spec: RoomSpec) -> Surface:
     quads = []
     colors = []
     paper, ink = 0.92, 0.004  # vertex colours multiply the lit colour (linear): 0.004 -> about 8 % grey
+    if spec.look is not None:  # a photometric render: the printed board's own reflectances
+        paper, ink = PAPER_ALBEDO, TONER_ALBEDO
     for j in range(ny):
         for i in range(nx):
             a, b, c, d = xs[i], xs[i + 1], ys[j], ys[j + 1]
@@ -1247,6 +1354,10 @@ def render_room(spec: RoomSpec, camera: Camera, *, renderer: Renderer | None = N
         mirror, weight = _floor_reflection(spec, camera, [*walls, *clutter], lights, cov, floor.roughness, ssaa,
                                            renderer)
         rgb = rgb * (1.0 - weight)[..., None] + mirror * weight[..., None]
+    if spec.look is not None:
+        img = spec.look.apply(rgb, spec.texture_seed)
+        return SynthPhoto(image=img, camera=camera, floor_mask=cov >= 0.5, floor_polygon_m=spec.polygon,
+                          board_spec=spec.board, spec=spec)
     img = rgb * 255.0
     if spec.vignette > 0:
         h, w = img.shape[:2]
