@@ -12,8 +12,9 @@ flat on the floor. Its pixels say how the camera maps light to pixel values:
   itself comes from the shape of the board's edges: in linear light an edge
   blurred by any symmetric lens and pixel footprint rises symmetrically
   about its midpoint, and only the right ``gamma`` makes the measured rise
-  symmetric (:func:`fit_gamma`). Where the edges are too sharp to tell, an
-  sRGB-like 2.2 is assumed (``gamma_source``).
+  symmetric (:func:`fit_gamma`), taken half-way towards an sRGB-like 2.2
+  (:data:`EDGE_GAMMA_WEIGHT`). Where the edges are too sharp to tell, 2.2
+  is assumed (``gamma_source``).
 - **Illuminant colour** is the paper's colour in linear light
   (``scale ** gamma``, normalised); **exposure** the paper's linear level
   as a fraction of the level that saturates.
@@ -22,7 +23,7 @@ flat on the floor. Its pixels say how the camera maps light to pixel values:
   known to a fraction of a pixel, as in the slanted-edge method); in
   linear light it gives the Gaussian that, on top of a one-pixel footprint,
   rises as fast (:func:`sigma_for_rise`).
-- **Noise**: the spread (median absolute deviation) of each white square's
+- **Noise**: the spread (standard deviation) of each white square's
   pixels around the mean of their four neighbours, over the squares' inner
   halves.
 - **JPEG quality** from a file's luminance quantisation table
@@ -57,6 +58,9 @@ TONER_ALBEDO = 0.04
 TONER_RATIO = TONER_ALBEDO / PAPER_ALBEDO
 DEFAULT_GAMMA = 2.2
 """Tone curve exponent assumed when the board's edges are too sharp to measure it."""
+EDGE_GAMMA_WEIGHT = 0.5
+"""The edges' gamma is noisy (about +-0.4 on synthetic photos, more after JPEG ringing): the estimate is this
+weight times it plus the rest of the sRGB-like 2.2 (a prior: camera JPEGs are close to sRGB)."""
 _GAMMAS = np.round(np.arange(1.0, 3.21, 0.02), 4)
 _MIN_SQUARE_PX = 8.0
 
@@ -240,8 +244,9 @@ def _split_squares(rgb: np.ndarray, squares):
 
 
 def paper_noise_std(rgb: np.ndarray, squares, white: np.ndarray) -> float:
-    """Noise on the paper, 8-bit levels: per channel the MAD-based spread of each white-square pixel around
-    the mean of its four neighbours, corrected to one pixel's white noise (x 1 / sqrt(1.25)), mean over channels.
+    """Noise on the paper, 8-bit levels: per channel the spread (standard deviation, the brightest 0.5 % of
+    outliers left out) of each white-square pixel around the mean of its four neighbours, corrected to one
+    pixel's white noise (x 1 / sqrt(1.25)), mean over channels.
 
     >>> rng = np.random.default_rng(0)
     >>> img = np.clip(200 + rng.normal(0, 3, (60, 60, 3)), 0, 255)
@@ -251,12 +256,13 @@ def paper_noise_std(rgb: np.ndarray, squares, white: np.ndarray) -> float:
     """
     f = np.asarray(rgb, np.float32)
     res = f - 0.25 * (np.roll(f, 1, 0) + np.roll(f, -1, 0) + np.roll(f, 1, 1) + np.roll(f, -1, 1))
-    vals = [res[r, c] for (_, _, r, c), wt in zip(squares, white) if wt]
+    vals = [res[r, c] - res[r, c].mean(0) for (_, _, r, c), wt in zip(squares, white) if wt]
     if not vals:
         raise BoardPhotometryError("no white square to measure noise on")
     v = np.concatenate(vals, 0).astype(np.float64)
-    mad = np.median(np.abs(v - np.median(v, axis=0)), axis=0)
-    return float(np.mean(1.4826 * mad / math.sqrt(1.25)))
+    lim = np.percentile(np.abs(v), 99.5, axis=0)  # a speck of dust is not noise
+    v = np.where(np.abs(v) <= lim, v, np.nan)
+    return float(np.mean(np.nanstd(v, axis=0) / math.sqrt(1.25)))
 
 
 def edge_profile(gray: np.ndarray, corners_px, *, span: float = 0.5, reach: float = 0.45):
@@ -488,6 +494,7 @@ def measure_board(rgb: np.ndarray, corners_px, *, gamma: float | None = None) ->
     r = float(np.clip(black_rgb.mean() / white_rgb.mean(), 0.0, 0.95))
     if gamma is None:
         gm, src = fit_gamma(d, u, R, black_over_white=r)
+        gm = DEFAULT_GAMMA + EDGE_GAMMA_WEIGHT * (gm - DEFAULT_GAMMA)
     else:
         gm, src = float(gamma), "given"
     response = response_from_levels(black_rgb, white_rgb, gm)

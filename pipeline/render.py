@@ -677,6 +677,15 @@ def _pyrender_mesh(pyrender, obj: RenderObject):
     return pyrender.Mesh.from_trimesh(mesh, smooth=False)
 
 
+def _dielectric_colours(mesh, obj: RenderObject) -> None:
+    """Colour-only meshes (face or vertex colours, no material of their own) render as the dielectric their
+    albedo says: pyrender gives them a metallic factor of 0.2, which darkens the diffuse light by a fifth."""
+    if getattr(obj, "parts", None) is None and isinstance(obj.mesh.visual, trimesh.visual.ColorVisuals):
+        for prim in mesh.primitives:
+            if prim.material is not None and prim.material.baseColorTexture is None:
+                prim.material.metallicFactor = 0.0
+
+
 def _floor_quad(pyrender, x0, y0, x1, y1, albedo=0.5, texture=None):
     """A pyrender floor rectangle at z = 0, normal +z, uv spanning [0, 1]."""
     pos = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]], dtype=np.float32)
@@ -1049,6 +1058,7 @@ def render_objects(
     meshes = []
     for o in objects:
         m = _pyrender_mesh(pyrender, o)
+        _dielectric_colours(m, o)
         _scene_add(scene, m, pose=o.floor_from_object)
         meshes.append(m)
 
