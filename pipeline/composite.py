@@ -498,7 +498,7 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     a = alpha[win]
     # 1. straight encoded colour -> premultiplied radiance relative to the paper
     pm = _decode_premultiplied(np.ascontiguousarray(render.color[win], np.float32), a,
-                               np.float32(1.0 / PAPER_RENDER_LEVEL))
+                               np.float32(1.0 / PAPER_RENDER_LEVEL), _DECODE_LUT)
     ab = a
     if sigma > 0.05:  # 2. the lens
         pm = cv2.GaussianBlur(pm, (0, 0), sigma)
@@ -509,13 +509,13 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     out = result[win]
     _look_into(out, photo[win], pm, np.ascontiguousarray(ab), shadow[win], contact[win],
                np.ascontiguousarray(mask[win]), np.float32(shadow_strength), np.float32(contact_strength),
-               to_lin, from_lin, np.float32(_T_MAX), np.float32(look.noise_std), noise_seed)
+               to_lin, from_lin, np.float32(_T_MAX), np.float32(look.noise_std), noise_seed, _NOISE,
+               np.float32(2.2 / look.response.gamma if not any(look.response.offset) else -1.0))
     if look.jpeg_quality is not None:  # 5. the photo's compression
         ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(look.jpeg_quality)])
         if ok:
-            soft = cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
-            k = np.clip(ab, 0, 1)[..., None]
-            out[...] = np.clip(np.rint(soft * k + out * (1 - k)), 0, 255).astype(np.uint8)
+            soft = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+            _blend_by_coverage(out, soft, np.ascontiguousarray(ab))
     result[win] = out
     if camera is not None:
         rows, cols = occluded_pixels(render, floor_mask, camera)
@@ -556,33 +556,56 @@ def _active_box(alpha, shadow, contact, floor_mask):
     return r0, r1, c0, c1
 
 
+_DECODE_LUT = np.linspace(0.0, 1.0, 4097, dtype=np.float64) ** 2.2  # pyrender's encoding undone, 1/4096 steps
+_DECODE_LUT = _DECODE_LUT.astype(np.float32)
+_NOISE = np.random.default_rng(12345).standard_normal(1 << 16).astype(np.float32)
+"""A table of normal draws the layer's noise is read from (a xorshift stream picks the entries)."""
+
+
 @numba.njit(cache=True)
-def _decode_premultiplied(color, alpha, inv_level):
-    """``(color ** 2.2) * inv_level * alpha`` (h, w, 3) float32; pyrender encodes with ``x ** (1 / 2.2)``."""
+def _decode_premultiplied(color, alpha, inv_level, lut):
+    """``(color ** 2.2) * inv_level * alpha`` (h, w, 3) float32 through ``lut`` (``x ** 2.2`` at 1/4096 steps,
+    linearly interpolated); pyrender encodes with ``x ** (1 / 2.2)``."""
     h, w = alpha.shape
     out = np.zeros((h, w, 3), np.float32)
-    g = np.float32(2.2)
+    n = lut.shape[0] - 1
     for y in range(h):
         for x in range(w):
             a = alpha[y, x]
             if a <= 0:
                 continue
             for c in range(3):
-                v = color[y, x, c]
-                if v > 0:
-                    out[y, x, c] = (v ** g) * inv_level * a
+                q = min(max(color[y, x, c], np.float32(0.0)), np.float32(1.0)) * np.float32(n)
+                i = min(int(q), n - 1)
+                fr = q - np.float32(i)
+                out[y, x, c] = (lut[i] * (np.float32(1.0) - fr) + lut[i + 1] * fr) * inv_level * a
     return out
 
 
 @numba.njit(cache=True)
+def _blend_by_coverage(out, soft, ab):
+    """``out = soft * a + out * (1 - a)`` in place where the coverage ``a`` is positive (uint8, rounded)."""
+    h, w = ab.shape
+    for y in range(h):
+        for x in range(w):
+            a = min(ab[y, x], np.float32(1.0))
+            if a <= 0:
+                continue
+            for c in range(3):
+                v = np.float32(soft[y, x, c]) * a + np.float32(out[y, x, c]) * (np.float32(1.0) - a)
+                out[y, x, c] = np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
+
+
+@numba.njit(cache=True)
 def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength, contact_strength, to_lin, from_lin,
-               t_max, noise_std, seed):
+               t_max, noise_std, seed, noise_table, shade_power):
     """Step 3 and 4 of :func:`composite_look`, in place on ``out`` (h, w, 3) uint8; pixels with no coverage and
     no shading are left as they are."""
     h, w = ab.shape
     n = from_lin.shape[1]
     one = np.float32(1.0)
     state = np.uint64(seed)
+    mask = np.uint64(noise_table.shape[0] - 1)
     scale = np.float32(n - 1)
     for y in range(h):
         for x in range(w):
@@ -593,7 +616,13 @@ def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength,
                 f = min(max(f, np.float32(0.0)), one)
             if a <= 0 and f >= one:
                 continue
-            f_lin = f ** np.float32(2.2)
+            if a <= 0 and shade_power > 0:  # shading alone, through an offset-free power response: p * f ** (2.2 / gamma)
+                g = f ** shade_power
+                for c in range(3):
+                    out[y, x, c] = np.uint8(min(max(np.rint(np.float32(photo[y, x, c]) * g), np.float32(0.0)),
+                                                np.float32(255.0)))
+                continue
+            f_lin = f ** np.float32(2.2) if f < one else one
             for c in range(3):
                 p = to_lin[c, photo[y, x, c]]
                 v = pm[y, x, c] + p * f_lin * (one - a)
@@ -606,15 +635,9 @@ def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength,
                 else:
                     fr = np.float32(q - i)
                     lvl = from_lin[c, i] * (one - fr) + from_lin[c, i + 1] * fr
-                if noise_std > 0 and a > 0:  # a normal draw (Box-Muller on a xorshift stream) per channel
+                if noise_std > 0 and a > 0:  # a normal draw per channel, from the table by a xorshift stream
                     state ^= state << np.uint64(13)
                     state ^= state >> np.uint64(7)
                     state ^= state << np.uint64(17)
-                    u1 = (np.float64(state >> np.uint64(11)) + 0.5) / 9007199254740992.0
-                    state ^= state << np.uint64(13)
-                    state ^= state >> np.uint64(7)
-                    state ^= state << np.uint64(17)
-                    u2 = (np.float64(state >> np.uint64(11)) + 0.5) / 9007199254740992.0
-                    z = np.float32(math.sqrt(-2.0 * math.log(u1)) * math.cos(6.283185307179586 * u2))
-                    lvl += noise_std * a * z
+                    lvl += noise_std * a * noise_table[state & mask]
                 out[y, x, c] = np.uint8(min(max(np.rint(lvl), np.float32(0.0)), np.float32(255.0)))
