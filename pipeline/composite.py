@@ -455,9 +455,14 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
        pixels darkened by the shadow and contact ratios (read as ratios of
        encoded values, as :func:`composite`), the layer laid over it, and the
        sum encoded with ``look.response``;
-    4. noise of ``look.noise_std`` levels is added in proportion to coverage;
-    5. with ``look.jpeg_quality``, the window goes through a JPEG round trip
-       at that quality and is kept in proportion to coverage.
+    4. with ``look.jpeg_quality``, the window goes through a JPEG round trip
+       at that quality and is kept in proportion to coverage;
+    5. noise is added in proportion to coverage: ``look.noise_std`` levels,
+       less (in quadrature) what the round trip's own ringing and chroma
+       blocks measure as, on the fully covered pixels. The noise comes last
+       because it is measured on the photo after its compression; noise put
+       through a second JPEG would lose a share that depends on the noise,
+       the quality and the blocks' content.
 
     Parameters
     ----------
@@ -509,13 +514,19 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     out = result[win]
     _look_into(out, photo[win], pm, np.ascontiguousarray(ab), shadow[win], contact[win],
                np.ascontiguousarray(mask[win]), np.float32(shadow_strength), np.float32(contact_strength),
-               to_lin, from_lin, np.float32(_T_MAX), np.float32(look.noise_std), noise_seed, _NOISE,
+               to_lin, from_lin, np.float32(_T_MAX), np.float32(0.0 if look.jpeg_quality else look.noise_std),
+               noise_seed, _NOISE,
                np.float32(2.2 / look.response.gamma if not any(look.response.offset) else -1.0))
     if look.jpeg_quality is not None:  # 5. the photo's compression
         ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(look.jpeg_quality)])
         if ok:
             soft = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+            # the round trip's own ringing and chroma blocks measure as noise: add only the rest
+            art = _artefact_std(out, soft, np.ascontiguousarray(ab))
             _blend_by_coverage(out, soft, np.ascontiguousarray(ab))
+            std = math.sqrt(max(float(look.noise_std) ** 2 - art**2, 0.0))
+            if std > 0:
+                _add_noise(out, np.ascontiguousarray(ab), np.float32(std), noise_seed, _NOISE)
     result[win] = out
     if camera is not None:
         rows, cols = occluded_pixels(render, floor_mask, camera)
@@ -580,6 +591,53 @@ def _decode_premultiplied(color, alpha, inv_level, lut):
                 fr = q - np.float32(i)
                 out[y, x, c] = (lut[i] * (np.float32(1.0) - fr) + lut[i + 1] * fr) * inv_level * a
     return out
+
+
+@numba.njit(cache=True)
+def _artefact_std(before, after, ab):
+    """Standard deviation (levels, mean over channels) of the four-neighbour residual of ``after - before`` on
+    pixels whose 3x3 neighbourhood is fully covered, every other row; scaled as the board's noise measure
+    (1 / sqrt(1.25)). 0 when no pixel qualifies."""
+    h, w = ab.shape
+    s = 0.0
+    ss = 0.0
+    n = 0
+    for y in range(1, h - 1, 2):
+        for x in range(1, w - 1):
+            if ab[y, x] < 1 or ab[y - 1, x] < 1 or ab[y + 1, x] < 1 or ab[y, x - 1] < 1 or ab[y, x + 1] < 1:
+                continue
+            for c in range(3):
+                d0 = np.float64(after[y, x, c]) - np.float64(before[y, x, c])
+                dn = 0.0
+                for yy, xx in ((y - 1, x), (y + 1, x), (y, x - 1), (y, x + 1)):
+                    dn += np.float64(after[yy, xx, c]) - np.float64(before[yy, xx, c])
+                r = d0 - 0.25 * dn
+                s += r
+                ss += r * r
+                n += 1
+    if n < 100:
+        return 0.0
+    m = s / n
+    return math.sqrt(max(ss / n - m * m, 0.0) / 1.25)
+
+
+@numba.njit(cache=True)
+def _add_noise(out, ab, noise_std, seed, noise_table):
+    """Normal noise of ``noise_std`` levels times the coverage, in place on ``out`` (uint8, rounded)."""
+    h, w = ab.shape
+    state = np.uint64(seed)
+    mask = np.uint64(noise_table.shape[0] - 1)
+    for y in range(h):
+        for x in range(w):
+            a = min(ab[y, x], np.float32(1.0))
+            if a <= 0:
+                continue
+            for c in range(3):
+                state ^= state << np.uint64(13)
+                state ^= state >> np.uint64(7)
+                state ^= state << np.uint64(17)
+                v = np.float32(out[y, x, c]) + noise_std * a * noise_table[state & mask]
+                out[y, x, c] = np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
 
 
 @numba.njit(cache=True)

@@ -113,30 +113,7 @@ def estimate_look(rgb: np.ndarray, camera, board, *, jpeg_quality: int | None = 
     except BoardPhotometryError as e:
         log.warning("the board's light was not measured (%s); the furniture gets a default sRGB look", e)
         return PhotoLook(default_response(), jpeg_quality=jpeg_quality)
-    noise = _jpeg_noise_for(jpeg_quality, bp.noise_std, float(bp.white_rgb.mean()))
-    return PhotoLook(bp.response, bp.blur_sigma_px, noise, jpeg_quality, "board", bp)
-
-
-def _jpeg_noise_for(quality: int | None, target_std: float, level: float, size_px: int = 128) -> float:
-    """The white noise (std, levels) that the board's noise measure finds as ``target_std`` after a JPEG round
-    trip at ``quality`` (``target_std`` itself without one): JPEG removes more of weak noise than of strong."""
-    if quality is None or target_std <= 0:
-        return float(target_std)
-    import cv2
-
-    from calibration.board_photometry import paper_noise_std
-
-    rr, cc = (a.ravel() for a in np.mgrid[8:size_px - 8, 8:size_px - 8])
-    sq = [(0, 0, rr, cc)]
-    z = np.random.default_rng(0).normal(0, 1, (size_px, size_px, 3))
-    sigmas = target_std * np.linspace(1.0, 4.0, 16)
-    found = []
-    for sg in sigmas:
-        img = np.clip(np.rint(level + sg * z), 0, 255).astype(np.uint8)
-        ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-        found.append(paper_noise_std(cv2.imdecode(buf, cv2.IMREAD_COLOR), sq, np.array([True])))
-    found = np.maximum.accumulate(np.asarray(found))
-    return float(np.interp(target_std, found, sigmas)) if found[-1] > found[0] else float(target_std)
+    return PhotoLook(bp.response, bp.blur_sigma_px, bp.noise_std, jpeg_quality, "board", bp)
 
 
 def linear_lighting(key_dir_floor, ambient_share: float, *, source: str = "estimated") -> Lighting:
