@@ -596,15 +596,25 @@ def _decode_premultiplied(color, alpha, inv_level, lut):
 @numba.njit(cache=True)
 def _artefact_std(before, after, ab):
     """Standard deviation (levels, mean over channels) of the four-neighbour residual of ``after - before`` on
-    pixels whose 3x3 neighbourhood is fully covered, every other row; scaled as the board's noise measure
+    fully covered pixels where ``before`` is flat (within 3 levels) 2 px each way, every other row; scaled as the board's noise measure
     (1 / sqrt(1.25)). 0 when no pixel qualifies."""
     h, w = ab.shape
     s = 0.0
     ss = 0.0
     n = 0
-    for y in range(1, h - 1, 2):
-        for x in range(1, w - 1):
+    for y in range(4, h - 4, 2):
+        for x in range(4, w - 4):
             if ab[y, x] < 1 or ab[y - 1, x] < 1 or ab[y + 1, x] < 1 or ab[y, x - 1] < 1 or ab[y, x + 1] < 1:
+                continue
+            # only where the layer is flat 2 px around (near edges, not on them: as the board's squares are read)
+            flat = True
+            for k in range(1, 3):
+                for c in range(3):
+                    b0 = np.int32(before[y, x, c])
+                    if (abs(np.int32(before[y - k, x, c]) - b0) > 3 or abs(np.int32(before[y + k, x, c]) - b0) > 3
+                            or abs(np.int32(before[y, x - k, c]) - b0) > 3 or abs(np.int32(before[y, x + k, c]) - b0) > 3):
+                        flat = False
+            if not flat:
                 continue
             for c in range(3):
                 d0 = np.float64(after[y, x, c]) - np.float64(before[y, x, c])

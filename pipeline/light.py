@@ -298,8 +298,7 @@ def _fit_floor_lamp(t_lum: np.ndarray, floor_mask: np.ndarray, camera: Camera, h
     if not np.isfinite(best[0]):
         return None
     _, bx, by, bh, _, _ = best
-    if not (lo[0] + 0.3 < bx < hi[0] - 0.3 and lo[1] + 0.3 < by < hi[1] - 0.3):
-        return None  # the best lamp on the search's edge: the floor shows a slope, not a lamp
+    # a best lamp on the search's edge (beyond the floor in view) still says which side the light comes from
     fine = np.arange(-0.25, 0.2501, 0.05)
     best = fit_grid(bx + fine, by + fine, np.array([bh - 0.1, bh, bh + 0.1]))
     res, x0, y0, h0, A, B = best
