@@ -40,7 +40,7 @@ import numpy as np
 from pipeline.errors import ArlayoutError
 from pipeline.render import RenderResult
 
-__all__ = ["CompositeError", "composite", "floor_shading", "occluded_pixels"]
+__all__ = ["CompositeError", "composite", "composite_look", "floor_shading", "occluded_pixels"]
 
 
 class CompositeError(ArlayoutError):
@@ -434,3 +434,278 @@ def _composite_into(img, color, alpha, shadow, contact, floor_mask, shadow_stren
                 v = color[y, x, c] * a + (p * f) * (one - a)
                 v = np.float32(np.rint(v * np.float32(255.0)))
                 img[y, x, c] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
+
+
+# --- the photo's look: linear light through the photo's response ---------------------
+
+
+def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.ndarray, look, camera=None, *,
+                   shadow_strength: float = 1.0, contact_strength: float = 1.0, seed: int = 0) -> np.ndarray:
+    """Composite the furniture in the photo's own light, response, blur, noise and JPEG softness.
+
+    In this order, on the window of pixels the furniture or its shadows touch:
+
+    1. the rendered colour (pyrender's ``x ** (1 / 2.2)`` of linear light,
+       lights from :func:`pipeline.look.linear_lighting`) is decoded to
+       radiance relative to the paper (``x ** 2.2 / PAPER_RENDER_LEVEL``),
+       premultiplied by its (antialiased) coverage;
+    2. colour and coverage are blurred with ``look.blur_sigma_px`` (the lens,
+       in linear light);
+    3. the photo is decoded with the inverse of ``look.response``, floor
+       pixels darkened by the shadow and contact ratios (read as ratios of
+       encoded values, as :func:`composite`), the layer laid over it, and the
+       sum encoded with ``look.response``;
+    4. with ``look.jpeg_quality``, the window goes through a JPEG round trip
+       at that quality and is kept in proportion to coverage;
+    5. noise is added in proportion to coverage: ``look.noise_std`` levels,
+       less (in quadrature) what the round trip's own ringing and chroma
+       blocks measure as, on the fully covered pixels. The noise comes last
+       because it is measured on the photo after its compression; noise put
+       through a second JPEG would lose a share that depends on the noise,
+       the quality and the blocks' content.
+
+    Parameters
+    ----------
+    photo_rgb, render, floor_mask, camera, shadow_strength, contact_strength
+        As :func:`composite`.
+    look : pipeline.look.PhotoLook
+    seed : int
+        Seed of the noise (the same seed, the same pixels).
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3) and dtype uint8
+        Pixels the furniture and its shadows do not touch are the photo's, bit for bit.
+
+    Raises
+    ------
+    CompositeError
+        As :func:`composite`.
+    """
+    from pipeline.look import PAPER_RENDER_LEVEL
+
+    for name, v in (("shadow_strength", shadow_strength), ("contact_strength", contact_strength)):
+        if not 0.0 <= float(v) <= 1.0:
+            raise CompositeError(f"`{name}` must be in [0, 1], got {v}")
+    _check(photo_rgb, render, floor_mask)
+    photo = np.asarray(photo_rgb)
+    result = np.array(photo, dtype=np.uint8, order="C", copy=True)
+    alpha, shadow, contact = _f32(render.alpha), _f32(render.shadow), _f32(render.contact)
+    mask = np.ascontiguousarray(floor_mask)
+    box = _active_box(alpha, shadow, contact, mask)
+    if box[1] <= box[0]:
+        return result
+    sigma = float(look.blur_sigma_px)
+    pad = int(math.ceil(3 * sigma)) + 2
+    H, W = alpha.shape
+    r0, r1, c0, c1 = max(box[0] - pad, 0), min(box[1] + pad, H), max(box[2] - pad, 0), min(box[3] + pad, W)
+    win = (slice(r0, r1), slice(c0, c1))
+    a = alpha[win]
+    # 1. straight encoded colour -> premultiplied radiance relative to the paper
+    pm = _decode_premultiplied(np.ascontiguousarray(render.color[win], np.float32), a,
+                               np.float32(1.0 / PAPER_RENDER_LEVEL), _DECODE_LUT)
+    ab = a
+    if sigma > 0.05:  # 2. the lens
+        pm = cv2.GaussianBlur(pm, (0, 0), sigma)
+        ab = cv2.GaussianBlur(a, (0, 0), sigma)
+    to_lin, from_lin = _response_luts(look.response)
+    rng = np.random.default_rng(seed)
+    noise_seed = np.uint64(rng.integers(1, 2**63))
+    out = result[win]
+    _look_into(out, photo[win], pm, np.ascontiguousarray(ab), shadow[win], contact[win],
+               np.ascontiguousarray(mask[win]), np.float32(shadow_strength), np.float32(contact_strength),
+               to_lin, from_lin, np.float32(_T_MAX), np.float32(0.0 if look.jpeg_quality else look.noise_std),
+               noise_seed, _NOISE,
+               np.float32(2.2 / look.response.gamma if not any(look.response.offset) else -1.0))
+    if look.jpeg_quality is not None:  # 5. the photo's compression
+        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(look.jpeg_quality)])
+        if ok:
+            soft = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+            # the round trip's own ringing and chroma blocks measure as noise: add only the rest
+            art = _artefact_std(out, soft, np.ascontiguousarray(ab))
+            _blend_by_coverage(out, soft, np.ascontiguousarray(ab))
+            std = math.sqrt(max(float(look.noise_std) ** 2 - art**2, 0.0))
+            if std > 0:
+                _add_noise(out, np.ascontiguousarray(ab), np.float32(std), noise_seed, _NOISE)
+    result[win] = out
+    if camera is not None:
+        rows, cols = occluded_pixels(render, floor_mask, camera)
+        result[rows, cols] = photo[rows, cols]
+    return result
+
+
+_T_MAX = 4.0
+"""Brightest radiance (relative to the paper) the encoding table reaches; brighter is encoded as this."""
+_N_LUT = 4096
+_LUT_CACHE: dict = {}
+
+
+def _response_luts(response):
+    """``to_lin`` (3, 256) float32 and ``from_lin`` (3, _N_LUT) float32 levels at ``t = T_MAX * (i / (n - 1)) ** 2``
+    (square-spaced: fine steps in the dark, where the curve is steep)."""
+    key = (response.offset, response.scale, response.gamma)
+    if _LUT_CACHE.get("key") != key:
+        to_lin = np.ascontiguousarray(response.to_linear(np.arange(256.0)).T, np.float32)
+        t = _T_MAX * np.linspace(0.0, 1.0, _N_LUT) ** 2
+        from_lin = np.ascontiguousarray(response.from_linear(t).T, np.float32)
+        _LUT_CACHE.update(key=key, value=(to_lin, from_lin))
+    return _LUT_CACHE["value"]
+
+
+@numba.njit(cache=True)
+def _active_box(alpha, shadow, contact, floor_mask):
+    """Rows and columns ``(r0, r1, c0, c1)`` of the pixels with coverage, or floor pixels with shadow or contact."""
+    H, W = alpha.shape
+    r0, r1, c0, c1 = H, 0, W, 0
+    for y in range(H):
+        for x in range(W):
+            if alpha[y, x] > 0 or (floor_mask[y, x] and (shadow[y, x] < 1 or contact[y, x] < 1)):
+                r0 = min(r0, y)
+                r1 = max(r1, y + 1)
+                c0 = min(c0, x)
+                c1 = max(c1, x + 1)
+    return r0, r1, c0, c1
+
+
+_DECODE_LUT = np.linspace(0.0, 1.0, 4097, dtype=np.float64) ** 2.2  # pyrender's encoding undone, 1/4096 steps
+_DECODE_LUT = _DECODE_LUT.astype(np.float32)
+_NOISE = np.random.default_rng(12345).standard_normal(1 << 16).astype(np.float32)
+"""A table of normal draws the layer's noise is read from (a xorshift stream picks the entries)."""
+
+
+@numba.njit(cache=True)
+def _decode_premultiplied(color, alpha, inv_level, lut):
+    """``(color ** 2.2) * inv_level * alpha`` (h, w, 3) float32 through ``lut`` (``x ** 2.2`` at 1/4096 steps,
+    linearly interpolated); pyrender encodes with ``x ** (1 / 2.2)``."""
+    h, w = alpha.shape
+    out = np.zeros((h, w, 3), np.float32)
+    n = lut.shape[0] - 1
+    for y in range(h):
+        for x in range(w):
+            a = alpha[y, x]
+            if a <= 0:
+                continue
+            for c in range(3):
+                q = min(max(color[y, x, c], np.float32(0.0)), np.float32(1.0)) * np.float32(n)
+                i = min(int(q), n - 1)
+                fr = q - np.float32(i)
+                out[y, x, c] = (lut[i] * (np.float32(1.0) - fr) + lut[i + 1] * fr) * inv_level * a
+    return out
+
+
+@numba.njit(cache=True)
+def _artefact_std(before, after, ab):
+    """Standard deviation (levels, mean over channels) of the four-neighbour residual of ``after - before`` on
+    fully covered pixels where ``before`` is flat (within 3 levels) 2 px each way, every other row; scaled as the board's noise measure
+    (1 / sqrt(1.25)). 0 when no pixel qualifies."""
+    h, w = ab.shape
+    s = 0.0
+    ss = 0.0
+    n = 0
+    for y in range(4, h - 4, 2):
+        for x in range(4, w - 4):
+            if ab[y, x] < 1 or ab[y - 1, x] < 1 or ab[y + 1, x] < 1 or ab[y, x - 1] < 1 or ab[y, x + 1] < 1:
+                continue
+            # only where the layer is flat 2 px around (near edges, not on them: as the board's squares are read)
+            flat = True
+            for k in range(1, 3):
+                for c in range(3):
+                    b0 = np.int32(before[y, x, c])
+                    if (abs(np.int32(before[y - k, x, c]) - b0) > 3 or abs(np.int32(before[y + k, x, c]) - b0) > 3
+                            or abs(np.int32(before[y, x - k, c]) - b0) > 3 or abs(np.int32(before[y, x + k, c]) - b0) > 3):
+                        flat = False
+            if not flat:
+                continue
+            for c in range(3):
+                d0 = np.float64(after[y, x, c]) - np.float64(before[y, x, c])
+                dn = 0.0
+                for yy, xx in ((y - 1, x), (y + 1, x), (y, x - 1), (y, x + 1)):
+                    dn += np.float64(after[yy, xx, c]) - np.float64(before[yy, xx, c])
+                r = d0 - 0.25 * dn
+                s += r
+                ss += r * r
+                n += 1
+    if n < 100:
+        return 0.0
+    m = s / n
+    return math.sqrt(max(ss / n - m * m, 0.0) / 1.25)
+
+
+@numba.njit(cache=True)
+def _add_noise(out, ab, noise_std, seed, noise_table):
+    """Normal noise of ``noise_std`` levels times the coverage, in place on ``out`` (uint8, rounded)."""
+    h, w = ab.shape
+    state = np.uint64(seed)
+    mask = np.uint64(noise_table.shape[0] - 1)
+    for y in range(h):
+        for x in range(w):
+            a = min(ab[y, x], np.float32(1.0))
+            if a <= 0:
+                continue
+            for c in range(3):
+                state ^= state << np.uint64(13)
+                state ^= state >> np.uint64(7)
+                state ^= state << np.uint64(17)
+                v = np.float32(out[y, x, c]) + noise_std * a * noise_table[state & mask]
+                out[y, x, c] = np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
+
+
+@numba.njit(cache=True)
+def _blend_by_coverage(out, soft, ab):
+    """``out = soft * a + out * (1 - a)`` in place where the coverage ``a`` is positive (uint8, rounded)."""
+    h, w = ab.shape
+    for y in range(h):
+        for x in range(w):
+            a = min(ab[y, x], np.float32(1.0))
+            if a <= 0:
+                continue
+            for c in range(3):
+                v = np.float32(soft[y, x, c]) * a + np.float32(out[y, x, c]) * (np.float32(1.0) - a)
+                out[y, x, c] = np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
+
+
+@numba.njit(cache=True)
+def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength, contact_strength, to_lin, from_lin,
+               t_max, noise_std, seed, noise_table, shade_power):
+    """Step 3 and 4 of :func:`composite_look`, in place on ``out`` (h, w, 3) uint8; pixels with no coverage and
+    no shading are left as they are."""
+    h, w = ab.shape
+    n = from_lin.shape[1]
+    one = np.float32(1.0)
+    state = np.uint64(seed)
+    mask = np.uint64(noise_table.shape[0] - 1)
+    scale = np.float32(n - 1)
+    for y in range(h):
+        for x in range(w):
+            a = min(max(ab[y, x], np.float32(0.0)), one)
+            f = one
+            if floor_mask[y, x]:
+                f = (one - shadow_strength * (one - shadow[y, x])) * (one - contact_strength * (one - contact[y, x]))
+                f = min(max(f, np.float32(0.0)), one)
+            if a <= 0 and f >= one:
+                continue
+            if a <= 0 and shade_power > 0:  # shading alone, through an offset-free power response: p * f ** (2.2 / gamma)
+                g = f ** shade_power
+                for c in range(3):
+                    out[y, x, c] = np.uint8(min(max(np.rint(np.float32(photo[y, x, c]) * g), np.float32(0.0)),
+                                                np.float32(255.0)))
+                continue
+            f_lin = f ** np.float32(2.2) if f < one else one
+            for c in range(3):
+                p = to_lin[c, photo[y, x, c]]
+                v = pm[y, x, c] + p * f_lin * (one - a)
+                if v < 0:
+                    v = np.float32(0.0)
+                q = math.sqrt(min(v, t_max) / t_max) * scale
+                i = int(q)
+                if i >= n - 1:
+                    lvl = from_lin[c, n - 1]
+                else:
+                    fr = np.float32(q - i)
+                    lvl = from_lin[c, i] * (one - fr) + from_lin[c, i + 1] * fr
+                if noise_std > 0 and a > 0:  # a normal draw per channel, from the table by a xorshift stream
+                    state ^= state << np.uint64(13)
+                    state ^= state >> np.uint64(7)
+                    state ^= state << np.uint64(17)
+                    lvl += noise_std * a * noise_table[state & mask]
+                out[y, x, c] = np.uint8(min(max(np.rint(lvl), np.float32(0.0)), np.float32(255.0)))

@@ -75,6 +75,7 @@ __all__ = [
     "board_mesh",
     "board_alignment_px",
     "BoardAlignmentError",
+    "linear_albedo_mesh",
 ]
 
 EGL_INSTALL_HINT = "apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libopengl0"
@@ -253,7 +254,7 @@ def objects_from_placements(placements) -> list[RenderObject]:
     for p in placements:
         if p.mesh:  # a user mesh keeps its own visuals
             m = load_user_mesh(p.mesh, p.size_m, front_axis=p.mesh_front, up_axis=p.mesh_up, color_rgb=p.color_rgb)
-            out.append(RenderObject(m, p.floor_from_object()))
+            out.append(RenderObject(linear_albedo_mesh(m), p.floor_from_object()))
         elif p.mesh_front or p.mesh_up:  # a procedural shape turned (a book standing on a shelf)
             turn = dict(front_axis=p.mesh_front, up_axis=p.mesh_up)
             parts = turned_furniture_parts(p.cls, p.size_m, p.color_rgb, **turn)
@@ -262,6 +263,35 @@ def objects_from_placements(placements) -> list[RenderObject]:
         else:
             parts = furniture_parts(p.cls, p.size_m, p.color_rgb)
             out.append(RenderObject(furniture_mesh(p.cls, p.size_m, p.color_rgb), p.floor_from_object(), parts=parts))
+    return out
+
+
+def linear_albedo_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """``mesh`` with its face or vertex colours (sRGB, as meshes and files give them) as linear albedo.
+
+    The render is in linear light: pyrender multiplies vertex colours into the
+    light as they are. A mesh whose ``metadata["albedo"]`` is ``"linear"``, or
+    whose visual is not colours (textured PBR materials are linear already),
+    is returned as it is; otherwise a new mesh (the cached one is not touched).
+    """
+    from pipeline.look import srgb_to_linear_u8
+
+    vis = mesh.visual
+    if mesh.metadata.get("albedo") == "linear" or not isinstance(vis, trimesh.visual.ColorVisuals):
+        return mesh
+    kw = {}
+    if vis.kind == "face":
+        fc = np.array(vis.face_colors, np.uint8)
+        fc[:, :3] = srgb_to_linear_u8(fc[:, :3])
+        kw["face_colors"] = fc
+    elif vis.kind == "vertex":
+        vc = np.array(vis.vertex_colors, np.uint8)
+        vc[:, :3] = srgb_to_linear_u8(vc[:, :3])
+        kw["vertex_colors"] = vc
+    else:
+        return mesh
+    out = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False, **kw)
+    out.metadata.update(mesh.metadata, albedo="linear")
     return out
 
 
@@ -726,6 +756,15 @@ def _cached_pyrender_mesh(renderer, pyrender, obj: RenderObject, textures: dict 
     return m
 
 
+def _dielectric_colours(mesh, obj: RenderObject) -> None:
+    """Colour-only meshes (face or vertex colours, no material of their own) render as the dielectric their
+    albedo says: pyrender gives them a metallic factor of 0.2, which darkens the diffuse light by a fifth."""
+    if getattr(obj, "parts", None) is None and isinstance(obj.mesh.visual, trimesh.visual.ColorVisuals):
+        for prim in mesh.primitives:
+            if prim.material is not None and prim.material.baseColorTexture is None:
+                prim.material.metallicFactor = 0.0
+
+
 def _floor_quad(pyrender, x0, y0, x1, y1, albedo=0.5, texture=None):
     """A pyrender floor rectangle at z = 0, normal +z, uv spanning [0, 1]."""
     pos = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]], dtype=np.float32)
@@ -1166,6 +1205,7 @@ def render_objects(
     textures = r.__dict__.setdefault("_mesh_textures", {})  # pyrender Textures live in one GL context: per Renderer
     for o in objects:
         m = _cached_pyrender_mesh(r, pyrender, o, textures)
+        _dielectric_colours(m, o)
         _scene_add(scene, m, pose=o.floor_from_object)
         meshes.append(m)
 
