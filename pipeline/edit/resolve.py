@@ -128,6 +128,10 @@ def _changed(a: Placement, b: Placement) -> bool:
     return bool(np.any(np.abs(a.pos_m - b.pos_m) > 1e-9) or abs(math.remainder(a.yaw_rad - b.yaw_rad, 2 * math.pi)) > 1e-9)
 
 
+def _unsettled(report: dict) -> bool:
+    return bool(report.get("collisions") or report.get("out_of_floor") or report.get("in_forbidden"))
+
+
 def resolve_layout(furniture, placements: Sequence[Placement], floor: Floor, *, pins: dict | None = None,
                    keep_clear=(), seed: int = 0) -> Resolved:
     """Re-solve the floor-standing pieces from where they stand, ``pins`` (id -> pose) held fixed.
@@ -174,9 +178,13 @@ def resolve_layout(furniture, placements: Sequence[Placement], floor: Floor, *, 
         kw = dict(forbidden=forbidden, groups=groups, seed=seed, starts=1, restarts=0, on_failure="report")
         res = solve_layout(items, floor.polygon, walls, constraints=constraints, init=(pos, yaw), **kw)
         passes = 1
-        if res.report.get("collisions") or res.report.get("out_of_floor") or res.report.get("in_forbidden"):
+        if _unsettled(res.report):  # the list's constraints off: only the hard ones, from where the pieces are
             res = solve_layout(items, floor.polygon, walls, constraints=(), init=(res.pos_m, res.yaw_rad), **kw)
             passes = 2
+        if _unsettled(res.report):  # boxed in where they stand: fresh starts round the pinned piece
+            kw.update(starts=4, restarts=2)
+            res = solve_layout(items, floor.polygon, walls, constraints=constraints, **kw)
+            passes = 3
         t_solve = res.seconds.get("total", 0.0) if isinstance(res.seconds, dict) else 0.0
         report = {k: res.report.get(k, 0) for k in ("collisions", "out_of_floor", "in_forbidden")}
         for k, li in enumerate(items):

@@ -207,6 +207,9 @@ class EditSession:
         res = resolve_drop(self.furniture, self.placements, self.scene.floor, oid, xy_m, yaw_rad,
                            keep_clear=self.keep_clear, seed=self.seed)
         self.last_seconds = {"resolve": round(time.perf_counter() - t0, 5)}
+        if res.report.get("collisions") or res.report.get("out_of_floor") or res.report.get("in_forbidden"):
+            raise EditRefused(f"`{oid}` cannot go there: the other pieces find no room around it without overlapping "
+                              "or leaving the floor; drop it elsewhere")
         self._push(res.placements, self.furniture)
         return res.moved
 

@@ -92,12 +92,13 @@ def _plan_drag(state) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     sofa, table = by_id["sofa"], by_id["coffee_table"]
     floor = shapely.geometry.Polygon(state["floor"]["exterior"]).buffer(-0.05)
     sofa_hull = _hull(cam, sofa)
-    smaller = [_hull(cam, p) for p in state["pieces"] if p["id"] != "sofa"]
-    smaller = [g for g in smaller if g.area < sofa_hull.area]
+    others = [_hull(cam, p) for p in state["pieces"] if p["id"] != "sofa"]  # any of these could take the pick
     starts = [cam.project(np.array([[*sofa["pos_m"][:2], z]]))[0] for z in (0.0, 0.4, 0.8)]
     starts += [np.asarray(sofa_hull.centroid.coords[0])]
-    start = next((uv for uv in starts if sofa_hull.contains(shapely.geometry.Point(uv))
-                  and not any(g.contains(shapely.geometry.Point(uv)) for g in smaller)), None)
+    u0, v0, u1, v1 = sofa_hull.bounds  # then a grid over the sofa's picture, for a sofa partly hidden
+    starts += [np.array([u, v]) for v in np.linspace(v0, v1, 9)[1:-1] for u in np.linspace(u0, u1, 9)[1:-1]]
+    start = next((uv for uv in starts if sofa_hull.buffer(-2).contains(shapely.geometry.Point(uv))
+                  and not any(g.buffer(2).contains(shapely.geometry.Point(uv)) for g in others)), None)
     assert start is not None, "no pixel picks the sofa alone"
     f0 = _floor_point(cam, start)
     away = np.subtract(sofa["pos_m"][:2], table["pos_m"][:2])

@@ -45,13 +45,20 @@ def test_a_dropped_sofa_stays_where_it_was_put_and_nothing_overlaps(session):
     old = _by_id(session.placements)
     sofa = old["sofa"]
     poly = session.scene.floor.polygon.buffer(-0.05)
+    refused = []
     for a in np.linspace(0, 2 * math.pi, 16, endpoint=False):  # somewhere half a metre away that is floor
         xy = sofa.pos_m[:2] + 0.5 * np.array([math.cos(a), math.sin(a)])
-        if poly.contains(Placement("s", "sofa", sofa.size_m, (*xy, 0.0), sofa.yaw_rad + 0.3).footprint_m()):
+        if not poly.contains(Placement("s", "sofa", sofa.size_m, (*xy, 0.0), sofa.yaw_rad + 0.3).footprint_m()):
+            continue
+        try:  # a drop that leaves the others no room is refused, the scene unchanged
+            moved = session.drop("sofa", xy, sofa.yaw_rad + 0.3)
             break
+        except EditRefused as e:
+            assert "cannot go there" in str(e)
+            assert _by_id(session.placements) == old
+            refused.append(a)
     else:
-        pytest.fail("no floor half a metre from the sofa")
-    moved = session.drop("sofa", xy, sofa.yaw_rad + 0.3)
+        pytest.fail(f"no floor half a metre from the sofa takes it (refused at {len(refused)} angles)")
     new = _by_id(session.placements)
     assert "sofa" in moved
     assert new["sofa"].pos_m[:2] == pytest.approx(xy) and new["sofa"].yaw_rad == pytest.approx(sofa.yaw_rad + 0.3)
