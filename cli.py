@@ -91,6 +91,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
     p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
     p.add_argument("--strict", action="store_true", help="fail (exit 1, no outputs) when any item of the list does not fit, instead of placing what fits and naming the rest")
+    p.add_argument("--ground", default=None, choices=("indoor", "outdoor", "auto"), help="with the pretrained scene parser installed: furnish the floor (indoor, default), the outdoor ground (grass, earth, sidewalk, road, field), or pick (auto: outdoor when the photo shows ground and sky but no floor)")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
 
@@ -101,6 +102,7 @@ def _options(args):
     return RunOptions.from_cli(
         board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels,
         segmenter_model=args.segmenter_model, scenario=args.scenario, variants=args.variants, format=args.format, strict=args.strict or None,
+        ground=getattr(args, "ground", None),
     )
 
 
@@ -415,6 +417,7 @@ def _main_segment(argv: list[str]) -> int:
     p.add_argument("--square", default=None, metavar="SIZE", help="side of one square (with --board; default 0.04)")
     p.add_argument("--camera", default=None, metavar="CAMERA.yaml", help="OpenCV camera file (with --board)")
     p.add_argument("--prob-out", default=None, metavar="PROB.png", help="also write the floor probability (0..255)")
+    p.add_argument("--ground", default="indoor", choices=("indoor", "outdoor", "auto"), help="with the pretrained scene parser: the floor (default), the outdoor ground, or pick (auto)")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="only errors")
@@ -431,7 +434,8 @@ def _main_segment(argv: list[str]) -> int:
         if args.board is not None:
             opts = RunOptions.from_cli(board=args.board, square=args.square, camera_file=args.camera)
             camera, board, _ = calibrate_stage(photo.rgb, opts, name=photo.path.name)
-        seg = segment_floor(photo.rgb, camera, board, segmenter=args.segmenter, model_card=args.segmenter_model)
+        seg = segment_floor(photo.rgb, camera, board, segmenter=args.segmenter, model_card=args.segmenter_model,
+                            ground=args.ground)
         write_image_atomic(args.out, seg.mask.astype("uint8") * 255)
         if args.prob_out:
             write_image_atomic(args.prob_out, (seg.probability * 255 + 0.5).astype("uint8"))
@@ -445,6 +449,8 @@ def _main_segment(argv: list[str]) -> int:
     elif not args.quiet:
         print(f"wrote {args.out}: {100 * seg.floor_fraction:.1f} % floor by {seg.segmenter} ({reason})"
               + ("" if board is not None else "; no board, no priors"))
+        if seg.info.get("auto", {}).get("network"):
+            print(seg.info["auto"]["network"])
     return 0
 
 

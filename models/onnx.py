@@ -417,24 +417,42 @@ class AutoSegmenter:
 
     name = "auto"
 
-    def __init__(self, card=DEFAULT_CARD, *, min_model_floor_fraction: float = 0.01, grabcut: dict | None = None,
-                 threads: int = 2):
+    def __init__(self, card=None, *, min_model_floor_fraction: float = 0.01, grabcut: dict | None = None,
+                 threads: int = 2, network="installed", ground: str = "indoor"):
         from models.grabcut import GrabCutSegmenter
 
-        self.card_path = Path(card)
+        self.card_path = Path(card if card is not None else DEFAULT_CARD)
         self.grabcut = GrabCutSegmenter(**(grabcut or {}))
         self.min_model_floor_fraction = float(min_model_floor_fraction)
         self.model = None
         self.model_error = None
-        try:
-            self.model = OnnxSegmenter(card, threads=threads)
-        except ModelCardError as e:
-            self.model_error = str(e)
+        self.network = None
+        self.network_note = None
+        if card is None and network is not None:
+            # the pretrained scene parser when installed (a card named by the user runs that card's model instead)
+            from models.ade20k import INSTALL_HINT, Ade20kSegmenter, find_network
+
+            path = find_network() if network == "installed" else network
+            if path is not None:
+                self.network = Ade20kSegmenter(path, ground=ground, grabcut=grabcut, threads=threads)
+            else:
+                self.network_note = f"the pretrained network is not installed: {INSTALL_HINT}"
+        if self.network is None:
+            try:
+                self.model = OnnxSegmenter(self.card_path, threads=threads)
+            except ModelCardError as e:
+                self.model_error = str(e)
 
     def segment(self, image_rgb: np.ndarray, priors: Priors | None = None) -> Segmentation:
         """Segment the floor of ``image_rgb`` (H, W, 3) uint8; see the class docstring."""
         t0 = time.perf_counter()
         img = check_image(image_rgb)
+        if self.network is not None:
+            seg = self.network.segment(img, priors)
+            room = seg.info["room"]
+            why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"
+                                       if seg.segmenter.endswith("+grabcut") else "no priors: its answer refined"))
+            return self._tag(seg, seg.segmenter, why, t0)
         if self.model is None:
             seg = self.grabcut.segment(img, priors)
             return self._tag(seg, "grabcut", f"model unavailable: {self.model_error}", t0)
@@ -462,11 +480,13 @@ class AutoSegmenter:
         seg = self.grabcut.segment(img, priors, init_probability=p_small)
         return self._tag(seg, "onnx+grabcut", "model output plausible; GrabCut initialised from it", t0, extra)
 
-    @staticmethod
-    def _tag(seg: Segmentation, ran: str, reason: str, t0: float, extra: dict | None = None) -> Segmentation:
+    def _tag(self, seg: Segmentation, ran: str, reason: str, t0: float, extra: dict | None = None) -> Segmentation:
         info = dict(seg.info)
         info["auto"] = {"ran": ran, "reason": reason, **(extra or {})}
+        if self.network_note:
+            info["auto"]["network"] = self.network_note
         info.setdefault("seconds", {})
         info["seconds"] = {**info["seconds"], "auto_total": time.perf_counter() - t0}
-        return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=ran, info=info)
+        info.setdefault("model", self.card_path.name if self.model is not None else None)
+        return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=ran, info=info, room=seg.room)
 

@@ -160,6 +160,9 @@ class Segmentation:
     info : dict
         What it used and measured (work size, iterations, seconds, ...),
         plain JSON-able values.
+    room : models.room.RoomParse or None
+        What a scene-parsing network saw in the photo, class by class (the
+        ``ade20k`` segmenter's parse); None for the floor-only segmenters.
 
     Both arrays are stored read-only; copy them to edit.
     """
@@ -168,6 +171,7 @@ class Segmentation:
     mask: np.ndarray
     segmenter: str
     info: dict = field(default_factory=dict)
+    room: Any = None
 
     def __post_init__(self):
         p = np.asarray(self.probability, dtype=np.float32)
@@ -222,6 +226,7 @@ _REGISTRY: dict[str, str | Callable[..., Segmenter]] = {
     "grabcut": "models.grabcut:GrabCutSegmenter",
     "onnx": "models.onnx:OnnxSegmenter",
     "auto": "models.onnx:AutoSegmenter",
+    "ade20k": "models.ade20k:Ade20kSegmenter",
 }
 
 

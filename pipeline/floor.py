@@ -49,7 +49,8 @@ from pipeline.errors import NoFloorFound
 from pipeline.filestamp import file_stamp
 from pipeline.scene import Camera, Floor
 
-__all__ = ["fit_floor_polygon", "backproject_to_floor", "depression_sine_map", "cut_radius_m"]
+__all__ = ["fit_floor_polygon", "backproject_to_floor", "depression_sine_map", "cut_radius_m", "segment_floor",
+           "refuse_if_no_floor"]
 
 
 def _floor_dirs(uv: np.ndarray, camera: Camera) -> np.ndarray:
@@ -509,7 +510,17 @@ def _cached_segmenter(get_segmenter, name: str, kw: dict):
         except Exception:  # a bad card: let the segmenter itself say what is wrong
             return get_segmenter(name, **kw)
         stamps = (file_stamp(card), file_stamp(model))
-    key = (name, stamps)
+        if name == "auto" and "card" not in kw:
+            from models.ade20k import find_network
+
+            net = find_network()  # installing or removing the network changes what auto runs
+            stamps += (file_stamp(net) if net is not None else None,)
+    if name == "ade20k":
+        from models.ade20k import find_network
+
+        net = find_network()
+        stamps = (file_stamp(net) if net is not None else None,)
+    key = (name, stamps, tuple(sorted(kw.items())))
     seg = _SEGMENTERS.get(key)
     if seg is None:
         seg = get_segmenter(name, **kw)
@@ -519,7 +530,7 @@ def _cached_segmenter(get_segmenter, name: str, kw: dict):
 
 
 def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, segmenter: str = "auto",
-                  model_card=None):
+                  model_card=None, ground: str = "indoor", refuse_no_floor: bool = True):
     """Segment the floor of a photo with the named segmenter and the board's priors.
 
     Parameters
@@ -533,6 +544,13 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
         Registry name (``auto``, ``onnx``, ``grabcut``).
     model_card : str or Path or None
         Model card of the network for ``onnx`` and ``auto`` (the shipped one by default).
+    ground : {"indoor", "outdoor", "auto"}
+        With the pretrained scene parser (``auto`` when it is installed, or
+        ``ade20k``): the container is the floor (indoor, the default), the
+        outdoor ground, or outdoor when the photo shows ground and sky but no floor.
+    refuse_no_floor : bool
+        Raise :class:`~pipeline.errors.NoFloorFound` when the scene parser
+        sees no floor (naming what it saw instead).
 
     Returns
     -------
@@ -544,6 +562,8 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
     ------
     models.errors.SegmenterError
         For an unknown segmenter, a model card given to ``grabcut``, or a bad card.
+    NoFloorFound
+        When the scene parser sees no floor (or no ground outdoors) in the photo.
     """
     from models.errors import UnknownSegmenter
     from models.segment import get_segmenter
@@ -557,10 +577,41 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
             )
         _card_model_path(model_card)  # a card the user names must exist and be valid (auto falls back only for the model file)
         kw["card"] = model_card
+    if segmenter in ("auto", "ade20k") and ground != "indoor":
+        kw["ground"] = ground
     seg = _cached_segmenter(get_segmenter, segmenter, kw)
     priors = None
     if camera is not None:
         from pipeline.run import floor_priors
 
         priors = floor_priors(camera, board)
-    return seg.segment(rgb, priors)
+    res = seg.segment(rgb, priors)
+    no_floor = (res.info.get("room") or {}).get("no_floor")
+    if refuse_no_floor and no_floor:
+        raise NoFloorFound(f"{no_floor}; take the photo so that the floor around the board fills a good part of it"
+                           + (" (or pass --ground outdoor for a photo outside)" if "no floor" in no_floor else ""))
+    return res
+
+
+def refuse_if_no_floor(rgb: np.ndarray, *, ground: str = "indoor", cause: BaseException | None = None) -> None:
+    """Raise :class:`NoFloorFound` when the installed scene parser sees no floor (or ground) in the photo.
+
+    For a photo whose board was not found: that it shows no floor at all is
+    the better message. Does nothing when the network is not installed or
+    sees floor.
+
+    Raises
+    ------
+    NoFloorFound
+        Naming what the photo shows instead (``"no floor: the photo shows wall 61 %, building 30 %"``),
+        chained to ``cause``.
+    """
+    from models.ade20k import find_network
+    from models.segment import get_segmenter
+
+    if find_network() is None:
+        return
+    seg = _cached_segmenter(get_segmenter, "ade20k", {"ground": ground} if ground != "indoor" else {})
+    no_floor = seg.segment(rgb, None).info["room"]["no_floor"]
+    if no_floor:
+        raise NoFloorFound(f"{no_floor}; arlayout furnishes photos of a floor with the board lying on it") from cause

@@ -68,6 +68,8 @@ class RunOptions:
     """Scenario of the semantic database for small objects (``"after supper"``); None: the classes' own weights."""
     strict: bool = False
     """Fail (:class:`pipeline.errors.FurnitureDidNotFit`, no outputs) when any item does not fit, instead of placing what fits."""
+    ground: str = "indoor"
+    """With the pretrained scene parser: ``indoor`` (floor and rug), ``outdoor`` (grass, earth, sidewalk, road, field) or ``auto`` (outdoor when the photo shows ground and sky but no floor)."""
 
     @classmethod
     def from_cli(cls, **kw) -> "RunOptions":
@@ -123,9 +125,14 @@ class RunResult:
         unmet = len(unmet_constraints(r))
         if unmet:
             s += f", {unmet} constraint{'s' if unmet > 1 else ''} not met"
+        seg = r.get("segmentation") or {}
+        if seg.get("ran"):
+            s += f", floor by {seg['ran']}" + (f" ({seg['model']})" if seg.get("model") else "")
         if self.out_dir is not None:
             s += f" -> {self.out_dir}/"
         s += f" in {sum(self.timings_s.values()):.1f} s"
+        if seg.get("network"):
+            s += f"; {seg['network']}"
         return s
 
 
@@ -202,11 +209,12 @@ def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options:
     from pipeline.floor import segment_floor
 
     seg = segment_floor(rgb, camera, board, segmenter=options.segmenter,
-                        model_card=getattr(options, "segmenter_model", None))
+                        model_card=getattr(options, "segmenter_model", None), ground=options.ground)
     if not return_info:
         return seg.mask, seg.segmenter
     auto = seg.info.get("auto", {})
-    info = {"requested": options.segmenter, "ran": seg.segmenter,
+    info = {"requested": options.segmenter, "ran": seg.segmenter, "model": seg.info.get("model"),
+            **({"network": auto["network"]} if auto.get("network") else {}),
             "reason": auto.get("reason", f"{options.segmenter} was asked for"),
             "floor_fraction": round(seg.floor_fraction, 4),
             "seconds": round(float(seg.info.get("seconds", {}).get("auto_total",
@@ -380,7 +388,15 @@ def run_photo(
         photo = read_photo(photo_path, max_pixels=options.max_pixels)
     rgb = photo.rgb
     with _timed(timings, "calibrate"):
-        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif)
+        from calibration.errors import CheckerboardNotFound
+
+        try:
+            camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif)
+        except CheckerboardNotFound as e:
+            from pipeline.floor import refuse_if_no_floor
+
+            refuse_if_no_floor(rgb, ground=options.ground, cause=e)  # no floor says more than no board
+            raise
         warnings += w
     with _timed(timings, "segment"):
         mask, segmenter, seg_info = segment_stage(rgb, camera, board, options, return_info=True)

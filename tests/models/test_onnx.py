@@ -46,7 +46,8 @@ def onnx_seg():
 
 @pytest.fixture(scope="module")
 def auto_seg():
-    return AutoSegmenter()
+    """``auto`` with the shipped model, whether or not the pretrained network is installed (tests/models/test_ade20k.py has that)."""
+    return AutoSegmenter(network=None)
 
 
 # --- the card ---------------------------------------------------------------------
@@ -155,7 +156,7 @@ def test_output_kinds_decode_to_floor_probability(onnx_seg):
 def test_registry_has_onnx_and_auto():
     assert {"auto", "grabcut", "onnx"} <= set(available_segmenters())
     assert get_segmenter("onnx").name == "onnx"
-    with pytest.raises(UnknownSegmenter, match="choose one of auto, grabcut, onnx"):
+    with pytest.raises(UnknownSegmenter, match="choose one of ade20k, auto, grabcut, onnx"):
         get_segmenter("deeplab")
 
 
@@ -309,7 +310,7 @@ def test_auto_keeps_an_all_floor_answer_when_no_priors_contradict_it():
 
     img, m = render_sample(1_500_018, (320, 240), degrade=True)  # a validation seed: floor wall to wall
     assert m.mean() > 0.97
-    res = AutoSegmenter().segment(img)
+    res = AutoSegmenter(network=None).segment(img)
     assert res.segmenter == "onnx" and "no priors to contradict it" in res.info["auto"]["reason"]
     assert iou(res.mask, m) > 0.95
 
@@ -336,8 +337,11 @@ def test_segment_stage_records_which_segmenter_ran(heldout):
     img, photo = heldout_photos(1, (320, 240), start=1002)[0]
     board = Board(*photo.spec.board, np.zeros((photo.spec.board[0] * photo.spec.board[1], 2)), 0.1, "synthetic")
     mask, name, info = segment_stage(img, photo.camera, board, RunOptions(), return_info=True)
-    assert name == info["ran"] == "onnx+grabcut"
-    assert info["requested"] == "auto" and "plausible" in info["reason"]
+    from models.ade20k import find_network
+
+    # the pretrained network when it is installed (tests/models/test_ade20k.py), else the shipped model
+    assert name == info["ran"] == ("ade20k+grabcut" if find_network() else "onnx+grabcut")
+    assert info["requested"] == "auto" and ("plausible" in info["reason"] or "scene parser" in info["reason"])
     assert iou(mask, photo.floor_mask) > 0.9
     mask2, name2 = segment_stage(img, photo.camera, board, RunOptions(segmenter="grabcut"))
     assert name2 == "grabcut" and mask2.shape == mask.shape
@@ -354,7 +358,7 @@ def test_cli_segment_writes_the_mask(tmp_path):
     out = tmp_path / "mask.png"
     r = _cli("segment", str(photo), "--out", str(out), "--prob-out", str(tmp_path / "p.png"))
     assert r.returncode == 0, r.stderr
-    assert "% floor by onnx" in r.stdout and "no board, no priors" in r.stdout
+    assert ("% floor by onnx" in r.stdout or "% floor by ade20k" in r.stdout) and "no board, no priors" in r.stdout
     m = cv2.imread(str(out), cv2.IMREAD_GRAYSCALE)
     assert m.shape == (768, 1024) and set(np.unique(m)) <= {0, 255}
     r = _cli("segment", str(photo), "--out", str(out), "--segmenter", "grabcut", "--segmenter-model", "x.yaml")
@@ -402,7 +406,7 @@ def test_birdseye_floor_holds_the_board_and_stops_at_the_far_wall(name, floor_fr
     dense = np.concatenate([np.linspace(ring[i], ring[(i + 1) % 4], 16, endpoint=False) for i in range(4)])
     pr = Priors(sure_floor_px=[cam.project(np.c_[dense, np.zeros(len(dense))])],
                 horizon=np.linalg.inv(cam.K).T @ cam.R[:, 2], floor_side_sign=-1)
-    res = AutoSegmenter().segment(rgb, pr)
+    res = AutoSegmenter(network=None).segment(rgb, pr)
     # IMG_0214: the far wall's baseline is about 27 % down the picture: floor below it, walls, shelves and the
     # door above it; IMG_0217 looks further down: floor from about 5 % down
     assert res.mask[int(floor_from * H):].mean() > covered, res.info["auto"]
