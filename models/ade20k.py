@@ -34,7 +34,7 @@ import cv2
 import numpy as np
 
 from models.errors import ModelCardError, PriorsError, SegmenterError
-from models.room import (FLOOR_CLASSES, GROUND_CLASSES, RoomParse, describe_shares, letterbox, parse_scores)
+from models.room import CLASSES, FLOOR_CLASSES, GROUND_CLASSES, RoomParse, describe_shares, letterbox, parse_scores
 from models.segment import Priors, Segmentation, check_image
 
 __all__ = ["NETWORK_NAME", "INSTALL_HINT", "model_dirs", "find_network", "Ade20kNetwork", "Ade20kSegmenter",
@@ -249,7 +249,8 @@ def segment_from_parse(image_rgb: np.ndarray, rp: RoomParse, priors: Priors | No
         ``segmenter`` is ``"ade20k+grabcut"`` (with priors) or ``"ade20k"``
         (without, or no floor seen); ``room`` the parse; ``info["room"]``
         ``ground`` (indoor/outdoor), ``shares`` (per class, of the photo),
-        ``floor_share`` and ``no_floor`` (a message, or None).
+        ``floor_share``, ``no_floor`` (a message, or None) and
+        ``under_board`` (the class around the board, or None without one).
     """
     from models.grabcut import GrabCutSegmenter, postprocess_mask_coarse, refine_full_resolution, resolve_keep
 
@@ -273,8 +274,15 @@ def segment_from_parse(image_rgb: np.ndarray, rp: RoomParse, priors: Priors | No
     no_floor = None
     if share < min_floor_share:
         no_floor = f"no {'ground' if outdoor else 'floor'}: the photo shows {describe_shares(shares)}"
+    under = None
+    if board_small.any():  # what the parse says the board lies on: the ring just around it
+        r = max(1, int(round(0.02 * max(h, w))))
+        ring = cv2.dilate(board_small.view(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8)).view(bool) & ~board_small
+        if ring.any():
+            under = CLASSES[int(np.bincount(rp.labels[ring], minlength=len(CLASSES)).argmax())]
     room = {"model": rp.model, "ground": "outdoor" if outdoor else "indoor",
-            "shares": {k: round(v, 4) for k, v in shares.items()}, "floor_share": round(share, 4), "no_floor": no_floor}
+            "shares": {k: round(v, 4) for k, v in shares.items()}, "floor_share": round(share, 4), "no_floor": no_floor,
+            "under_board": under}
     has_priors = ps is not None and (bool(ps.sure_floor_px) or ps.horizon is not None)
     if no_floor is not None:
         prob, mask, ran = np.zeros((H, W), np.float32), np.zeros((H, W), bool), NAME_RAN

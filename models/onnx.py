@@ -428,6 +428,7 @@ class AutoSegmenter:
         self.model_error = None
         self.network = None
         self.network_note = None
+        self.threads = threads
         if card is None and network is not None:
             # the pretrained scene parser when installed (a card named by the user runs that card's model instead)
             from models.ade20k import INSTALL_HINT, Ade20kSegmenter, find_network
@@ -448,11 +449,38 @@ class AutoSegmenter:
         t0 = time.perf_counter()
         img = check_image(image_rgb)
         if self.network is not None:
+            from models.room import CLASSES, FLOOR_CLASSES, GROUND_CLASSES, NOT_UNDER_A_BOARD
+
             seg = self.network.segment(img, priors)
             room = seg.info["room"]
-            why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"
-                                       if seg.segmenter.endswith("+grabcut") else "no priors: its answer refined"))
-            return self._tag(seg, seg.segmenter, why, t0)
+            impossible = room.get("under_board") in {CLASSES[i] for i in NOT_UNDER_A_BOARD}
+            pl = None
+            if not room["no_floor"] and priors is not None:
+                H, W = img.shape[:2]
+                p_small = seg.room.probability(FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES)
+                pl = check_plausible(p_small, priors.scaled(p_small.shape[1] / W, p_small.shape[0] / H))
+            if (room["no_floor"] and not impossible) or (not room["no_floor"] and (pl is None or pl.ok)):
+                why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"
+                                           if seg.segmenter.endswith("+grabcut") else "no priors: its answer refined"))
+                return self._tag(seg, seg.segmenter, why, t0)
+            # the parser has the board on a wall or the sky, or its floor contradicts the geometry: it is wrong
+            # about this photo (one of our renders, say), and the built-in model takes over
+            if self.model is None and self.model_error is None:
+                try:
+                    self.model = OnnxSegmenter(self.card_path, threads=self.threads)
+                except ModelCardError as e:
+                    self.model_error = str(e)
+            res = self._builtin(img, priors, t0)
+            info = dict(res.info)
+            doubt = (f"sees the board lying on {room['under_board']} ({room['no_floor']})" if room["no_floor"]
+                     else f"is implausible here ({pl.reason.replace('the model', 'it')})")
+            info["auto"] = {**info["auto"], "reason": f"the scene parser {doubt}; the built-in model: "
+                            + info["auto"]["reason"], "scene_parser": {k: room[k] for k in ("shares", "under_board")}}
+            return Segmentation(probability=res.probability, mask=res.mask, segmenter=res.segmenter, info=info)
+        return self._builtin(img, priors, t0)
+
+    def _builtin(self, img: np.ndarray, priors: Priors | None, t0: float) -> Segmentation:
+        """The shipped model refined by GrabCut, or GrabCut alone (see the class docstring)."""
         if self.model is None:
             seg = self.grabcut.segment(img, priors)
             return self._tag(seg, "grabcut", f"model unavailable: {self.model_error}", t0)
@@ -487,6 +515,6 @@ class AutoSegmenter:
             info["auto"]["network"] = self.network_note
         info.setdefault("seconds", {})
         info["seconds"] = {**info["seconds"], "auto_total": time.perf_counter() - t0}
-        info.setdefault("model", self.card_path.name if self.model is not None else None)
+        info.setdefault("model", self.model.card.model_path.name if self.model is not None else None)
         return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=ran, info=info, room=seg.room)
 

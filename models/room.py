@@ -37,7 +37,7 @@ import numpy as np
 from models.errors import SegmenterError
 
 __all__ = ["CLASSES", "FLOOR_CLASSES", "GROUND_CLASSES", "SKY_CLASS", "WALL_CLASSES", "DOOR_CLASSES",
-           "WINDOW_CLASSES", "STANDING_CLASSES", "Letterbox", "letterbox", "RoomParse", "parse_scores",
+           "WINDOW_CLASSES", "STANDING_CLASSES", "NOT_UNDER_A_BOARD", "Letterbox", "letterbox", "RoomParse", "parse_scores",
            "parse_from_labels", "describe_shares"]
 
 CLASSES = ("other", "wall", "building", "sky", "floor", "tree", "ceiling", "road", "bed", "windowpane", "grass",
@@ -60,6 +60,10 @@ WINDOW_CLASSES = (_IDX["windowpane"], _IDX["curtain"])
 STANDING_CLASSES = (_IDX["bed"], _IDX["cabinet"], _IDX["table"], _IDX["chair"], _IDX["sofa"], _IDX["shelf"],
                     _IDX["armchair"], _IDX["plant"], _IDX["person"], _IDX["other"])
 """Things that stand on the floor (``other`` counts only where it touches the floor)."""
+
+NOT_UNDER_A_BOARD = tuple(_IDX[n] for n in ("wall", "building", "sky", "tree", "ceiling", "windowpane", "door",
+                                             "mountain", "curtain", "painting", "house", "sea", "mirror", "water"))
+"""Classes a board lying flat cannot rest on: a parse that puts one there is wrong about this photo."""
 
 PAD_VALUE = 128
 """Grey of the padding around the photo in the network's input."""

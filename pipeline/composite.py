@@ -40,7 +40,7 @@ import numpy as np
 from pipeline.errors import ArlayoutError
 from pipeline.render import RenderResult
 
-__all__ = ["CompositeError", "composite", "floor_shading", "occluded_pixels"]
+__all__ = ["CompositeError", "composite", "floor_shading", "occluded_pixels", "occluded_by_standing"]
 
 
 class CompositeError(ArlayoutError):
@@ -87,6 +87,7 @@ def composite(
     camera=None,
     shadow_strength: float = 1.0,
     contact_strength: float = 1.0,
+    standing_mask: np.ndarray | None = None,
 ) -> np.ndarray:
     """Composite a furniture render with its shadows into the photo, behind the obstacles on the floor.
 
@@ -106,6 +107,11 @@ def composite(
     shadow_strength, contact_strength : float
         0 (none) to 1 (as rendered) for the key-light shadow and the
         contact shadow.
+    standing_mask : ndarray of shape (H, W) and dtype bool, optional
+        Pixels of things the scene parser saw standing on the floor (a real
+        table, a bed; :mod:`pipeline.room`): with ``camera``, they hide the
+        furniture behind them even where they touch the image's side or top
+        edge or a wall (:func:`occluded_by_standing`).
 
     Returns
     -------
@@ -133,7 +139,51 @@ def composite(
     if camera is not None:
         rows, cols = occluded_pixels(render, floor_mask, camera)
         result[rows, cols] = np.asarray(photo_rgb)[rows, cols]  # non-floor, so the photo as it was
+        if standing_mask is not None and np.any(standing_mask):
+            rows, cols = occluded_by_standing(render, standing_mask, camera)
+            result[rows, cols] = np.asarray(photo_rgb)[rows, cols]
     return result
+
+
+def occluded_by_standing(render: RenderResult, standing_mask: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:
+    """The furniture pixels that real things standing on the floor hide.
+
+    Each connected region of ``standing_mask`` is a vertical surface standing
+    on the floor at its bottom boundary (the pixel right below its lowest
+    pixel in each column): :func:`occluded_pixels` on the mask's complement,
+    framed by one column of "floor" left and right and one row on top, so
+    that a region cut by the image's side or top edge still counts (one cut
+    by the bottom edge has no foot in sight and hides nothing).
+
+    Parameters
+    ----------
+    render : RenderResult
+    standing_mask : ndarray of shape (H, W), bool
+    camera : pipeline.scene.Camera
+
+    Returns
+    -------
+    (rows, cols) : two ndarrays of dtype intp
+    """
+    from pipeline.render import RenderResult as _RR
+    from pipeline.scene import Camera
+
+    m = np.asarray(standing_mask, bool)
+    H, W = m.shape
+    if render.alpha.shape != (H, W):
+        raise CompositeError(f"`standing_mask` has shape {m.shape}, the render {render.alpha.shape}")
+    free = np.ones((H + 1, W + 2), bool)
+    free[1:, 1:-1] = ~m
+    pad = (lambda a: np.pad(_f32(a), ((1, 0), (1, 1))))
+    rr = _RR(np.broadcast_to(np.float32(0), (H + 1, W + 2, 3)), pad(render.alpha), pad(render.depth_m),
+             np.ones((H + 1, W + 2), np.float32), np.ones((H + 1, W + 2), np.float32))
+    K = np.array(camera.K, np.float64)
+    K[0, 2] += 1.0
+    K[1, 2] += 1.0
+    cam = Camera(K, camera.dist_coeffs, (W + 2, H + 1), camera.cam_from_floor, camera.intrinsics_source)
+    rows, cols = occluded_pixels(rr, free, cam)
+    keep = (cols >= 1) & (cols <= W) & (rows >= 1)
+    return rows[keep] - 1, cols[keep] - 1
 
 
 def occluded_pixels(render: RenderResult, floor_mask: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:

@@ -23,6 +23,8 @@ _EDGE_STYLE = {
     "wall": ((40, 40, 40), 5, False),
     "image_border": ((150, 150, 150), 1, True),
     "occluder": ((200, 120, 60), 2, True),
+    "door": ((40, 160, 60), 4, False),
+    "window": ((70, 140, 230), 4, False),
 }
 
 
@@ -169,11 +171,23 @@ def draw_overlay(
     board: Board | None = None,
     floor: Floor | None = None,
     mask: np.ndarray | None = None,
+    room=None,
 ) -> np.ndarray:
-    """The photo with the floor mask tinted, floor polygon, board corners and horizon drawn on it."""
+    """The photo with the floor mask tinted, floor polygon, board corners and horizon drawn on it.
+
+    With ``room`` (a :class:`pipeline.room.RoomReport`, and ``floor``), also the
+    standing things' pixels tinted and their footprints, the door clearances
+    and the window zones outlined on the floor, with a legend.
+    """
     photo = np.ascontiguousarray(photo_rgb)
     h, w = photo.shape[:2]
     lw = max(1, int(round(max(w, h) / 600)))
+    if room is not None and room.standing_mask is not None and room.standing_mask.any():
+        tint = np.empty_like(photo)
+        tint[:] = (230, 90, 200)
+        tinted = cv2.addWeighted(photo, 0.55, tint, 0.45, 0.0)
+        photo = photo.copy()
+        cv2.copyTo(tinted, room.standing_mask.view(np.uint8), photo)
     if mask is not None:
         green = np.empty_like(photo)
         green[:] = (60, 200, 90)
@@ -193,7 +207,8 @@ def draw_overlay(
                 if len(uv) < 2:
                     continue
                 et = types[i] if types is not None else "occluder"
-                color = {"wall": (255, 220, 0), "image_border": (200, 200, 200), "occluder": (255, 140, 0)}[et]
+                color = {"wall": (255, 220, 0), "image_border": (200, 200, 200), "occluder": (255, 140, 0),
+                         "door": (60, 220, 90), "window": (80, 170, 255)}[et]
                 cv2.polylines(img, [np.round(uv).astype(np.int32)], False, color, 2 * lw if et == "wall" else lw, cv2.LINE_AA)
     l = horizon_line(camera)
     if abs(l[1]) > 1e-9:
@@ -214,4 +229,37 @@ def draw_overlay(
             tip = o + 2.5 * vec
             cv2.arrowedLine(img, tuple(np.round(o).astype(int)), tuple(np.round(tip).astype(int)), col, 2 * lw, cv2.LINE_AA, tipLength=0.25)
             cv2.putText(img, name, tuple(np.round(tip + 4).astype(int)), cv2.FONT_HERSHEY_SIMPLEX, 0.6 * lw, col, lw, cv2.LINE_AA)
+    if room is not None:
+        _draw_room(img, camera, room, lw)
     return img
+
+
+_ROOM_COLORS = {"standing": (230, 90, 200), "door clearance": (60, 220, 90), "window zone": (80, 170, 255)}
+
+
+def _floor_ring_px(camera: Camera, poly) -> np.ndarray | None:
+    xy = np.asarray(poly.exterior.coords)
+    dense = np.concatenate([np.linspace(xy[i], xy[i + 1], 12) for i in range(len(xy) - 1)])
+    uv = camera.project(np.c_[dense, np.zeros(len(dense))])
+    uv = uv[np.all(np.isfinite(uv), axis=1)]
+    return np.round(uv).astype(np.int32) if len(uv) >= 3 else None
+
+
+def _draw_room(img: np.ndarray, camera: Camera, room, lw: int) -> None:
+    """Outline the room report's zones on the floor and write a legend (classes seen, largest first)."""
+    zones = [("standing", p, c) for c, p in room.standing] + [("door clearance", p, "door") for p in room.door_zones] \
+        + [("window zone", p, "window") for p in room.window_zones]
+    for kind, poly, label in zones:
+        uv = _floor_ring_px(camera, poly)
+        if uv is None:
+            continue
+        cv2.polylines(img, [uv], True, _ROOM_COLORS[kind], 2 * lw, cv2.LINE_AA)
+        cv2.putText(img, label, tuple(int(v) for v in uv.min(axis=0)), cv2.FONT_HERSHEY_SIMPLEX, 0.5 * lw,
+                    _ROOM_COLORS[kind], lw, cv2.LINE_AA)
+    lines = [(f"{k} {100 * v:.0f} %", (255, 255, 255)) for k, v in list(room.shares.items())[:6] if v >= 0.005]
+    lines += [(k, c) for k, c in _ROOM_COLORS.items()] + [(f"ground: {room.ground}", (255, 255, 255))]
+    scale, step = 0.45 * lw, int(16 * lw)
+    x0, y0 = 8 * lw, 8 * lw
+    cv2.rectangle(img, (x0 - 4 * lw, y0 - 4 * lw), (x0 + 170 * lw, y0 + step * len(lines)), (0, 0, 0), -1)
+    for i, (text, col) in enumerate(lines):
+        cv2.putText(img, text, (x0, y0 + step * i + int(11 * lw)), cv2.FONT_HERSHEY_SIMPLEX, scale, col, lw, cv2.LINE_AA)

@@ -219,6 +219,9 @@ def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options:
             "floor_fraction": round(seg.floor_fraction, 4),
             "seconds": round(float(seg.info.get("seconds", {}).get("auto_total",
                                                                    seg.info.get("seconds", {}).get("total", 0.0))), 4)}
+    if seg.room is not None:  # the scene parse, for pipeline.room (run_photo takes it out before scene.json)
+        info["ground"] = seg.info.get("room", {}).get("ground", "indoor")
+        info["_parse"] = seg.room
     return seg.mask, seg.segmenter, info
 
 
@@ -249,7 +252,7 @@ def camera_keep_clear(camera: Camera, clearance_m: float):
     return (shapely.geometry.Point(float(c[0]), float(c[1])).buffer(clearance_m, quad_segs=16),)
 
 
-def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
+def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions, *, extra_keep_clear=()):
     """Lay the furniture list out: the floor-standing pieces by the floor solver, then small objects by CAPS.
 
     Returns ``(placements, report)``: the floor furniture in list order, then
@@ -260,7 +263,7 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
     from pipeline.caps_stage import place_small_objects, split_furniture
     from pipeline.layout import solve_furniture_layout
 
-    keep_clear = camera_keep_clear(camera, options.camera_clearance_m)
+    keep_clear = camera_keep_clear(camera, options.camera_clearance_m) + tuple(extra_keep_clear)
     floor_list, caps_items = split_furniture(furniture)
     if floor_list.items:
         placements, report = solve_furniture_layout(floor_list, floor, seed=options.seed, keep_clear=keep_clear)
@@ -309,7 +312,7 @@ of the run's rendering and compositing together.
 
 
 def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, *, board: Board | None = None,
-                 light_override: dict | None = None):
+                 light_override: dict | None = None, standing_mask: np.ndarray | None = None):
     """Render the placements with the photo's camera (lens distortion included) and composite them with shadows.
 
     The light is estimated from the photo (:func:`pipeline.light.estimate_lighting`);
@@ -344,7 +347,7 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
         except BoardAlignmentError as e:
             log.warning("board alignment not measured: %s", e)
             extra["board_alignment_px"] = None
-    return composite(rgb, rr, mask, camera=camera), extra
+    return composite(rgb, rr, mask, camera=camera, standing_mask=standing_mask), extra
 
 
 # --- the whole run ---------------------------------------------------------------
@@ -402,8 +405,15 @@ def run_photo(
         mask, segmenter, seg_info = segment_stage(rgb, camera, board, options, return_info=True)
     with _timed(timings, "floor"):
         floor = floor_stage(mask, camera, board, segmenter, options)
+    room, parse = None, seg_info.pop("_parse", None)
+    if parse is not None:  # doors, windows and what already stands there, from the same forward pass
+        from pipeline.room import understand_room, window_zones_for_tall
+
+        with _timed(timings, "room"):
+            floor, room = understand_room(floor, parse, mask, camera, ground=seg_info.get("ground", "indoor"))
     with _timed(timings, "layout"):
-        placements, solver_report = layout_stage(furniture, floor, camera, options)
+        placements, solver_report = layout_stage(furniture, floor, camera, options,
+                                                 extra_keep_clear=window_zones_for_tall(room, furniture) if room else ())
     unplaced = list(solver_report.get("unplaced", []))
     if options.strict and unplaced:
         reasons = solver_report.get("unplaced_reasons", {})
@@ -414,12 +424,15 @@ def run_photo(
             + "; shorten the list, or drop --strict to place what fits and name the rest"
         )
     with _timed(timings, "render"):
-        comp, render_report = render_stage(rgb, camera, placements, mask, board=board)
+        comp, render_report = render_stage(rgb, camera, placements, mask, board=board,
+                                           standing_mask=room.standing_mask if room else None)
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
     for k in range(1, max(1, options.variants)):
         with _timed(timings, f"variant{k + 1}"):
-            vp, _ = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k))
-            variants.append((options.seed + k, vp, render_stage(rgb, camera, vp, mask)[0]))
+            vp, _ = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k),
+                                 extra_keep_clear=window_zones_for_tall(room, furniture) if room else ())
+            variants.append((options.seed + k, vp, render_stage(rgb, camera, vp, mask,
+                                                                standing_mask=room.standing_mask if room else None)[0]))
 
     from pipeline.layout import unmet_constraints
 
@@ -434,6 +447,8 @@ def run_photo(
     report["placed"] = len(placements)
     report["floor_mask_fraction"] = float(mask.mean())
     report["segmentation"] = {k: v for k, v in seg_info.items() if k != "seconds"}
+    if room is not None:
+        report["room"] = room.to_dict()
     report["board_reprojection_rms_px"] = board.reprojection_rms_px
     report["warnings"] = list(warnings)
     report.update(render_report)
@@ -449,14 +464,14 @@ def run_photo(
     if write:
         with _timed(timings, "write"):
             out = write_outputs(out_dir if out_dir is not None else default_out_dir(photo_path), scene, rgb, comp, mask, timings,
-                                variants=[c for _, _, c in variants], image_format=options.format)
+                                variants=[c for _, _, c in variants], image_format=options.format, room=room)
     for msg in warnings:
         log.warning(msg)
     return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings), photo_rgb=rgb)
 
 
 def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict,
-                  *, variants=(), image_format: str = "png") -> Path:
+                  *, variants=(), image_format: str = "png", room=None) -> Path:
     """Write every output of one run, each file atomically; ``timings.json`` last.
 
     ``composite.png``, ``plan.png``, ``overlay.png``, ``mask.png``,
@@ -483,7 +498,8 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
     jobs = {
         "composite.png": lambda: encode_image(comp),
         "plan.png": lambda: encode_image(draw_plan(scene.floor, scene.placements, board=scene.board, camera=scene.camera)),
-        "overlay.png": lambda: encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask)),
+        "overlay.png": lambda: encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask,
+                                                         room=room)),
         "mask.png": lambda: encode_mask(np.asarray(mask, bool)),
         "scene.glb": lambda: scene_glb_bytes(scene),
     }

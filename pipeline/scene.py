@@ -251,7 +251,7 @@ def board_object_points(cols: int, rows: int, square_m: float) -> np.ndarray:
     return pts
 
 
-EDGE_TYPES = ("wall", "image_border", "occluder")
+EDGE_TYPES = ("wall", "image_border", "occluder", "door", "window")
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,7 +265,8 @@ class Floor:
     edge_types : tuple of str
         One type per edge of the exterior ring (edge ``i`` runs from vertex
         ``i`` to ``i + 1``), each one of ``"wall"``, ``"image_border"``,
-        ``"occluder"``. Only ``wall`` edges count as walls for layout.
+        ``"occluder"``, ``"door"``, ``"window"`` (the last two from the scene
+        parser, :mod:`pipeline.room`). Only ``wall`` edges count as walls for layout.
     segmenter : str
         Which segmenter made the mask, e.g. ``"grabcut"``.
     forbidden : tuple of shapely Polygon

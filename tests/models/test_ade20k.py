@@ -280,3 +280,17 @@ def test_main_command_refuses_a_board_on_a_desk_and_a_photo_without_board_or_flo
     r = _cli(str(DATA / "no-floor" / "ade20k" / "ADE_val_00000002.jpg"), "--furniture", "examples/living-room.yaml",
              "--out", str(tmp_path / "out3"), env={"ARLAYOUT_MODELS": str(tmp_path / "none")})
     assert r.returncode == 1 and "NoFloorFound" not in r.stderr, r.stderr
+
+
+@needs_network
+def test_auto_hands_our_own_render_to_the_built_in_model_when_the_parser_is_wrong_about_it():
+    """The shipped example is one of our renders: the parser sees building and sky where the board lies."""
+    from pipeline.run import RunOptions, calibrate_stage, segment_stage
+
+    rgb = rgb_of(ROOT / "examples" / "room.jpg")
+    opts = RunOptions()
+    camera, board, _ = calibrate_stage(rgb, opts)
+    mask, name, info = segment_stage(rgb, camera, board, opts, return_info=True)
+    assert name == "onnx+grabcut" and info["model"] == "floor.onnx"
+    assert info["reason"].startswith("the scene parser ") and "the built-in model" in info["reason"]
+    assert "_parse" not in info and 0.4 < mask.mean() < 0.6

@@ -1,0 +1,170 @@
+"""Doors, windows and standing things from a room parse (pipeline/room.py), kept clear by the layout and
+hidden behind by the composite.
+
+The parses here are class maps drawn from the scene's geometry (what a perfect
+scene parser would give, through :func:`models.room.parse_from_labels`), so
+these tests run without the network; tests/models/test_ade20k.py runs it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+import shapely.geometry as sg
+
+from models.room import CLASSES, parse_from_labels
+from pipeline.floor import fit_floor_polygon
+from pipeline.room import understand_room, window_zones_for_tall
+from pipeline.scene import Camera, Floor
+
+IDX = {n: i for i, n in enumerate(CLASSES)}
+
+
+def _camera():
+    R = np.array([[1, 0, 0], [0, -0.6, -0.8], [0, 0.8, -0.6]])  # pitched down about 37 degrees, 1.5 m up
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = -R @ [0, 0, 1.5]
+    return Camera(np.array([[400, 0, 320], [0, 400, 240], [0, 0, 1.0]]), np.zeros(5), (640, 480), T, "test")
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """Floor below row 200 with a table standing on it (rows 250-330, columns 40-160, cut by nothing); above row
+    200 a wall with a door reaching the floor (columns 260-360) and a window higher up (columns 450-600)."""
+    cam = _camera()
+    mask = np.zeros((480, 640), bool)
+    mask[200:] = True
+    mask[250:331, 40:161] = False  # the table hides the floor
+    lab = np.full((480, 640), IDX["wall"], np.uint8)
+    lab[mask] = IDX["floor"]
+    lab[90:200, 260:361] = IDX["door"]
+    lab[40:150, 450:601] = IDX["windowpane"]
+    lab[250:331, 40:161] = IDX["table"]
+    parse = parse_from_labels(cv2.resize(lab, (160, 120), interpolation=cv2.INTER_NEAREST), (640, 480))
+    floor = fit_floor_polygon(mask, cam, segmenter="test")
+    return cam, mask, parse, floor
+
+
+def test_edges_are_typed_door_window_and_wall(scene):
+    cam, mask, parse, floor = scene
+    new, report = understand_room(floor, parse, mask, cam)
+    assert {"door", "window", "wall"} <= set(new.edge_types)
+    xy = np.asarray(new.polygon.exterior.coords)
+    door_px = [cam.project(np.r_[0.5 * (xy[i] + xy[i + 1]), 0.0][None])[0] for i, e in enumerate(new.edge_types)
+               if e == "door"]
+    assert all(255 <= u <= 365 for u, v in door_px)
+    win_px = [cam.project(np.r_[0.5 * (xy[i] + xy[i + 1]), 0.0][None])[0] for i, e in enumerate(new.edge_types)
+              if e == "window"]
+    assert win_px and all(445 <= u <= 605 for u, v in win_px)
+    # only walls are walls for the layout: the door and the window are not
+    def wall_length(f):
+        seg = f.wall_segments_m()
+        return float(np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1).sum())
+
+    assert wall_length(new) < wall_length(floor) - 1.0
+    assert new.polygon.symmetric_difference(floor.polygon).area < 1e-9  # the same floor, edges cut where the type changes
+
+
+def test_a_door_keeps_a_clearance_region_as_wide_as_the_door_and_0_9_m_deep(scene):
+    cam, mask, parse, floor = scene
+    new, report = understand_room(floor, parse, mask, cam)
+    assert len(report.door_zones) == 1
+    zone = report.door_zones[0]
+    # the door's width on the floor: where columns 260 and 360 meet the floor at row 200
+    from pipeline.floor import backproject_to_floor
+
+    a, b = backproject_to_floor(np.array([[260.0, 199.5], [360.0, 199.5]]), cam)
+    width = float(np.linalg.norm(b - a))
+    rect = sg.Polygon(zone).minimum_rotated_rectangle
+    sides = sorted(np.linalg.norm(np.diff(np.asarray(rect.exterior.coords), axis=0), axis=1)[:2])
+    assert sides == pytest.approx(sorted([0.9, width]), abs=0.12)  # the door's width (a step of 0.1 m), 0.9 m deep
+    assert zone.within(new.polygon.buffer(0.05)) or zone.intersection(new.polygon).area > 0.9 * zone.area
+    assert any(z.equals(zone) for z in new.forbidden)
+    d = report.to_dict()
+    assert len(d["door_clearance_m"]) == 1 and len(d["window_zones_m"]) == 1
+
+
+def test_a_standing_table_becomes_a_footprint_where_it_meets_the_floor(scene):
+    cam, mask, parse, floor = scene
+    new, report = understand_room(floor, parse, mask, cam)
+    assert [c for c, _ in report.standing] == ["table"]
+    fp = report.standing[0][1]
+    from pipeline.floor import backproject_to_floor
+
+    front = backproject_to_floor(np.array([[100.0, 331.0]]), cam)[0]  # the middle of the table's foot
+    assert fp.distance(sg.Point(front)) < 0.1
+    assert 0.1 < fp.area < 2.0
+    assert any(z.equals(fp) for z in new.forbidden)
+    assert report.standing_mask[260:320, 50:150].all() and not report.standing_mask[mask].any()
+    d = report.to_dict()
+    assert d["standing"][0]["class"] == "table" and len(d["standing"][0]["footprint_m"]) >= 4
+    assert d["shares"]["floor"] > 0.4 and "table" in d["shares"]
+
+
+def test_other_counts_only_where_it_touches_the_floor(scene):
+    cam, mask, parse, floor = scene
+    lab = parse.labels.copy()
+    lab[5:20, 5:30] = IDX["other"]  # something on the wall, high up: not standing on the floor
+    new, report = understand_room(floor, parse_from_labels(lab, (640, 480)), mask, cam)
+    assert [c for c, _ in report.standing] == ["table"]
+
+
+def test_tall_pieces_keep_out_of_window_zones(scene):
+    from pipeline.furniture import load_furniture_list
+
+    cam, mask, parse, floor = scene
+    _, report = understand_room(floor, parse, mask, cam)
+    tall = load_furniture_list("examples/bookshelf-room.yaml")
+    assert any(it.size_m[2] > 1.0 for it in tall.items)
+    assert window_zones_for_tall(report, tall) == report.window_zones
+    assert window_zones_for_tall(None, tall) == ()
+
+
+def _door_room(seed):
+    """A synthetic room with a door: its floor polygon, the door edge typed, as the parser would type it."""
+    from pipeline.synthroom import random_room_spec
+
+    for attempt in range(50):
+        spec = random_room_spec(np.random.default_rng([seed, attempt]), shape="rect")
+        if spec.door is not None:
+            break
+    else:
+        raise AssertionError("no room with a door")
+    e, off, dw, _ = spec.door
+    pts = [np.asarray(p, float) for p in spec.floor_polygon_m]
+    ring, types = [], []
+    for i in range(len(pts)):
+        a, b = pts[i], pts[(i + 1) % len(pts)]
+        if i != e:
+            ring.append(a)
+            types.append("wall")
+            continue
+        d = (b - a) / np.linalg.norm(b - a)
+        ring += [a, a + off * d, a + (off + dw) * d]
+        types += ["wall", "door", "wall"]
+    floor = Floor(polygon=sg.Polygon(ring), edge_types=tuple(types), segmenter="truth")
+    return floor, dw
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_no_piece_stands_in_a_door_clearance(seed):
+    from pipeline.furniture import load_furniture_list
+    from pipeline.layout import solve_furniture_layout
+    from pipeline.room import door_clearances
+
+    floor, door_w = _door_room(seed)
+    zones = door_clearances(floor, floor.edge_types)
+    assert len(zones) == 1 and zones[0].area == pytest.approx(0.9 * door_w, rel=1e-6)
+    kept = Floor(polygon=floor.polygon, edge_types=floor.edge_types, segmenter="truth", forbidden=zones)
+    furniture = load_furniture_list("examples/living-room.yaml")
+    placements, report = solve_furniture_layout(furniture, kept, seed=seed)
+    assert placements
+    rugs = {it.id for it in furniture.items if it.floor_covering}  # a rug may lie where a door swings
+    for p in placements:
+        if p.id in rugs:
+            continue
+        assert p.footprint_m().intersection(zones[0]).area < 1e-6, (p.id, seed)
