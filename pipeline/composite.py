@@ -140,50 +140,78 @@ def composite(
         rows, cols = occluded_pixels(render, floor_mask, camera)
         result[rows, cols] = np.asarray(photo_rgb)[rows, cols]  # non-floor, so the photo as it was
         if standing_mask is not None and np.any(standing_mask):
-            rows, cols = occluded_by_standing(render, standing_mask, camera)
+            rows, cols = occluded_by_standing(render, standing_mask, floor_mask, camera)
             result[rows, cols] = np.asarray(photo_rgb)[rows, cols]
     return result
 
 
-def occluded_by_standing(render: RenderResult, standing_mask: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:
+def occluded_by_standing(render: RenderResult, standing_mask: np.ndarray, floor_mask: np.ndarray,
+                         camera) -> tuple[np.ndarray, np.ndarray]:
     """The furniture pixels that real things standing on the floor hide.
 
-    Each connected region of ``standing_mask`` is a vertical surface standing
-    on the floor at its bottom boundary (the pixel right below its lowest
-    pixel in each column): :func:`occluded_pixels` on the mask's complement,
-    framed by one column of "floor" left and right and one row on top, so
-    that a region cut by the image's side or top edge still counts (one cut
-    by the bottom edge has no foot in sight and hides nothing).
+    Each connected region (8-neighbours) of ``standing_mask`` is a vertical
+    surface standing on the floor where it meets it: in each column whose
+    lowest region pixel has floor right below it, at the camera depth of that
+    floor pixel, the nearest such depth within half the region's width
+    (floor seen under a table top is farther than the legs that carry it); in
+    the columns between the depth is interpolated along the image row, and
+    held beyond the outermost ones. A furniture pixel of the region
+    (``alpha > 0``) deeper than that, or on the renderer's soft rim (coverage
+    without depth), is hidden. A region that nowhere meets the floor hides nothing.
+    Unlike the floor mask's holes (:func:`occluded_pixels`), a region may touch
+    the image's edge or a wall.
 
     Parameters
     ----------
     render : RenderResult
     standing_mask : ndarray of shape (H, W), bool
+    floor_mask : ndarray of shape (H, W), bool
     camera : pipeline.scene.Camera
 
     Returns
     -------
-    (rows, cols) : two ndarrays of dtype intp
+    (rows, cols) : two ndarrays of dtype intp, row-major as :func:`numpy.nonzero` gives them
     """
-    from pipeline.render import RenderResult as _RR
-    from pipeline.scene import Camera
-
     m = np.asarray(standing_mask, bool)
     H, W = m.shape
-    if render.alpha.shape != (H, W):
-        raise CompositeError(f"`standing_mask` has shape {m.shape}, the render {render.alpha.shape}")
-    free = np.ones((H + 1, W + 2), bool)
-    free[1:, 1:-1] = ~m
-    pad = (lambda a: np.pad(_f32(a), ((1, 0), (1, 1))))
-    rr = _RR(np.broadcast_to(np.float32(0), (H + 1, W + 2, 3)), pad(render.alpha), pad(render.depth_m),
-             np.ones((H + 1, W + 2), np.float32), np.ones((H + 1, W + 2), np.float32))
-    K = np.array(camera.K, np.float64)
-    K[0, 2] += 1.0
-    K[1, 2] += 1.0
-    cam = Camera(K, camera.dist_coeffs, (W + 2, H + 1), camera.cam_from_floor, camera.intrinsics_source)
-    rows, cols = occluded_pixels(rr, free, cam)
-    keep = (cols >= 1) & (cols <= W) & (rows >= 1)
-    return rows[keep] - 1, cols[keep] - 1
+    if render.alpha.shape != (H, W) or np.shape(floor_mask) != (H, W):
+        raise CompositeError(f"`standing_mask` {m.shape}, `floor_mask` {np.shape(floor_mask)} and the render "
+                             f"{render.alpha.shape} must have the same shape")
+    n, lab = cv2.connectedComponents(m.view(np.uint8), connectivity=8)
+    empty = (np.zeros(0, np.intp), np.zeros(0, np.intp))
+    if n <= 1:
+        return empty
+    vs, us = np.nonzero(lab)
+    key = lab[vs, us].astype(np.int64) * W + us
+    low = np.full(n * W, -1, np.int64)
+    np.maximum.at(low, key, vs)
+    keys = np.nonzero(low >= 0)[0]
+    reg, col, v_low = keys // W, keys % W, low[keys]
+    below = np.minimum(v_low + 1, H - 1)
+    contact = (v_low + 1 < H) & np.asarray(floor_mask, bool)[below, col]
+    depth_col = np.full(n * W, np.inf)
+    for r in np.unique(reg):
+        sel = reg == r
+        c_sel = sel & contact
+        if not c_sel.any():
+            continue
+        d = _floor_depth_m(camera, np.c_[col[c_sel], below[c_sel]].astype(np.float64))
+        c0, c1 = int(col[sel].min()), int(col[sel].max())
+        span = np.full(c1 - c0 + 1, np.inf, np.float32)
+        span[col[c_sel] - c0] = d
+        # floor seen under an overhang (a table top) is farther than the legs it rests on: each column takes
+        # the nearest contact within half the region's width
+        k = max(1, (c1 - c0 + 1) // 2)
+        span = cv2.erode(span[None], np.ones((1, 2 * k + 1), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                         borderValue=np.inf)[0]
+        ok = np.isfinite(span)
+        cs = np.arange(c0, c1 + 1)
+        depth_col[keys[sel]] = np.interp(col[sel], cs[ok], span[ok])
+    d_pix = depth_col[key]
+    a = _f32(render.alpha)[vs, us]
+    z = _f32(render.depth_m)[vs, us]
+    hidden = (a > 0) & np.isfinite(d_pix) & ((z > d_pix) | (z == 0))
+    return vs[hidden].astype(np.intp), us[hidden].astype(np.intp)
 
 
 def occluded_pixels(render: RenderResult, floor_mask: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:

@@ -168,3 +168,75 @@ def test_no_piece_stands_in_a_door_clearance(seed):
         if p.id in rugs:
             continue
         assert p.footprint_m().intersection(zones[0]).area < 1e-6, (p.id, seed)
+
+
+@pytest.fixture(scope="module")
+def table_at_the_edge():
+    """A synthetic room (real EGL renders) with a table cut by the photo's left edge: not a hole of the floor
+    mask, so only the scene parser's standing mask can hide what is behind it."""
+    import dataclasses
+
+    from pipeline.floor import backproject_to_floor
+    from pipeline.synthroom import RoomSpec, random_camera, render_room
+
+    rng = np.random.default_rng(11)
+    spec = RoomSpec(floor_polygon_m=((-3.5, -3.5), (3.8, -3.5), (3.8, 3.8), (-3.5, 3.8)), noise_std=0.0)
+    cam = random_camera(rng, (480, 360), room=spec, board_distance_m=(2.2, 2.6), pitch_down_deg=(20, 30),
+                        min_square_px=4)
+    fwd = cam.R[2, :2] / np.linalg.norm(cam.R[2, :2])
+    xy = backproject_to_floor(np.array([[15.0, 250.0]]), cam)[0]  # near the left edge, below the middle
+    yaw = math.atan2(-fwd[1], -fwd[0]) - math.pi / 2
+    size = (0.8, 0.6, 0.75)
+    spec = dataclasses.replace(spec, clutter=(("table", *xy, *size, yaw, (0.5, 0.35, 0.2)),))
+    photo = render_room(spec, cam)
+    return photo, cam, xy, fwd, yaw, size
+
+
+def test_a_real_table_hides_the_virtual_piece_behind_it(table_at_the_edge):
+    import trimesh
+
+    from pipeline.composite import composite, occluded_pixels
+    from pipeline.meshes import furniture_mesh
+    from pipeline.render import Lighting, RenderObject, render_objects
+
+    photo, cam, xy, fwd, yaw, size = table_at_the_edge
+
+    def pose(p):
+        T = np.eye(4)
+        T[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+        T[:2, 3] = p
+        return T
+
+    box = trimesh.creation.box(size)
+    box.apply_translation((0, 0, size[2] / 2))
+    table = render_objects(cam, [RenderObject(box, pose(xy))], light=Lighting())
+    standing = (table.alpha > 0.5) & ~photo.floor_mask  # what a perfect parser calls "table"
+    assert standing[:, 0].any(), "the table must touch the image's left edge"
+    assert len(occluded_pixels(table, photo.floor_mask, cam)[0]) == 0  # not a hole: the old rule sees nothing
+    shelf = render_objects(cam, [RenderObject(furniture_mesh("bookshelf", (1.2, 0.35, 1.8)), pose(xy + 1.2 * fwd))],
+                           light=Lighting())
+    behind = standing & (shelf.alpha > 0) & (table.alpha > 0.999) & (shelf.depth_m > table.depth_m)
+    assert behind.sum() > 200, "the bookshelf must be seen behind the table"
+    out = composite(photo.image, shelf, photo.floor_mask, camera=cam, standing_mask=standing)
+    assert np.array_equal(out[behind], photo.image[behind])  # the photo's table shows, untouched
+    before = composite(photo.image, shelf, photo.floor_mask, camera=cam)
+    assert np.abs(before[behind].astype(int) - photo.image[behind]).max() > 40  # without it: drawn through
+    # a piece in front of the table covers it
+    stool = render_objects(cam, [RenderObject(furniture_mesh("ottoman", (0.5, 0.5, 0.45)), pose(xy - 0.8 * fwd))],
+                           light=Lighting())
+    front = standing & (stool.alpha == 1.0)
+    if front.any():
+        out2 = composite(photo.image, stool, photo.floor_mask, camera=cam, standing_mask=standing)
+        assert np.abs(out2[front].astype(int) - np.rint(stool.color[front] * 255)).max() <= 1
+
+
+def test_standing_mask_must_match_the_render():
+    from pipeline.composite import CompositeError, occluded_by_standing
+    from pipeline.render import RenderResult
+
+    z = np.zeros((4, 4), np.float32)
+    r = RenderResult(np.zeros((4, 4, 3), np.float32), z, z, z + 1, z + 1)
+    with pytest.raises(CompositeError, match="must have the same shape"):
+        occluded_by_standing(r, np.zeros((5, 4), bool), np.ones((4, 4), bool), _camera())
+    rows, cols = occluded_by_standing(r, np.zeros((4, 4), bool), np.ones((4, 4), bool), _camera())
+    assert len(rows) == 0
