@@ -294,3 +294,22 @@ def test_auto_hands_our_own_render_to_the_built_in_model_when_the_parser_is_wron
     assert name == "onnx+grabcut" and info["model"] == "floor.onnx"
     assert info["reason"].startswith("the scene parser ") and "the built-in model" in info["reason"]
     assert "_parse" not in info and 0.4 < mask.mean() < 0.6
+
+
+@needs_network
+@pytest.mark.skipif(not NO_FLOOR, reason="shared data absent")
+def test_outdoor_ground_is_the_container_with_ground_outdoor_and_auto_picks_it():
+    from pipeline.errors import NoFloorFound
+    from pipeline.floor import segment_floor
+
+    img = rgb_of(DATA / "no-floor" / "ade20k" / "ADE_val_00000001.jpg")  # a house front with its lawn
+    out = segment_floor(img, segmenter="auto", ground="outdoor")
+    assert out.info["room"]["ground"] == "outdoor" and 0.08 < out.floor_fraction < 0.3
+    auto = segment_floor(img, segmenter="auto", ground="auto")
+    assert auto.info["room"]["ground"] == "outdoor" and auto.floor_fraction == pytest.approx(out.floor_fraction, abs=0.02)
+    with pytest.raises(NoFloorFound, match="pass --ground outdoor"):
+        segment_floor(img, segmenter="auto")  # indoors (the default) it has no floor
+    room = rgb_of(DATA / "hypersim-bathroom" / "frame.0000.color.jpg")
+    assert segment_floor(room, segmenter="auto", ground="auto").info["room"]["ground"] == "indoor"
+    with pytest.raises(NoFloorFound, match="no ground: the photo shows wall"):
+        segment_floor(room, segmenter="auto", ground="outdoor")

@@ -240,3 +240,40 @@ def test_standing_mask_must_match_the_render():
         occluded_by_standing(r, np.zeros((5, 4), bool), np.ones((4, 4), bool), _camera())
     rows, cols = occluded_by_standing(r, np.zeros((4, 4), bool), np.ones((4, 4), bool), _camera())
     assert len(rows) == 0
+
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
+BIRDSEYE = ROOT.parent / "shared" / "data" / "learning-opencv3" / "birdseye" / "IMG_0214.jpg"
+
+
+def test_a_run_without_the_network_says_how_to_install_it(tmp_path, monkeypatch):
+    from pipeline.run import RunOptions, run_photo
+
+    monkeypatch.setenv("ARLAYOUT_MODELS", str(tmp_path / "no-models"))
+    res = run_photo(ROOT / "examples" / "room.jpg", ROOT / "examples" / "living-room.yaml", out_dir=tmp_path / "out",
+                    options=RunOptions())
+    line = res.summary_line()
+    assert "floor by onnx+grabcut (floor.onnx)" in line
+    assert "arlayout models install ade20k-mosaic-r3" in line
+    assert "room" not in res.scene.report and res.scene.report["segmentation"]["model"] == "floor.onnx"
+
+
+@pytest.mark.skipif(not BIRDSEYE.is_file(), reason="shared data absent")
+def test_a_run_with_the_network_records_the_room(tmp_path):
+    import json
+
+    from models.ade20k import find_network
+    from pipeline.run import RunOptions, run_photo
+
+    if find_network() is None:
+        pytest.skip("the ade20k-mosaic-r3 network is not installed (arlayout models install ade20k-mosaic-r3)")
+    res = run_photo(BIRDSEYE, ROOT / "examples" / "living-room.yaml", out_dir=tmp_path / "out",
+                    options=RunOptions(board="12x12", square="0.025"))
+    assert "floor by ade20k+grabcut (ade20k-mosaic-r3)" in res.summary_line()
+    d = json.loads((tmp_path / "out" / "scene.json").read_text())
+    room = d["report"]["room"]
+    assert room["ground"] == "indoor" and room["shares"]["floor"] > 0.6 and "wall" in room["shares"]
+    assert isinstance(room["standing"], list) and isinstance(room["door_clearance_m"], list)
+    assert d["report"]["segmentation"]["ran"] == "ade20k+grabcut" and "_parse" not in d["report"]["segmentation"]
+    assert (tmp_path / "out" / "overlay.png").is_file()
+    assert d["report"]["collisions"] == 0 and d["report"]["out_of_floor"] == 0
