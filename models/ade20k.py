@@ -10,7 +10,8 @@ its mirror image in the same batch) and returns a :class:`~models.room.RoomParse
 the network is installed) makes the floor from the parse:
 
 1. floor probability = P(floor) + P(rug) (``ground="outdoor"``: the ground
-   classes), flip-averaged, over the photo's frame at the network's resolution;
+   classes, and floor: a paved square), flip-averaged, over the photo's frame
+   at the network's resolution;
 2. the geometric priors of the board: nothing beyond the horizon is floor,
    the board is (:class:`~models.segment.Priors`);
 3. GrabCut at the work size initialised from that probability, refined back
@@ -263,7 +264,8 @@ def segment_from_parse(image_rgb: np.ndarray, rp: RoomParse, priors: Priors | No
     gc = grabcut if grabcut is not None else GrabCutSegmenter()
     H, W = img.shape[:2]
     outdoor = ground == "outdoor" or (ground == "auto" and rp.is_outdoor())
-    classes = GROUND_CLASSES if outdoor else FLOOR_CLASSES
+    # outdoors a paved terrace or square the network calls floor is walkable ground as well
+    classes = GROUND_CLASSES + FLOOR_CLASSES if outdoor else FLOOR_CLASSES
     p_small = rp.probability(classes)
     h, w = p_small.shape
     ps = priors.scaled(w / W, h / H) if priors is not None else None

@@ -457,7 +457,7 @@ class AutoSegmenter:
             pl = None
             if not room["no_floor"] and priors is not None:
                 H, W = img.shape[:2]
-                p_small = seg.room.probability(FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES)
+                p_small = seg.room.probability(FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES + FLOOR_CLASSES)
                 pl = check_plausible(p_small, priors.scaled(p_small.shape[1] / W, p_small.shape[0] / H))
             if (room["no_floor"] and not impossible) or (not room["no_floor"] and (pl is None or pl.ok)):
                 why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"

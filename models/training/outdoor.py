@@ -34,7 +34,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-__all__ = ["outdoor_scene", "outdoor_set", "load_or_draw_outdoor", "OUTDOOR_SEED"]
+__all__ = ["outdoor_scene", "outdoor_set", "load_or_draw_outdoor", "outdoor_photo_with_board", "OUTDOOR_SEED"]
 
 OUTDOOR_SEED = 7_000_000
 """Seed of the training set of outdoor scenes (scene ``i`` is ``default_rng([OUTDOOR_SEED, i])``)."""
@@ -504,3 +504,38 @@ def load_or_draw_outdoor(path, n: int, size_wh=(256, 192), *, seed: int = OUTDOO
         np.savez_compressed(tmp, images=images, seed=np.array(seed))
         tmp.replace(path)
     return images
+
+
+def outdoor_photo_with_board(seed, size_wh=(960, 720), *, board=(9, 6, 0.08), distance_m: float = 2.2,
+                             margin_squares: float = 1.0) -> np.ndarray:
+    """An outdoor scene (:func:`outdoor_scene` of ``default_rng(seed)``, no supersampling) with a printed board
+    lying flat on the ground ``distance_m`` ahead of the camera, sRGB uint8 (H, W, 3).
+
+    ``board`` is ``(cols, rows, square_m)`` in inner corners, with a white margin of ``margin_squares``. The
+    board is drawn with the scene's own camera (the plane's homography), over whatever is there: pick a seed
+    whose camera looks down at open ground (``seed=[9, 15]`` does, 23 degrees down).
+    """
+    W, H = int(size_wh[0]), int(size_wh[1])
+    img = outdoor_scene(np.random.default_rng(seed), (W, H), ssaa=1)
+    rng = np.random.default_rng(seed)  # the same draws as outdoor_scene's: the same camera
+    for _ in range(50):
+        view = _View(rng, (W, H))
+        if float((view.d[..., 2] > 0).mean()) >= MIN_SKY_SHARE:
+            break
+    cols, rows, sq = board
+    ppm = 400.0
+    w_m, h_m = (cols + 1 + 2 * margin_squares) * sq, (rows + 1 + 2 * margin_squares) * sq
+    tex = np.full((int(round(h_m * ppm)), int(round(w_m * ppm)), 3), 235, np.uint8)
+    for j in range(rows + 1):
+        for i in range(cols + 1):
+            if (i + j) % 2 == 0:
+                x0, y0 = int(round((margin_squares + i) * sq * ppm)), int(round((margin_squares + j) * sq * ppm))
+                tex[y0:int(round(y0 + sq * ppm)), x0:int(round(x0 + sq * ppm))] = 20
+    # texture pixels -> ground metres (x right, y ahead) -> image pixels (pixel centres at integers)
+    S = np.array([[1 / ppm, 0, -w_m / 2], [0, -1 / ppm, distance_m + h_m / 2], [0, 0, 1]])
+    M = np.array([[1, 0, -0.5], [0, 1, -0.5], [0, 0, 1]]) @ view.plane_to_image(
+        np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])) @ S
+    warp = cv2.warpPerspective(tex, M, (W, H), flags=cv2.INTER_LINEAR)
+    inside = cv2.warpPerspective(np.full(tex.shape[:2], 255, np.uint8), M, (W, H)) > 128
+    img[inside] = warp[inside]
+    return img

@@ -277,3 +277,20 @@ def test_a_run_with_the_network_records_the_room(tmp_path):
     assert d["report"]["segmentation"]["ran"] == "ade20k+grabcut" and "_parse" not in d["report"]["segmentation"]
     assert (tmp_path / "out" / "overlay.png").is_file()
     assert d["report"]["collisions"] == 0 and d["report"]["out_of_floor"] == 0
+
+
+def test_a_picnic_on_an_outdoor_photo_with_a_board_on_the_ground(tmp_path):
+    from models.ade20k import find_network
+    from models.training.outdoor import outdoor_photo_with_board
+    from pipeline.imageio import write_image_atomic
+    from pipeline.run import RunOptions, run_photo
+
+    if find_network() is None:
+        pytest.skip("the ade20k-mosaic-r3 network is not installed (arlayout models install ade20k-mosaic-r3)")
+    photo = write_image_atomic(tmp_path / "outdoor.png", outdoor_photo_with_board([9, 15]))
+    res = run_photo(photo, ROOT / "examples" / "picnic.yaml", out_dir=tmp_path / "out",
+                    options=RunOptions(square="0.08", ground="outdoor"))
+    r = res.scene.report
+    assert r["collisions"] == 0 and r["out_of_floor"] == 0 and r["placed"] == 7
+    assert r["segmentation"]["ground"] == "outdoor" and r["room"]["ground"] == "outdoor"
+    assert (tmp_path / "out" / "composite.png").is_file()
