@@ -459,7 +459,9 @@ class AutoSegmenter:
                 H, W = img.shape[:2]
                 p_small = seg.room.probability(FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES + FLOOR_CLASSES)
                 pl = check_plausible(p_small, priors.scaled(p_small.shape[1] / W, p_small.shape[0] / H))
-            if (room["no_floor"] and not impossible) or (not room["no_floor"] and (pl is None or pl.ok)):
+            walkable = {CLASSES[i] for i in (FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES + FLOOR_CLASSES)}
+            on_floor = room.get("under_board") is None or room["under_board"] in walkable
+            if (room["no_floor"] and not impossible) or (not room["no_floor"] and on_floor and (pl is None or pl.ok)):
                 why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"
                                            if seg.segmenter.endswith("+grabcut") else "no priors: its answer refined"))
                 return self._tag(seg, seg.segmenter, why, t0)
@@ -473,6 +475,7 @@ class AutoSegmenter:
             res = self._builtin(img, priors, t0)
             info = dict(res.info)
             doubt = (f"sees the board lying on {room['under_board']} ({room['no_floor']})" if room["no_floor"]
+                     else f"sees the board lying on {room['under_board']}" if not on_floor
                      else f"is implausible here ({pl.reason.replace('the model', 'it')})")
             info["auto"] = {**info["auto"], "reason": f"the scene parser {doubt}; the built-in model: "
                             + info["auto"]["reason"], "scene_parser": {k: room[k] for k in ("shares", "under_board")}}

@@ -311,5 +311,6 @@ def test_outdoor_ground_is_the_container_with_ground_outdoor_and_auto_picks_it()
         segment_floor(img, segmenter="auto")  # indoors (the default) it has no floor
     room = rgb_of(DATA / "hypersim-bathroom" / "frame.0000.color.jpg")
     assert segment_floor(room, segmenter="auto", ground="auto").info["room"]["ground"] == "indoor"
+    office = rgb_of(DATA / "no-floor" / "nyuv2" / "image.png")
     with pytest.raises(NoFloorFound, match="no ground: the photo shows wall"):
-        segment_floor(room, segmenter="auto", ground="outdoor")
+        segment_floor(office, segmenter="auto", ground="outdoor")
