@@ -50,7 +50,7 @@ from pipeline.filestamp import file_stamp
 from pipeline.scene import Camera, Floor
 
 __all__ = ["fit_floor_polygon", "backproject_to_floor", "depression_sine_map", "cut_radius_m", "segment_floor",
-           "refuse_if_no_floor"]
+           "explain_missing_board"]
 
 
 def _floor_dirs(uv: np.ndarray, camera: Camera) -> np.ndarray:
@@ -593,18 +593,14 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
     return res
 
 
-def refuse_if_no_floor(rgb: np.ndarray, *, ground: str = "indoor", cause: BaseException | None = None) -> None:
-    """Raise :class:`NoFloorFound` when the installed scene parser sees no floor (or ground) in the photo.
+def explain_missing_board(rgb: np.ndarray, error: BaseException, *, ground: str = "indoor") -> None:
+    """Add to the board's error what the installed scene parser sees, when it sees no floor (or ground).
 
-    For a photo whose board was not found: that it shows no floor at all is
-    the better message. Does nothing when the network is not installed or
-    sees floor.
-
-    Raises
-    ------
-    NoFloorFound
-        Naming what the photo shows instead (``"no floor: the photo shows wall 61 %, building 30 %"``),
-        chained to ``cause``.
+    For a photo whose board was not found, that it shows no floor at all is
+    worth saying; the error keeps its class (the board check still comes
+    first), its message gains "; the scene parser sees no floor either: the
+    photo shows wall 61 %, building 30 %". Does nothing when the network is
+    not installed or sees floor.
     """
     from models.ade20k import find_network
     from models.segment import get_segmenter
@@ -614,4 +610,6 @@ def refuse_if_no_floor(rgb: np.ndarray, *, ground: str = "indoor", cause: BaseEx
     seg = _cached_segmenter(get_segmenter, "ade20k", {"ground": ground} if ground != "indoor" else {})
     no_floor = seg.segment(rgb, None).info["room"]["no_floor"]
     if no_floor:
-        raise NoFloorFound(f"{no_floor}; arlayout furnishes photos of a floor with the board lying on it") from cause
+        what = no_floor.split(": ", 1)[1]
+        thing = "ground" if no_floor.startswith("no ground") else "floor"
+        error.args = (f"{error}; the scene parser sees no {thing} either: {what}",)

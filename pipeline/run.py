@@ -396,9 +396,9 @@ def run_photo(
         try:
             camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif)
         except CheckerboardNotFound as e:
-            from pipeline.floor import refuse_if_no_floor
+            from pipeline.floor import explain_missing_board
 
-            refuse_if_no_floor(rgb, ground=options.ground, cause=e)  # no floor says more than no board
+            explain_missing_board(rgb, e, ground=options.ground)  # and no floor either, when the parser sees none
             raise
         warnings += w
     with _timed(timings, "segment"):

@@ -272,14 +272,15 @@ def test_main_command_refuses_a_board_on_a_desk_and_a_photo_without_board_or_flo
     r = _cli(str(photo), "--furniture", "examples/living-room.yaml", "--out", str(tmp_path / "out"), env=env)
     assert r.returncode == 1 and "NoFloorFound: no floor: the photo shows wall" in r.stderr, r.stderr
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
-    # no board at all: that there is no floor either is the better message
+    # no board at all: the board's error says so first, and that there is no floor either
     r = _cli(str(DATA / "no-floor" / "ade20k" / "ADE_val_00000002.jpg"), "--furniture", "examples/living-room.yaml",
              "--out", str(tmp_path / "out2"), env=env)
-    assert r.returncode == 1 and "NoFloorFound: no floor: the photo shows" in r.stderr, r.stderr
-    # without the network, the same photo fails on the board, as before
+    assert r.returncode == 1 and "error: CheckerboardNotFound: found 0 of 9x6" in r.stderr, r.stderr
+    assert "; the scene parser sees no floor either: the photo shows sky 48 %" in r.stderr, r.stderr
+    # without the network, the same photo fails on the board alone, as before
     r = _cli(str(DATA / "no-floor" / "ade20k" / "ADE_val_00000002.jpg"), "--furniture", "examples/living-room.yaml",
              "--out", str(tmp_path / "out3"), env={"ARLAYOUT_MODELS": str(tmp_path / "none")})
-    assert r.returncode == 1 and "NoFloorFound" not in r.stderr, r.stderr
+    assert r.returncode == 1 and "CheckerboardNotFound" in r.stderr and "scene parser" not in r.stderr, r.stderr
 
 
 @needs_network

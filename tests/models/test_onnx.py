@@ -340,7 +340,8 @@ def test_segment_stage_records_which_segmenter_ran(heldout):
     from models.ade20k import find_network
 
     # the pretrained network when it is installed (tests/models/test_ade20k.py), else the shipped model
-    assert name == info["ran"] == ("ade20k+grabcut" if find_network() else "onnx+grabcut")
+    # (the network hands our own renders to the built-in model when it has the board on something else than floor)
+    assert name == info["ran"] and name in (("ade20k+grabcut", "onnx+grabcut") if find_network() else ("onnx+grabcut",))
     assert info["requested"] == "auto" and ("plausible" in info["reason"] or "scene parser" in info["reason"])
     assert iou(mask, photo.floor_mask) > 0.9
     mask2, name2 = segment_stage(img, photo.camera, board, RunOptions(segmenter="grabcut"))
