@@ -410,9 +410,22 @@ class AutoSegmenter:
     grabcut : dict
         Settings for :class:`~models.grabcut.GrabCutSegmenter`.
 
-    The result's ``segmenter`` is ``"onnx+grabcut"``, ``"onnx"`` (no floor
-    found, or nearly all floor with no priors to contradict it) or
-    ``"grabcut"``; ``info["auto"]`` holds ``ran`` and ``reason``.
+    network : "installed", path or None
+        The pretrained scene parser (:mod:`models.ade20k`): ``"installed"``
+        finds it in the user's model folder; None leaves it out. When it is
+        there (and no ``card`` is named) it segments the photo; the built-in
+        model takes over only where the parser is wrong about the photo (it
+        has the board lying on something other than floor, or its floor
+        contradicts the geometry: our own renders). Without it,
+        ``info["auto"]["network"]`` says how to install it.
+    ground : {"indoor", "outdoor", "auto"}
+        For the scene parser (:class:`models.ade20k.Ade20kSegmenter`).
+
+    The result's ``segmenter`` is ``"ade20k+grabcut"``, ``"ade20k"`` (the
+    parser; no priors, or no floor seen: ``info["room"]["no_floor"]``),
+    ``"onnx+grabcut"``, ``"onnx"`` (no floor found, or nearly all floor with
+    no priors to contradict it) or ``"grabcut"``; ``info["auto"]`` holds
+    ``ran`` and ``reason``, ``info["model"]`` the model file that ran.
     """
 
     name = "auto"

@@ -17,8 +17,9 @@ Priors are plain arrays, so this package does not depend on ``pipeline``
 Segmenters are found by name with :func:`get_segmenter`: ``grabcut``
 (:mod:`models.grabcut`), ``onnx`` (any network described by a model card,
 the shipped ``models/floor.onnx`` by default) and ``auto`` (the model refined
-by GrabCut, GrabCut alone when the model is missing or implausible), both in
-:mod:`models.onnx`. The registry maps a name to ``"module:attribute"`` and
+by GrabCut, GrabCut alone when the model is missing or implausible; the
+installed ADE20K scene parser first when there is one), both in
+:mod:`models.onnx`, and ``ade20k`` (:mod:`models.ade20k`). The registry maps a name to ``"module:attribute"`` and
 imports it on first use, so a segmenter's heavy dependencies (onnxruntime)
 load only when it is asked for. Another module adds its segmenter with
 :func:`register_segmenter`.
