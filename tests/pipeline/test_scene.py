@@ -88,7 +88,7 @@ def test_bad_shapes_are_named():
     with pytest.raises(ValueError, match="`edge_types` must have one entry per exterior edge"):
         Floor(shapely.geometry.box(0, 0, 1, 1), ("wall",))
     with pytest.raises(ValueError, match="`edge_types` must be among"):
-        Floor(shapely.geometry.box(0, 0, 1, 1), ("wall", "wall", "door", "wall"))
+        Floor(shapely.geometry.box(0, 0, 1, 1), ("wall", "wall", "portal", "wall"))  # door and window are types now
     with pytest.raises(ValueError, match="`size_wh` must be positive"):
         Camera(np.eye(3), np.zeros(5), (0, 10), np.eye(4), "x")
 
