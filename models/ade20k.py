@@ -39,7 +39,7 @@ from models.room import CLASSES, FLOOR_CLASSES, GROUND_CLASSES, RoomParse, descr
 from models.segment import Priors, Segmentation, check_image
 
 __all__ = ["NETWORK_NAME", "INSTALL_HINT", "model_dirs", "find_network", "Ade20kNetwork", "Ade20kSegmenter",
-           "GROUND_MODES", "segment_from_parse"]
+           "GROUND_MODES", "segment_from_parse", "room_verdict"]
 
 NETWORK_NAME = "ade20k-mosaic-r3"
 INSTALL_HINT = f"install the pretrained scene parser with `arlayout models install {NETWORK_NAME}`"
@@ -227,6 +227,49 @@ class Ade20kSegmenter:
         return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=seg.segmenter, info=info, room=rp)
 
 
+def room_verdict(rp: RoomParse, priors: Priors | None, shape_hw, *, ground: str = "indoor",
+                 min_floor_share: float = 0.01):
+    """What the parse says about the container, before any refinement (cheap: the network's resolution).
+
+    Returns
+    -------
+    room : dict
+        ``model``, ``ground`` (indoor/outdoor), ``shares``, ``floor_share`` (outside the board),
+        ``no_floor`` (a message or None), ``under_board`` (the class around the board, or None).
+    p_small : ndarray (h, w) float32
+        The container's probability.
+    priors_small : Priors or None
+        ``priors`` at the parse's resolution.
+    board_small : ndarray (h, w) bool
+    """
+    if ground not in GROUND_MODES:
+        raise SegmenterError(f"`ground` must be one of {', '.join(GROUND_MODES)}, got {ground!r}")
+    H, W = shape_hw
+    outdoor = ground == "outdoor" or (ground == "auto" and rp.is_outdoor())
+    # outdoors a paved terrace or square the network calls floor is walkable ground as well
+    classes = GROUND_CLASSES + FLOOR_CLASSES if outdoor else FLOOR_CLASSES
+    p_small = rp.probability(classes)
+    h, w = p_small.shape
+    ps = priors.scaled(w / W, h / H) if priors is not None else None
+    board_small = _fill((h, w), ps.sure_floor_px if ps is not None else ())
+    seen = np.isin(rp.labels, list(classes)) & ~board_small
+    share = float(seen.sum() / max(1, (~board_small).sum()))
+    shares = rp.shares()
+    no_floor = None
+    if share < min_floor_share:
+        no_floor = f"no {'ground' if outdoor else 'floor'}: the photo shows {describe_shares(shares)}"
+    under = None
+    if board_small.any():  # what the parse says the board lies on: the ring just around it
+        r = max(1, int(round(0.02 * max(h, w))))
+        ring = cv2.dilate(board_small.view(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8)).view(bool) & ~board_small
+        if ring.any():
+            under = CLASSES[int(np.bincount(rp.labels[ring], minlength=len(CLASSES)).argmax())]
+    room = {"model": rp.model, "ground": "outdoor" if outdoor else "indoor",
+            "shares": {k: round(v, 4) for k, v in shares.items()}, "floor_share": round(share, 4), "no_floor": no_floor,
+            "under_board": under}
+    return room, p_small, ps, board_small
+
+
 def segment_from_parse(image_rgb: np.ndarray, rp: RoomParse, priors: Priors | None = None, *, ground: str = "indoor",
                        min_floor_share: float = 0.01, grabcut=None) -> Segmentation:
     """The floor (or outdoor ground) of a photo from its room parse, the priors and GrabCut.
@@ -263,28 +306,8 @@ def segment_from_parse(image_rgb: np.ndarray, rp: RoomParse, priors: Priors | No
         raise SegmenterError(f"`ground` must be one of {', '.join(GROUND_MODES)}, got {ground!r}")
     gc = grabcut if grabcut is not None else GrabCutSegmenter()
     H, W = img.shape[:2]
-    outdoor = ground == "outdoor" or (ground == "auto" and rp.is_outdoor())
-    # outdoors a paved terrace or square the network calls floor is walkable ground as well
-    classes = GROUND_CLASSES + FLOOR_CLASSES if outdoor else FLOOR_CLASSES
-    p_small = rp.probability(classes)
-    h, w = p_small.shape
-    ps = priors.scaled(w / W, h / H) if priors is not None else None
-    board_small = _fill((h, w), ps.sure_floor_px if ps is not None else ())
-    seen = np.isin(rp.labels, list(classes)) & ~board_small
-    share = float(seen.sum() / max(1, (~board_small).sum()))
-    shares = rp.shares()
-    no_floor = None
-    if share < min_floor_share:
-        no_floor = f"no {'ground' if outdoor else 'floor'}: the photo shows {describe_shares(shares)}"
-    under = None
-    if board_small.any():  # what the parse says the board lies on: the ring just around it
-        r = max(1, int(round(0.02 * max(h, w))))
-        ring = cv2.dilate(board_small.view(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8)).view(bool) & ~board_small
-        if ring.any():
-            under = CLASSES[int(np.bincount(rp.labels[ring], minlength=len(CLASSES)).argmax())]
-    room = {"model": rp.model, "ground": "outdoor" if outdoor else "indoor",
-            "shares": {k: round(v, 4) for k, v in shares.items()}, "floor_share": round(share, 4), "no_floor": no_floor,
-            "under_board": under}
+    room, p_small, ps, board_small = room_verdict(rp, priors, (H, W), ground=ground, min_floor_share=min_floor_share)
+    no_floor = room["no_floor"]
     has_priors = ps is not None and (bool(ps.sure_floor_px) or ps.horizon is not None)
     if no_floor is not None:
         prob, mask, ran = np.zeros((H, W), np.float32), np.zeros((H, W), bool), NAME_RAN

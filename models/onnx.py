@@ -464,17 +464,18 @@ class AutoSegmenter:
         if self.network is not None:
             from models.room import CLASSES, FLOOR_CLASSES, GROUND_CLASSES, NOT_UNDER_A_BOARD
 
-            seg = self.network.segment(img, priors)
-            room = seg.info["room"]
+            from models.ade20k import room_verdict
+
+            rp = self.network.parse(img)
+            room, p_small, ps, _ = room_verdict(rp, priors, img.shape[:2], ground=self.network.ground,
+                                                min_floor_share=self.network.min_floor_share)
             impossible = room.get("under_board") in {CLASSES[i] for i in NOT_UNDER_A_BOARD}
-            pl = None
-            if not room["no_floor"] and priors is not None:
-                H, W = img.shape[:2]
-                p_small = seg.room.probability(FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES + FLOOR_CLASSES)
-                pl = check_plausible(p_small, priors.scaled(p_small.shape[1] / W, p_small.shape[0] / H))
+            pl = check_plausible(p_small, ps) if not room["no_floor"] and ps is not None else None
             walkable = {CLASSES[i] for i in (FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES + FLOOR_CLASSES)}
             on_floor = room.get("under_board") is None or room["under_board"] in walkable
+            # decided on the parse alone, before any refinement: the refinement runs once, for the model that serves
             if (room["no_floor"] and not impossible) or (not room["no_floor"] and on_floor and (pl is None or pl.ok)):
+                seg = self.network.segment(img, priors, parse=rp)
                 why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"
                                            if seg.segmenter.endswith("+grabcut") else "no priors: its answer refined"))
                 return self._tag(seg, seg.segmenter, why, t0)
