@@ -410,31 +410,94 @@ class AutoSegmenter:
     grabcut : dict
         Settings for :class:`~models.grabcut.GrabCutSegmenter`.
 
-    The result's ``segmenter`` is ``"onnx+grabcut"``, ``"onnx"`` (no floor
-    found, or nearly all floor with no priors to contradict it) or
-    ``"grabcut"``; ``info["auto"]`` holds ``ran`` and ``reason``.
+    network : "installed", path or None
+        The pretrained scene parser (:mod:`models.ade20k`): ``"installed"``
+        finds it in the user's model folder; None leaves it out. When it is
+        there (and no ``card`` is named) it segments the photo; the built-in
+        model takes over only where the parser is wrong about the photo (it
+        has the board lying on something other than floor, or its floor
+        contradicts the geometry: our own renders). Without it,
+        ``info["auto"]["network"]`` says how to install it.
+    ground : {"indoor", "outdoor", "auto"}
+        For the scene parser (:class:`models.ade20k.Ade20kSegmenter`).
+
+    The result's ``segmenter`` is ``"ade20k+grabcut"``, ``"ade20k"`` (the
+    parser; no priors, or no floor seen: ``info["room"]["no_floor"]``),
+    ``"onnx+grabcut"``, ``"onnx"`` (no floor found, or nearly all floor with
+    no priors to contradict it) or ``"grabcut"``; ``info["auto"]`` holds
+    ``ran`` and ``reason``, ``info["model"]`` the model file that ran.
     """
 
     name = "auto"
 
-    def __init__(self, card=DEFAULT_CARD, *, min_model_floor_fraction: float = 0.01, grabcut: dict | None = None,
-                 threads: int = 2):
+    def __init__(self, card=None, *, min_model_floor_fraction: float = 0.01, grabcut: dict | None = None,
+                 threads: int = 2, network="installed", ground: str = "indoor"):
         from models.grabcut import GrabCutSegmenter
 
-        self.card_path = Path(card)
+        self.card_path = Path(card if card is not None else DEFAULT_CARD)
         self.grabcut = GrabCutSegmenter(**(grabcut or {}))
         self.min_model_floor_fraction = float(min_model_floor_fraction)
         self.model = None
         self.model_error = None
-        try:
-            self.model = OnnxSegmenter(card, threads=threads)
-        except ModelCardError as e:
-            self.model_error = str(e)
+        self.network = None
+        self.network_note = None
+        self.threads = threads
+        if card is None and network is not None:
+            # the pretrained scene parser when installed (a card named by the user runs that card's model instead)
+            from models.ade20k import INSTALL_HINT, Ade20kSegmenter, find_network
+
+            path = find_network() if network == "installed" else network
+            if path is not None:
+                self.network = Ade20kSegmenter(path, ground=ground, grabcut=grabcut, threads=threads)
+            else:
+                self.network_note = f"the pretrained network is not installed: {INSTALL_HINT}"
+        if self.network is None:
+            try:
+                self.model = OnnxSegmenter(self.card_path, threads=threads)
+            except ModelCardError as e:
+                self.model_error = str(e)
 
     def segment(self, image_rgb: np.ndarray, priors: Priors | None = None) -> Segmentation:
         """Segment the floor of ``image_rgb`` (H, W, 3) uint8; see the class docstring."""
         t0 = time.perf_counter()
         img = check_image(image_rgb)
+        if self.network is not None:
+            from models.room import CLASSES, FLOOR_CLASSES, GROUND_CLASSES, NOT_UNDER_A_BOARD
+
+            from models.ade20k import room_verdict
+
+            rp = self.network.parse(img)
+            room, p_small, ps, _ = room_verdict(rp, priors, img.shape[:2], ground=self.network.ground,
+                                                min_floor_share=self.network.min_floor_share)
+            impossible = room.get("under_board") in {CLASSES[i] for i in NOT_UNDER_A_BOARD}
+            pl = check_plausible(p_small, ps) if not room["no_floor"] and ps is not None else None
+            walkable = {CLASSES[i] for i in (FLOOR_CLASSES if room["ground"] == "indoor" else GROUND_CLASSES + FLOOR_CLASSES)}
+            on_floor = room.get("under_board") is None or room["under_board"] in walkable
+            # decided on the parse alone, before any refinement: the refinement runs once, for the model that serves
+            if (room["no_floor"] and not impossible) or (not room["no_floor"] and on_floor and (pl is None or pl.ok)):
+                seg = self.network.segment(img, priors, parse=rp)
+                why = room["no_floor"] or ("the pretrained scene parser, " + ("GrabCut initialised from it"
+                                           if seg.segmenter.endswith("+grabcut") else "no priors: its answer refined"))
+                return self._tag(seg, seg.segmenter, why, t0)
+            # the parser has the board on a wall or the sky, or its floor contradicts the geometry: it is wrong
+            # about this photo (one of our renders, say), and the built-in model takes over
+            if self.model is None and self.model_error is None:
+                try:
+                    self.model = OnnxSegmenter(self.card_path, threads=self.threads)
+                except ModelCardError as e:
+                    self.model_error = str(e)
+            res = self._builtin(img, priors, t0)
+            info = dict(res.info)
+            doubt = (f"sees the board lying on {room['under_board']} ({room['no_floor']})" if room["no_floor"]
+                     else f"sees the board lying on {room['under_board']}" if not on_floor
+                     else f"is implausible here ({pl.reason.replace('the model', 'it')})")
+            info["auto"] = {**info["auto"], "reason": f"the scene parser {doubt}; the built-in model: "
+                            + info["auto"]["reason"], "scene_parser": {k: room[k] for k in ("shares", "under_board")}}
+            return Segmentation(probability=res.probability, mask=res.mask, segmenter=res.segmenter, info=info)
+        return self._builtin(img, priors, t0)
+
+    def _builtin(self, img: np.ndarray, priors: Priors | None, t0: float) -> Segmentation:
+        """The shipped model refined by GrabCut, or GrabCut alone (see the class docstring)."""
         if self.model is None:
             seg = self.grabcut.segment(img, priors)
             return self._tag(seg, "grabcut", f"model unavailable: {self.model_error}", t0)
@@ -462,11 +525,13 @@ class AutoSegmenter:
         seg = self.grabcut.segment(img, priors, init_probability=p_small)
         return self._tag(seg, "onnx+grabcut", "model output plausible; GrabCut initialised from it", t0, extra)
 
-    @staticmethod
-    def _tag(seg: Segmentation, ran: str, reason: str, t0: float, extra: dict | None = None) -> Segmentation:
+    def _tag(self, seg: Segmentation, ran: str, reason: str, t0: float, extra: dict | None = None) -> Segmentation:
         info = dict(seg.info)
         info["auto"] = {"ran": ran, "reason": reason, **(extra or {})}
+        if self.network_note:
+            info["auto"]["network"] = self.network_note
         info.setdefault("seconds", {})
         info["seconds"] = {**info["seconds"], "auto_total": time.perf_counter() - t0}
-        return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=ran, info=info)
+        info.setdefault("model", self.model.card.model_path.name if self.model is not None else None)
+        return Segmentation(probability=seg.probability, mask=seg.mask, segmenter=ran, info=info, room=seg.room)
 

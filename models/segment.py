@@ -17,8 +17,9 @@ Priors are plain arrays, so this package does not depend on ``pipeline``
 Segmenters are found by name with :func:`get_segmenter`: ``grabcut``
 (:mod:`models.grabcut`), ``onnx`` (any network described by a model card,
 the shipped ``models/floor.onnx`` by default) and ``auto`` (the model refined
-by GrabCut, GrabCut alone when the model is missing or implausible), both in
-:mod:`models.onnx`. The registry maps a name to ``"module:attribute"`` and
+by GrabCut, GrabCut alone when the model is missing or implausible; the
+installed ADE20K scene parser first when there is one), both in
+:mod:`models.onnx`, and ``ade20k`` (:mod:`models.ade20k`). The registry maps a name to ``"module:attribute"`` and
 imports it on first use, so a segmenter's heavy dependencies (onnxruntime)
 load only when it is asked for. Another module adds its segmenter with
 :func:`register_segmenter`.
@@ -160,6 +161,9 @@ class Segmentation:
     info : dict
         What it used and measured (work size, iterations, seconds, ...),
         plain JSON-able values.
+    room : models.room.RoomParse or None
+        What a scene-parsing network saw in the photo, class by class (the
+        ``ade20k`` segmenter's parse); None for the floor-only segmenters.
 
     Both arrays are stored read-only; copy them to edit.
     """
@@ -168,6 +172,7 @@ class Segmentation:
     mask: np.ndarray
     segmenter: str
     info: dict = field(default_factory=dict)
+    room: Any = None
 
     def __post_init__(self):
         p = np.asarray(self.probability, dtype=np.float32)
@@ -222,6 +227,7 @@ _REGISTRY: dict[str, str | Callable[..., Segmenter]] = {
     "grabcut": "models.grabcut:GrabCutSegmenter",
     "onnx": "models.onnx:OnnxSegmenter",
     "auto": "models.onnx:AutoSegmenter",
+    "ade20k": "models.ade20k:Ade20kSegmenter",
 }
 
 

@@ -40,7 +40,7 @@ import numpy as np
 from pipeline.errors import ArlayoutError
 from pipeline.render import RenderResult
 
-__all__ = ["CompositeError", "composite", "composite_look", "floor_shading", "occluded_pixels"]
+__all__ = ["CompositeError", "composite", "composite_look", "floor_shading", "occluded_pixels", "occluded_by_standing"]
 
 
 class CompositeError(ArlayoutError):
@@ -87,6 +87,7 @@ def composite(
     camera=None,
     shadow_strength: float = 1.0,
     contact_strength: float = 1.0,
+    standing_mask: np.ndarray | None = None,
 ) -> np.ndarray:
     """Composite a furniture render with its shadows into the photo, behind the obstacles on the floor.
 
@@ -106,6 +107,11 @@ def composite(
     shadow_strength, contact_strength : float
         0 (none) to 1 (as rendered) for the key-light shadow and the
         contact shadow.
+    standing_mask : ndarray of shape (H, W) and dtype bool, optional
+        Pixels of things the scene parser saw standing on the floor (a real
+        table, a bed; :mod:`pipeline.room`): with ``camera``, they hide the
+        furniture behind them even where they touch the image's side or top
+        edge or a wall (:func:`occluded_by_standing`).
 
     Returns
     -------
@@ -133,7 +139,79 @@ def composite(
     if camera is not None:
         rows, cols = occluded_pixels(render, floor_mask, camera)
         result[rows, cols] = np.asarray(photo_rgb)[rows, cols]  # non-floor, so the photo as it was
+        if standing_mask is not None and np.any(standing_mask):
+            rows, cols = occluded_by_standing(render, standing_mask, floor_mask, camera)
+            result[rows, cols] = np.asarray(photo_rgb)[rows, cols]
     return result
+
+
+def occluded_by_standing(render: RenderResult, standing_mask: np.ndarray, floor_mask: np.ndarray,
+                         camera) -> tuple[np.ndarray, np.ndarray]:
+    """The furniture pixels that real things standing on the floor hide.
+
+    Each connected region (8-neighbours) of ``standing_mask`` is a vertical
+    surface standing on the floor where it meets it: in each column whose
+    lowest region pixel has floor right below it, at the camera depth of that
+    floor pixel, the nearest such depth within half the region's width
+    (floor seen under a table top is farther than the legs that carry it); in
+    the columns between the depth is interpolated along the image row, and
+    held beyond the outermost ones. A furniture pixel of the region
+    (``alpha > 0``) deeper than that, or on the renderer's soft rim (coverage
+    without depth), is hidden. A region that nowhere meets the floor hides nothing.
+    Unlike the floor mask's holes (:func:`occluded_pixels`), a region may touch
+    the image's edge or a wall.
+
+    Parameters
+    ----------
+    render : RenderResult
+    standing_mask : ndarray of shape (H, W), bool
+    floor_mask : ndarray of shape (H, W), bool
+    camera : pipeline.scene.Camera
+
+    Returns
+    -------
+    (rows, cols) : two ndarrays of dtype intp, row-major as :func:`numpy.nonzero` gives them
+    """
+    m = np.asarray(standing_mask, bool)
+    H, W = m.shape
+    if render.alpha.shape != (H, W) or np.shape(floor_mask) != (H, W):
+        raise CompositeError(f"`standing_mask` {m.shape}, `floor_mask` {np.shape(floor_mask)} and the render "
+                             f"{render.alpha.shape} must have the same shape")
+    n, lab = cv2.connectedComponents(m.view(np.uint8), connectivity=8)
+    empty = (np.zeros(0, np.intp), np.zeros(0, np.intp))
+    if n <= 1:
+        return empty
+    vs, us = np.nonzero(lab)
+    key = lab[vs, us].astype(np.int64) * W + us
+    low = np.full(n * W, -1, np.int64)
+    np.maximum.at(low, key, vs)
+    keys = np.nonzero(low >= 0)[0]
+    reg, col, v_low = keys // W, keys % W, low[keys]
+    below = np.minimum(v_low + 1, H - 1)
+    contact = (v_low + 1 < H) & np.asarray(floor_mask, bool)[below, col]
+    depth_col = np.full(n * W, np.inf)
+    for r in np.unique(reg):
+        sel = reg == r
+        c_sel = sel & contact
+        if not c_sel.any():
+            continue
+        d = _floor_depth_m(camera, np.c_[col[c_sel], below[c_sel]].astype(np.float64))
+        c0, c1 = int(col[sel].min()), int(col[sel].max())
+        span = np.full(c1 - c0 + 1, np.inf, np.float32)
+        span[col[c_sel] - c0] = d
+        # floor seen under an overhang (a table top) is farther than the legs it rests on: each column takes
+        # the nearest contact within half the region's width
+        k = max(1, (c1 - c0 + 1) // 2)
+        span = cv2.erode(span[None], np.ones((1, 2 * k + 1), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                         borderValue=np.inf)[0]
+        ok = np.isfinite(span)
+        cs = np.arange(c0, c1 + 1)
+        depth_col[keys[sel]] = np.interp(col[sel], cs[ok], span[ok])
+    d_pix = depth_col[key]
+    a = _f32(render.alpha)[vs, us]
+    z = _f32(render.depth_m)[vs, us]
+    hidden = (a > 0) & np.isfinite(d_pix) & ((z > d_pix) | (z == 0))
+    return vs[hidden].astype(np.intp), us[hidden].astype(np.intp)
 
 
 def occluded_pixels(render: RenderResult, floor_mask: np.ndarray, camera) -> tuple[np.ndarray, np.ndarray]:
@@ -440,7 +518,8 @@ def _composite_into(img, color, alpha, shadow, contact, floor_mask, shadow_stren
 
 
 def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.ndarray, look, camera=None, *,
-                   shadow_strength: float = 1.0, contact_strength: float = 1.0, seed: int = 0) -> np.ndarray:
+                   shadow_strength: float = 1.0, contact_strength: float = 1.0, seed: int = 0,
+                   standing_mask: np.ndarray | None = None) -> np.ndarray:
     """Composite the furniture in the photo's own light, response, blur, noise and JPEG softness.
 
     In this order, on the window of pixels the furniture or its shadows touch:
@@ -466,7 +545,7 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
 
     Parameters
     ----------
-    photo_rgb, render, floor_mask, camera, shadow_strength, contact_strength
+    photo_rgb, render, floor_mask, camera, shadow_strength, contact_strength, standing_mask
         As :func:`composite`.
     look : pipeline.look.PhotoLook
     seed : int
@@ -531,6 +610,9 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     if camera is not None:
         rows, cols = occluded_pixels(render, floor_mask, camera)
         result[rows, cols] = photo[rows, cols]
+        if standing_mask is not None and np.any(standing_mask):  # what already stands there hides what is behind it
+            rows, cols = occluded_by_standing(render, standing_mask, floor_mask, camera)
+            result[rows, cols] = photo[rows, cols]
     return result
 
 

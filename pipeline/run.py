@@ -69,6 +69,8 @@ class RunOptions:
     """Scenario of the semantic database for small objects (``"after supper"``); None: the classes' own weights."""
     strict: bool = False
     """Fail (:class:`pipeline.errors.FurnitureDidNotFit`, no outputs) when any item does not fit, instead of placing what fits."""
+    ground: str = "indoor"
+    """With the pretrained scene parser: ``indoor`` (floor and rug), ``outdoor`` (grass, earth, sidewalk, road, field) or ``auto`` (outdoor when the photo shows ground and sky but no floor)."""
 
     @classmethod
     def from_cli(cls, **kw) -> "RunOptions":
@@ -126,9 +128,14 @@ class RunResult:
         unmet = len(unmet_constraints(r))
         if unmet:
             s += f", {unmet} constraint{'s' if unmet > 1 else ''} not met"
+        seg = r.get("segmentation") or {}
+        if seg.get("ran"):
+            s += f", floor by {seg['ran']}" + (f" ({seg['model']})" if seg.get("model") else "")
         if self.out_dir is not None:
             s += f" -> {self.out_dir}/"
         s += f" in {sum(self.timings_s.values()):.1f} s"
+        if seg.get("network"):
+            s += f"; {seg['network']}"
         return s
 
 
@@ -219,15 +226,19 @@ def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options:
     from pipeline.floor import segment_floor
 
     seg = segment_floor(rgb, camera, board, segmenter=options.segmenter,
-                        model_card=getattr(options, "segmenter_model", None))
+                        model_card=getattr(options, "segmenter_model", None), ground=options.ground)
     if not return_info:
         return seg.mask, seg.segmenter
     auto = seg.info.get("auto", {})
-    info = {"requested": options.segmenter, "ran": seg.segmenter,
+    info = {"requested": options.segmenter, "ran": seg.segmenter, "model": seg.info.get("model"),
+            **({"network": auto["network"]} if auto.get("network") else {}),
             "reason": auto.get("reason", f"{options.segmenter} was asked for"),
             "floor_fraction": round(seg.floor_fraction, 4),
             "seconds": round(float(seg.info.get("seconds", {}).get("auto_total",
                                                                    seg.info.get("seconds", {}).get("total", 0.0))), 4)}
+    if seg.room is not None:  # the scene parse, for pipeline.room (run_photo takes it out before scene.json)
+        info["ground"] = seg.info.get("room", {}).get("ground", "indoor")
+        info["_parse"] = seg.room
     return seg.mask, seg.segmenter, info
 
 
@@ -258,7 +269,7 @@ def camera_keep_clear(camera: Camera, clearance_m: float):
     return (shapely.geometry.Point(float(c[0]), float(c[1])).buffer(clearance_m, quad_segs=16),)
 
 
-def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
+def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions, *, extra_keep_clear=()):
     """Lay the furniture list out: the floor-standing pieces by the floor solver, then small objects by CAPS.
 
     Returns ``(placements, report)``: the floor furniture in list order, then
@@ -269,7 +280,7 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions):
     from pipeline.caps_stage import place_small_objects, split_furniture
     from pipeline.layout import check_free_floor, solve_furniture_layout
 
-    keep_clear = camera_keep_clear(camera, options.camera_clearance_m)
+    keep_clear = camera_keep_clear(camera, options.camera_clearance_m) + tuple(extra_keep_clear)
     if furniture.items:  # no floor left for any of it: a named error, not a solver's traceback
         check_free_floor(floor, keep_clear, clearance_m=options.camera_clearance_m)
     floor_list, caps_items = split_furniture(furniture)
@@ -324,7 +335,8 @@ of the run's rendering and compositing together.
 
 
 def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, *, board: Board | None = None,
-                 light_override: dict | None = None, jpeg_quality: int | None = None):
+                 light_override: dict | None = None, jpeg_quality: int | None = None,
+                 standing_mask: np.ndarray | None = None):
     """Render the placements with the photo's camera (lens distortion included) and composite them with shadows.
 
     The board is the light meter (:func:`pipeline.look.estimate_look`): the
@@ -372,7 +384,7 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
         except BoardAlignmentError as e:
             log.warning("board alignment not measured: %s", e)
             extra["board_alignment_px"] = None
-    return composite_look(rgb, rr, mask, look, camera=camera), extra
+    return composite_look(rgb, rr, mask, look, camera=camera, standing_mask=standing_mask), extra
 
 
 # --- the whole run ---------------------------------------------------------------
@@ -418,14 +430,29 @@ def run_photo(
     rgb = photo.rgb
     scale_info: dict = {}
     with _timed(timings, "calibrate"):
-        camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif, scale_info=scale_info)
+        from calibration.errors import CheckerboardNotFound
+
+        try:
+            camera, board, w = calibrate_stage(rgb, options, name=photo.path.name, exif=photo.exif, scale_info=scale_info)
+        except CheckerboardNotFound as e:
+            from pipeline.floor import explain_missing_board
+
+            explain_missing_board(rgb, e, ground=options.ground)  # and no floor either, when the parser sees none
+            raise
         warnings += w
     with _timed(timings, "segment"):
         mask, segmenter, seg_info = segment_stage(rgb, camera, board, options, return_info=True)
     with _timed(timings, "floor"):
         floor = floor_stage(mask, camera, board, segmenter, options)
+    room, parse = None, seg_info.pop("_parse", None)
+    if parse is not None:  # doors, windows and what already stands there, from the same forward pass
+        from pipeline.room import understand_room, window_zones_for_tall
+
+        with _timed(timings, "room"):
+            floor, room = understand_room(floor, parse, mask, camera, ground=seg_info.get("ground", "indoor"))
     with _timed(timings, "layout"):
-        placements, solver_report = layout_stage(furniture, floor, camera, options)
+        placements, solver_report = layout_stage(furniture, floor, camera, options,
+                                                 extra_keep_clear=window_zones_for_tall(room, furniture) if room else ())
     unplaced = list(solver_report.get("unplaced", []))
     if options.strict and unplaced:
         reasons = solver_report.get("unplaced_reasons", {})
@@ -451,12 +478,14 @@ def run_photo(
                         + "; ".join(f"{u}: {reasons.get(u, 'no reason given')}" for u in unplaced))
     with _timed(timings, "render"):
         comp, render_report = render_stage(rgb, camera, placements, mask, board=board,
-                                           jpeg_quality=read_jpeg_quality(photo.path))
+                                           jpeg_quality=read_jpeg_quality(photo.path),
+                                           standing_mask=room.standing_mask if room else None)
     variants = []  # --variants K: the layouts of seeds seed+1 .. seed+K-1, composited beside the first
     for k in range(1, max(1, options.variants)):
         with _timed(timings, f"variant{k + 1}"):
-            vp, v_report = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k))
-            v_comp, v_render = render_stage(rgb, camera, vp, mask)
+            vp, v_report = layout_stage(furniture, floor, camera, dataclasses.replace(options, seed=options.seed + k),
+                                        extra_keep_clear=window_zones_for_tall(room, furniture) if room else ())
+            v_comp, v_render = render_stage(rgb, camera, vp, mask, standing_mask=room.standing_mask if room else None)
             variants.append((options.seed + k, vp, v_comp, (v_report, v_render)))
 
     from pipeline.layout import unmet_constraints
@@ -472,6 +501,8 @@ def run_photo(
     report["placed"] = len(placements)
     report["floor_mask_fraction"] = float(mask.mean())
     report["segmentation"] = {k: v for k, v in seg_info.items() if k != "seconds"}
+    if room is not None:
+        report["room"] = room.to_dict()
     report["board_reprojection_rms_px"] = board.reprojection_rms_px
     report["board_scale"] = scale_info  # where the square's side came from: --square, the sheet, or the default
     report["warnings"] = list(warnings)
@@ -491,10 +522,10 @@ def run_photo(
     if write:
         with _timed(timings, "write"):
             out = write_outputs(out_dir if out_dir is not None else default_out_dir(photo_path), scene, rgb, comp, mask, timings,
-                                variants=[c for _, _, c, _ in variants], image_format=options.format)
+                                variants=[c for _, _, c, _ in variants], image_format=options.format, room=room)
             for k, (vs, (_, _, v_comp, _)) in enumerate(zip(variant_scenes, variants), 2):
                 write_outputs(out / variant_dir(k), vs, rgb, v_comp, mask, {f"variant{k}": timings[f"variant{k}"]},
-                              image_format=options.format)
+                              image_format=options.format, room=room)
     for msg in warnings:
         log.warning(msg)
     return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings), photo_rgb=rgb,
@@ -532,7 +563,7 @@ def _variant_scene(scene: Scene, solver_report: dict, k: int, seed: int, placeme
 
 
 def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.ndarray, mask: np.ndarray, timings: dict,
-                  *, variants=(), image_format: str = "png") -> Path:
+                  *, variants=(), image_format: str = "png", room=None) -> Path:
     """Write every output of one run, each file atomically; ``timings.json`` last.
 
     ``composite.png``, ``plan.png``, ``overlay.png``, ``mask.png``,
@@ -559,7 +590,8 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
     jobs = {
         "composite.png": lambda: encode_image(comp),
         "plan.png": lambda: encode_image(draw_plan(scene.floor, scene.placements, board=scene.board, camera=scene.camera)),
-        "overlay.png": lambda: encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask)),
+        "overlay.png": lambda: encode_image(draw_overlay(rgb, scene.camera, board=scene.board, floor=scene.floor, mask=mask,
+                                                         room=room)),
         "mask.png": lambda: encode_mask(np.asarray(mask, bool)),
         "scene.glb": lambda: scene_glb_bytes(scene),
     }
