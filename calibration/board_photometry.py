@@ -32,7 +32,7 @@ flat on the floor. Its pixels say how the camera maps light to pixel values:
 Everything here is a pure function of arrays (numpy, cv2).
 
 >>> r = Response(offset=(0.0,) * 3, scale=(255.0,) * 3, gamma=2.2)
->>> [round(float(v), 3) for v in r.to_linear(r.from_linear(np.array([0.25, 1.0])))]
+>>> r.to_linear(r.from_linear(np.array([[0.25] * 3, [1.0] * 3])))[:, 0].round(3).tolist()  # (n, 3) RGB
 [0.25, 1.0]
 """
 

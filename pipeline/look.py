@@ -30,7 +30,7 @@ from pipeline.render import Lighting
 __all__ = ["PhotoLook", "estimate_look", "read_jpeg_quality", "linear_lighting", "PAPER_RENDER_LEVEL",
            "DIFFUSE_SHARE", "srgb_to_linear_u8"]
 
-log = logging.getLogger(__name__)
+log = logging.getLogger("arlayout")  # the run's logger: batch collects its warnings per photo, -q silences them
 
 PAPER_RENDER_LEVEL = 0.5
 """Linear level the paper renders at on the floor at the board (headroom for faces lit more squarely)."""

@@ -191,7 +191,7 @@ def batch_and_exif(images, tmp_path_factory):
     from PIL import Image
 
     out = tmp_path_factory.mktemp("batch")
-    batch = start_cli(["batch", images, "--furniture", LIVING, "--out", out, "--workers", "2", "--max-pixels", "400000", "-q"])
+    batch = start_cli(["batch", images, "--furniture", LIVING, "--out", out, "--workers", "2", "--max-pixels", "400000", "--square", "40mm", "-q"])
     d = tmp_path_factory.mktemp("exif")
     stored = np.ascontiguousarray(np.rot90(room_shot().image, k=1))  # counter-clockwise: a viewer turns it back clockwise (6)
     exif = Image.Exif()

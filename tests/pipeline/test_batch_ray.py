@@ -21,7 +21,7 @@ items:
   - class: plant
 """
 N_PHOTOS = 2
-OPTIONS = RunOptions(seed=7)
+OPTIONS = RunOptions(seed=7, square="40mm")  # the test photos show a 40 mm board without its sheet
 
 
 @pytest.fixture(scope="module")
@@ -170,7 +170,7 @@ def _cli(*args):
 
 def test_cli_batch_json_quiet_and_exit_codes(photos, local_one):
     d, lst = photos
-    common = ["batch", d, "--furniture", lst, "--out", local_one, "--workers", "1", "--seed", OPTIONS.seed]
+    common = ["batch", d, "--furniture", lst, "--out", local_one, "--workers", "1", "--seed", OPTIONS.seed, "--square", "40mm"]
     r = _cli(*common, "--json")  # everything is done already: all skipped, exit 0
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -157,13 +158,19 @@ def test_oversized_bodies_are_refused(client, run_dir):
 def test_drop_turn_undo_redo_add_delete_then_save(client, run_dir):
     s = client.session
     sofa = next(p for p in s.placements if p.id == "sofa")
-    r = client.post("/api/drop", headers=_h(), json={"id": "sofa", "xy_m": sofa.pos_m[:2].tolist(),
-                                                      "yaw_rad": sofa.yaw_rad + 0.1})
+    # turned a little where it stands, or (against a wall, where a corner would cross it) a little way off first
+    for off in [(0.0, 0.0)] + [(0.3 * math.cos(a), 0.3 * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)]:
+        xy = (sofa.pos_m[:2] + np.array(off)).tolist()
+        r = client.post("/api/drop", headers=_h(), json={"id": "sofa", "xy_m": xy, "yaw_rad": sofa.yaw_rad + 0.1})
+        if r.status_code == 200:
+            break
+        assert r.status_code == 409 and "cannot go there" in r.json()["error"], r.text
+        assert next(p for p in s.placements if p.id == "sofa") == sofa  # a refused drop changes nothing
     assert r.status_code == 200, r.text
     st = r.json()
     assert "sofa" in st["moved"] and st["can_undo"] and not st["saved"]
     new = next(p for p in st["pieces"] if p["id"] == "sofa")
-    assert new["yaw_rad"] == pytest.approx(sofa.yaw_rad + 0.1) and new["pos_m"][:2] == pytest.approx(sofa.pos_m[:2].tolist())
+    assert new["yaw_rad"] == pytest.approx(sofa.yaw_rad + 0.1) and new["pos_m"][:2] == pytest.approx(xy)
     assert client.post("/api/undo", headers=_h(), json={}).json()["can_redo"]
     assert next(p for p in s.placements if p.id == "sofa") == sofa
     assert client.post("/api/redo", headers=_h(), json={}).json()["done"]

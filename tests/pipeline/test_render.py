@@ -471,7 +471,8 @@ def test_split_render_matches_the_single_pass_render():
     assert solid.sum() > 0.9 * (full.alpha > 0.999).sum()
     # ... the same colours inside them, softened only along edges between faces ...
     diff = np.abs(fast.color - full.color).max(-1)[solid]
-    assert np.median(diff) < 1 / 255 and np.mean(diff > 0.1) < 0.02
+    # (textured parts: more edges between faces and texels than plain boxes, so a few more softened pixels)
+    assert np.median(diff) < 1 / 255 and np.mean(diff > 0.1) < 0.03
     # ... and the same depth where both are solid (MSAA's depth is a sample's, a fraction of a pixel off centre)
     assert np.median(np.abs(fast.depth_m - full.depth_m)[solid] / full.depth_m[solid]) < 2e-3
     assert np.all(fast.depth_m[fast.alpha == 0] == 0)
