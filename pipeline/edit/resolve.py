@@ -13,9 +13,16 @@ run's own stages:
 - What rests on a piece that moved comes along rigidly
   (:func:`synth.caps.piles.dependents`, :func:`synth.caps.piles.rigid_motion`,
   the grouping of ``CapsLayout.move_support``).
-- A small object (support not the floor) moves on its surface with what
-  rests on it; a pose where it would overhang or leave its support is
-  refused (:class:`EditRefused`), nothing changes.
+- A small object (support not the floor) is moved by CAPS itself
+  (:func:`move_small_object`): the scene as it stands becomes a live
+  :class:`synth.caps.CapsLayout` (:func:`caps_layout_of`, semantic
+  constraints off, collisions and the dependency graph on); the object is
+  taken out of its pile (:meth:`CapsLayout.remove`: what rested on it falls
+  onto what is now below it) and dropped at the new spot on the same
+  surface (an exact :class:`synth.caps.PlaceRequest`: onto the books there
+  when it lands on a pile). A pose off the top it stands on, or where CAPS
+  finds no safe, stable rest, is refused (:class:`EditRefused`), nothing
+  changes.
 - A floor covering (a rug) lies under furniture and collides with none: it
   is put where it was dropped.
 
@@ -40,7 +47,8 @@ import numpy as np
 from pipeline.errors import ArlayoutError
 from pipeline.scene import Floor, Placement, replace
 
-__all__ = ["EditRefused", "Resolved", "carry_piles", "resolve_drop", "resolve_layout", "FLOOR_SUPPORTS"]
+__all__ = ["EditRefused", "Resolved", "carry_piles", "caps_layout_of", "move_small_object", "resolve_drop",
+           "resolve_layout", "FLOOR_SUPPORTS"]
 
 FLOOR_SUPPORTS = (None, "", "floor")
 
@@ -211,14 +219,16 @@ def resolve_drop(furniture, placements: Sequence[Placement], floor: Floor, moved
     """The layout after ``moved_id`` was dropped at ``xy_m`` turned to ``yaw_rad``.
 
     A floor-standing piece is pinned there and the rest re-solved
-    (:func:`resolve_layout`); a floor covering is only moved; a small object
-    moves on its support with its pile (refused when it would not rest on
-    it).
+    (:func:`resolve_layout`); a floor covering is only moved (what rests on
+    it comes along); a small object is moved by CAPS on the surface its pile
+    stands on, out from under what rested on it (:func:`move_small_object`;
+    refused when it would not rest on that top).
 
     Raises
     ------
     EditRefused
-        ``moved_id`` is not placed, or a small object would leave its support.
+        ``moved_id`` is not placed, or a small object would leave its top or
+        find no safe, stable rest there.
     """
     from pipeline.rerender import check_supports
 
@@ -231,13 +241,19 @@ def resolve_drop(furniture, placements: Sequence[Placement], floor: Floor, moved
     covering = _is_covering(furniture, p)
     if p.support in FLOOR_SUPPORTS and not covering:
         return resolve_layout(furniture, placements, floor, pins={moved_id: pose}, keep_clear=keep_clear, seed=seed)
-    out = carry_piles(placements, {moved_id: pose})
     if p.support not in FLOOR_SUPPORTS:
-        off, problems = check_supports(out)
+        base = _base_of(by_id, p)  # alone, straight on the surface its pile stands on: does it stay on that top?
+        alone = [replace(q, pos_m=(*pose[:2], float(base.pos_m[2])), yaw_rad=pose[2], support=base.support)
+                 if q.id == moved_id else q for q in placements]
+        off, problems = check_supports(alone)
         if moved_id in off:
-            raise EditRefused(f"`{moved_id}` cannot go there: " + "; ".join(problems)
+            mine = [m for m in problems if m.startswith(f"`{moved_id}`")] or problems
+            raise EditRefused(f"`{moved_id}` cannot go there: " + "; ".join(mine)
                               + "; drop it within the top it rests on")
-    moved = [q.id for q, o in zip(placements, out) if _changed(q, o)]
+        out = move_small_object(furniture, placements, floor, moved_id, pose, seed=seed)
+    else:
+        out = carry_piles(placements, {moved_id: pose})
+    moved = [q.id for q, o in zip(placements, out) if _changed(q, o) or q.support != o.support]
     return Resolved(out, moved, {"collisions": 0, "out_of_floor": 0, "in_forbidden": 0, "passes": 0},
                     {"solve": 0.0, "total": round(time.perf_counter() - t0, 5)})
 
@@ -250,3 +266,123 @@ def _is_covering(furniture, p: Placement) -> bool:
 
         cat = load_catalogue()
         return p.cls in cat and bool(cat[p.cls].floor_covering)
+
+
+def _base_of(by_id: dict, p: Placement) -> Placement:
+    """The object at the bottom of ``p``'s pile: the one resting on a floor-standing piece (or the floor)."""
+    seen = {p.id}
+    while p.support not in FLOOR_SUPPORTS and p.support in by_id and by_id[p.support].support not in FLOOR_SUPPORTS:
+        p = by_id[p.support]
+        if p.id in seen:  # a cycle in hand-edited supports: stop where it closes
+            break
+        seen.add(p.id)
+    return p
+
+
+def caps_layout_of(furniture, placements: Sequence[Placement], floor: Floor, *, seed: int = 0):
+    """The scene as it stands as a live CAPS layout, for direct manipulation (section 3.4.4).
+
+    Floor-standing pieces become supporting objects; each small object is
+    placed again at its exact pose and yaw on the surface its pile stands on
+    (the one of its base object's owner nearest its height), lowest first, so
+    that CAPS rebuilds its dependency graph (what rests on what). No
+    semantic constraint (near, away) is given: while a user drags, only
+    collisions, support and stability count.
+
+    Parameters
+    ----------
+    furniture : pipeline.furniture.FurnitureList
+    placements : sequence of Placement
+    floor : Floor
+
+    Returns
+    -------
+    layout : synth.caps.CapsLayout
+    surface_of : dict of str to str
+        Small object id -> CAPS surface id.
+    failed : dict of str to str
+        Small object id -> why CAPS could not take it up where it stands.
+    """
+    from synth.caps import CapsError, CapsLayout, PlaceRequest
+
+    from pipeline.caps_stage import caps_semantics, split_furniture, support_objects
+
+    by_id = {p.id: p for p in placements}
+    _, caps_items = split_furniture(furniture)
+    small_ids = {it.id for it in caps_items} | {p.id for p in placements if p.support not in FLOOR_SUPPORTS}
+    db = caps_semantics(furniture)
+    lay = CapsLayout(db, support_objects([p for p in placements if p.id not in small_ids], db),
+                     floor_polygon=floor.polygon, seed=seed)
+    order = sorted((k, p) for k, p in enumerate(placements) if p.id in small_ids)
+    order.sort(key=lambda kp: (float(kp[1].pos_m[2]), kp[0]))
+    surface_of, failed = {}, {}
+    for _, p in order:
+        base = _base_of(by_id, p)
+        owner = "floor" if base.support in FLOOR_SUPPORTS else base.support
+        surfs = [s for s in lay.surfaces.values() if s.owner_id == owner]
+        if not surfs:
+            failed[p.id] = f"`{owner}` has no surface CAPS knows"
+            continue
+        s = min(surfs, key=lambda s: abs(s.z_m - float(base.pos_m[2])))
+        req = PlaceRequest(p.cls, 1, on=s.id, ids=(p.id,), size_m=tuple(float(v) for v in p.size_m),
+                           exact_xy_m=(float(p.pos_m[0]), float(p.pos_m[1])), yaw_rad=float(p.yaw_rad))
+        try:
+            res = lay.place([req])
+        except CapsError as e:
+            failed[p.id] = str(e)
+            continue
+        if res.unplaced:
+            failed[p.id] = res.unplaced[0].reason
+        else:
+            surface_of[p.id] = s.id
+    return lay, surface_of, failed
+
+
+def move_small_object(furniture, placements: Sequence[Placement], floor: Floor, oid: str, pose, *,
+                      seed: int = 0) -> list[Placement]:
+    """Move small object ``oid`` to ``pose`` (``(x, y, yaw_rad)``) on its surface, CAPS's way.
+
+    It is taken out from under what rested on it, which re-settles onto
+    what is now below (``CapsLayout.remove``), then dropped at ``pose``
+    (an exact request: it rests on whatever is there, a book on a pile of
+    books). Nothing else moves.
+
+    Returns
+    -------
+    list of Placement
+        In the order given: ``oid`` and its former pile with their new
+        poses and supports, the rest as they were.
+
+    Raises
+    ------
+    EditRefused
+        When CAPS cannot take up the pile as it stands, finds no stable
+        rest for what was on it, or no safe, stable spot at ``pose``.
+    """
+    from synth.caps import PlaceRequest
+
+    lay, surface_of, failed = caps_layout_of(furniture, placements, floor, seed=seed)
+    pile = lay.pile(oid) if oid in surface_of else [oid]
+    bad = {i: failed[i] for i in pile if i in failed}
+    if bad:
+        raise EditRefused(f"`{oid}` cannot be moved: CAPS cannot take up its pile as it stands ("
+                          + "; ".join(f"`{i}`: {why}" for i, why in bad.items()) + ")")
+    p = next(q for q in placements if q.id == oid)
+    gone = lay.remove(oid)
+    if gone.unplaced:
+        raise EditRefused(f"`{oid}` cannot be moved: what rests on it finds no stable place ("
+                          + "; ".join(f"`{u.id}`: {u.reason}" for u in gone.unplaced) + ")")
+    req = PlaceRequest(p.cls, 1, on=surface_of[oid], ids=(oid,), size_m=tuple(float(v) for v in p.size_m),
+                       exact_xy_m=(float(pose[0]), float(pose[1])), yaw_rad=float(pose[2]))
+    res = lay.place([req])
+    if res.unplaced:
+        raise EditRefused(f"`{oid}` cannot go there: {res.unplaced[0].reason}; drop it on a free spot or on a pile "
+                          "it may rest on")
+    now = {q.id: q for q in lay.placements()}
+    out = []
+    for q in placements:
+        c = now.get(q.id)
+        if q.id in pile and c is not None:
+            q = replace(q, pos_m=c.pos_m, yaw_rad=math.remainder(c.yaw_rad, 2.0 * math.pi), support=c.support)
+        out.append(q)
+    return out

@@ -283,3 +283,108 @@ def test_a_mesh_rendered_again_keeps_its_pyrender_mesh_and_the_same_picture(run_
     del obj, mesh
     gc.collect()
     assert key not in cache  # gone with its mesh
+
+
+# --- piles: CAPS's direct manipulation of small objects -------------------------------------
+
+
+def _overlaps_3d(placements, ids):
+    """Pairs of ``ids`` whose boxes share volume (footprints and height ranges overlapping)."""
+    ps = [p for p in placements if p.id in ids]
+    out = []
+    for i, a in enumerate(ps):
+        for b in ps[i + 1:]:
+            za = (float(a.pos_m[2]), float(a.pos_m[2] + a.size_m[2]))
+            zb = (float(b.pos_m[2]), float(b.pos_m[2] + b.size_m[2]))
+            shared_z = min(za[1], zb[1]) - max(za[0], zb[0])
+            if shared_z > 1e-4 and a.footprint_m().intersection(b.footprint_m()).area > 1e-6:
+                out.append((a.id, b.id))
+    return out
+
+
+def _pile_on_a_table():
+    floor = Floor(shapely.geometry.box(0, 0, 5, 5), ("wall",) * 4)
+    fl = parse_furniture_list("items: [coffee_table, {class: book, count: 3, on: coffee_table}]")
+    t = fl.items[0]
+    table = Placement(t.id, t.cls, t.size_m, (2.5, 2.5, 0.0), 0.0, support="floor")
+    books, under = [], t.id
+    for k, it in enumerate(fl.items[1:]):  # a slightly sheared pile, each book on the one below
+        books.append(Placement(it.id, it.cls, it.size_m, (2.3 + 0.01 * k, 2.5, t.size_m[2] + k * it.size_m[2]),
+                               0.1 * k, support=under))
+        under = it.id
+    return fl, floor, [table, *books]
+
+
+def test_moving_the_bottom_book_takes_it_out_of_the_pile_and_the_others_fall():
+    fl, floor, pl = _pile_on_a_table()
+    old = _by_id(pl)
+    thick = float(old["book-1"].size_m[2])
+    res = resolve_drop(fl, pl, floor, "book-1", (2.75, 2.55), 0.4)
+    new = _by_id(res.placements)
+    assert new["book-1"].pos_m.tolist() == pytest.approx([2.75, 2.55, old["book-1"].pos_m[2]])
+    assert new["book-1"].support == "coffee_table"
+    for b in ("book-2", "book-3"):  # each fell by the bottom book's thickness, straight down
+        assert new[b].pos_m[2] == pytest.approx(old[b].pos_m[2] - thick)
+        assert new[b].pos_m[:2].tolist() == pytest.approx(old[b].pos_m[:2].tolist())
+    assert new["book-2"].support == "coffee_table" and new["book-3"].support == "book-2"
+    assert _overlaps_3d(res.placements, {"book-1", "book-2", "book-3"}) == []
+    assert sorted(res.moved) == ["book-1", "book-2", "book-3"] and new["coffee_table"] == old["coffee_table"]
+    report, problems = recheck_scene(res.placements, floor, furniture=fl)
+    assert problems == [] and report["collisions"] == 0
+
+
+def test_a_book_dropped_on_another_book_rests_on_it():
+    fl, floor, pl = _pile_on_a_table()
+    pl = resolve_drop(fl, pl, floor, "book-1", (2.75, 2.55), 0.0).placements  # book-1 alone, book-2 and 3 a pile
+    res = resolve_drop(fl, pl, floor, "book-3", (2.77, 2.53), 0.1)  # onto book-1
+    new = _by_id(res.placements)
+    assert new["book-3"].support == "book-1"
+    assert new["book-3"].pos_m[2] == pytest.approx(new["book-1"].pos_m[2] + new["book-1"].size_m[2])
+    assert _overlaps_3d(res.placements, {"book-1", "book-2", "book-3"}) == []
+    # off the table it is still refused, nothing changed
+    with pytest.raises(EditRefused, match="`book-2` cannot go there: .*overhangs `coffee_table`"):
+        resolve_drop(fl, pl, floor, "book-2", (4.5, 2.5), 0.0)
+
+
+def test_in_the_session_the_pile_re_settles_undo_restores_and_the_saved_scene_rechecks(run_dir, tmp_path):
+    import shutil
+
+    shutil.copytree(run_dir.parents[1], tmp_path / "base")  # the run with its photo and list, saved apart
+    work = tmp_path / "base" / run_dir.relative_to(run_dir.parents[1])
+    s = EditSession(work)
+    books = ("book-1", "book-2", "book-3")
+    b1 = _by_id(s.placements)["book-1"]
+    s.drop("book-2", b1.pos_m[:2], b1.yaw_rad)  # a pile of three, made in the editor
+    s.drop("book-3", b1.pos_m[:2], b1.yaw_rad)
+    piled = _by_id(s.placements)
+    thick = float(b1.size_m[2])
+    assert piled["book-2"].support == "book-1" and piled["book-3"].support == "book-2"
+    assert piled["book-3"].pos_m[2] == pytest.approx(b1.pos_m[2] + 2 * thick)
+    table = piled["coffee_table"]
+    spots = [(dx, dy) for dx in (-0.4, 0.4, -0.25, 0.25) for dy in (-0.18, 0.18, 0.0)]
+    for dx, dy in spots:  # a free spot of the table's top, away from the pile
+        c, sn = math.cos(table.yaw_rad), math.sin(table.yaw_rad)
+        xy = (float(table.pos_m[0] + c * dx - sn * dy), float(table.pos_m[1] + sn * dx + c * dy))
+        try:
+            moved = s.drop("book-1", xy, b1.yaw_rad)
+            break
+        except EditRefused:
+            continue
+    else:
+        pytest.fail("no free spot on the coffee table for book-1")
+    now = _by_id(s.placements)
+    assert set(moved) == set(books)
+    for b in ("book-2", "book-3"):
+        assert now[b].pos_m[2] == pytest.approx(piled[b].pos_m[2] - thick)
+    assert _overlaps_3d(list(s.placements), set(books)) == []
+    assert s.undo() and _by_id(s.placements) == piled
+    assert s.redo() and _by_id(s.placements) == now
+    out = s.save()
+    assert out["problems"] == []
+    scene = read_scene(work / "scene.json")
+    saved = _by_id(scene.placements)
+    for b in books:
+        assert saved[b].pos_m.tolist() == pytest.approx(now[b].pos_m.tolist()) and saved[b].support == now[b].support
+    report, problems = recheck_scene(list(scene.placements), scene.floor, furniture=find_furniture_list(
+        work / "scene.json", scene))
+    assert problems == [] and report["collisions"] == 0
