@@ -10,7 +10,10 @@ next) through :class:`pipeline.edit.EditSession`, as the server runs them:
   targets 50 ms for ``living-room.yaml`` on ``examples/room.jpg`` and 200 ms
   for a 60-piece list (a synthetic 8 x 10 m room);
 - *drop -> preview*: the same, then the 960 px wide preview rendered,
-  composited and JPEG-encoded (target 400 ms).
+  composited and JPEG-encoded (target 400 ms);
+- *book drop (CAPS)*: a random small object moved 2 to 20 cm on its top by
+  CAPS (out of its pile, the pile re-settling; the scene's target); the
+  drops CAPS refuses (into a neighbour, not stable) are counted apart.
 
 Median and worst of the 50, and the ratio of the median to the baseline
 measured in the same run: the run's layout stage from scratch
@@ -72,22 +75,24 @@ def big_room_photo(folder: Path) -> Path:
     return write_image_atomic(folder / "big-room.png", render_room(spec, cam).image)
 
 
-def drags(session, n: int, seed: int, *, preview: bool) -> tuple[list[float], list[float], int]:
+def drags(session, n: int, seed: int, *, preview: bool, small: bool = False) -> tuple[list[float], list[float], int]:
     """Wall and CPU seconds (all threads) of ``n`` random drops (with the preview when asked), each undone;
-    and how many were refused."""
+    and how many were refused. ``small``: drop small objects (books) 2 to 20 cm away on their top, through CAPS."""
     from pipeline.edit import EditRefused
     from pipeline.scene import replace
 
     rng = np.random.default_rng(seed)
     floor = session.scene.floor.polygon
-    cands = [p for p in session.placements if p.support in (None, "", "floor")]
+    cands = [p for p in session.placements if (p.support not in (None, "", "floor")) == small]
     out, cpu, refused = [], [], 0
-    while len(out) < n:
+    if not cands:
+        return out, cpu, refused
+    while len(out) < n and (not small or refused < 20 * n):
         p = cands[rng.integers(len(cands))]
-        r, a = rng.uniform(0.3, 1.0), rng.uniform(0, 2 * math.pi)
+        r, a = rng.uniform(*((0.02, 0.2) if small else (0.3, 1.0))), rng.uniform(0, 2 * math.pi)
         xy = (float(p.pos_m[0] + r * math.cos(a)), float(p.pos_m[1] + r * math.sin(a)))
-        yaw = p.yaw_rad + rng.uniform(-math.pi / 4, math.pi / 4)
-        if not floor.contains(replace(p, pos_m=(*xy, 0.0), yaw_rad=yaw).footprint_m()):
+        yaw = p.yaw_rad + (0.0 if small else rng.uniform(-math.pi / 4, math.pi / 4))
+        if not small and not floor.contains(replace(p, pos_m=(*xy, 0.0), yaw_rad=yaw).footprint_m()):
             continue
         t0, c0 = time.perf_counter(), time.process_time()
         try:
@@ -130,17 +135,23 @@ def main(argv=None) -> int:
         drags(session, 3, 99, preview=False)
         poses, poses_cpu, refused = drags(session, args.drags, 1, preview=False)
         previews, previews_cpu, _ = drags(session, args.drags, 2, preview=True)
+        books, books_cpu, books_refused = drags(session, args.drags, 3, preview=False, small=True)
         placed = len(session.placements)
         for what, t, c, goal in (("drop -> new poses", poses, poses_cpu, target),
-                                 ("drop -> preview 960 px", previews, previews_cpu, 0.400)):
+                                 ("drop -> preview 960 px", previews, previews_cpu, 0.400),
+                                 ("book drop (CAPS) -> poses", books, books_cpu, target)):
+            if not t:
+                continue
             med, worst = float(np.median(t)), float(np.max(t))
             rows.append((f"{name} ({placed} placed)", what, len(t), med, worst, float(np.median(c)), goal, base))
         if refused:
             print(f"note: {name}: {refused} drops refused (a small object off its support)")
-    print(f"{'scene':28s} {'what':24s} {'drags':>5s} {'median ms':>10s} {'worst ms':>9s} {'CPU ms':>7s} "
+        if books_refused:
+            print(f"note: {name}: {books_refused} book drops refused (off its top, into a neighbour, or not stable)")
+    print(f"{'scene':28s} {'what':26s} {'drags':>5s} {'median ms':>10s} {'worst ms':>9s} {'CPU ms':>7s} "
           f"{'target ms':>9s} {'median met':>10s} {'worst met':>9s} {'layout ms':>9s} {'median/layout':>13s}")
     for scene, what, n, med, worst, cpu, goal, base in rows:
-        print(f"{scene:28s} {what:24s} {n:5d} {1e3 * med:10.1f} {1e3 * worst:9.1f} {1e3 * cpu:7.1f} {1e3 * goal:9.0f} "
+        print(f"{scene:28s} {what:26s} {n:5d} {1e3 * med:10.1f} {1e3 * worst:9.1f} {1e3 * cpu:7.1f} {1e3 * goal:9.0f} "
               f"{'yes' if med <= goal else 'NO':>10s} {'yes' if worst <= goal else 'NO':>9s} {1e3 * base:9.1f} "
               f"{med / base:13.3f}")
     print(f"layout = the run's from-scratch layout stage (pipeline.run.layout_stage), timed in the same process; "

@@ -299,9 +299,10 @@ def caps_layout_of(furniture, placements: Sequence[Placement], floor: Floor, *, 
     -------
     layout : synth.caps.CapsLayout
     surface_of : dict of str to str
-        Small object id -> CAPS surface id.
+        Small object id -> CAPS surface id (its pile's, placed or not).
     failed : dict of str to str
-        Small object id -> why CAPS could not take it up where it stands.
+        Small object id -> why CAPS could not take it up where it stands
+        (it is not in ``layout``).
     """
     from synth.caps import CapsError, CapsLayout, PlaceRequest
 
@@ -324,6 +325,7 @@ def caps_layout_of(furniture, placements: Sequence[Placement], floor: Floor, *, 
             failed[p.id] = f"`{owner}` has no surface CAPS knows"
             continue
         s = min(surfs, key=lambda s: abs(s.z_m - float(base.pos_m[2])))
+        surface_of[p.id] = s.id
         req = PlaceRequest(p.cls, 1, on=s.id, ids=(p.id,), size_m=tuple(float(v) for v in p.size_m),
                            exact_xy_m=(float(p.pos_m[0]), float(p.pos_m[1])), yaw_rad=float(p.yaw_rad))
         try:
@@ -333,8 +335,6 @@ def caps_layout_of(furniture, placements: Sequence[Placement], floor: Floor, *, 
             continue
         if res.unplaced:
             failed[p.id] = res.unplaced[0].reason
-        else:
-            surface_of[p.id] = s.id
     return lay, surface_of, failed
 
 
@@ -356,28 +356,27 @@ def move_small_object(furniture, placements: Sequence[Placement], floor: Floor, 
     Raises
     ------
     EditRefused
-        When CAPS cannot take up the pile as it stands, finds no stable
-        rest for what was on it, or no safe, stable spot at ``pose``.
+        When CAPS cannot take up the pile as it stands, or finds no stable
+        rest for what was on it or no safe, stable spot at ``pose``.
     """
     from synth.caps import PlaceRequest
 
     lay, surface_of, failed = caps_layout_of(furniture, placements, floor, seed=seed)
-    pile = lay.pile(oid) if oid in surface_of else [oid]
+    pile = [oid] if oid in failed or oid not in surface_of else lay.pile(oid)
     bad = {i: failed[i] for i in pile if i in failed}
     if bad:
         raise EditRefused(f"`{oid}` cannot be moved: CAPS cannot take up its pile as it stands ("
                           + "; ".join(f"`{i}`: {why}" for i, why in bad.items()) + ")")
     p = next(q for q in placements if q.id == oid)
-    gone = lay.remove(oid)
-    if gone.unplaced:
-        raise EditRefused(f"`{oid}` cannot be moved: what rests on it finds no stable place ("
-                          + "; ".join(f"`{u.id}`: {u.reason}" for u in gone.unplaced) + ")")
+    gone = lay.remove(oid)  # what rested on it re-settles (or, rarely, finds no stable place: then refused)
+    # what CAPS could not take up on that surface still takes room there: collisions stay on
+    keep_off = tuple(q.footprint_m() for q in placements if q.id in failed and surface_of.get(q.id) == surface_of[oid])
     req = PlaceRequest(p.cls, 1, on=surface_of[oid], ids=(oid,), size_m=tuple(float(v) for v in p.size_m),
-                       exact_xy_m=(float(pose[0]), float(pose[1])), yaw_rad=float(pose[2]))
-    res = lay.place([req])
+                       exact_xy_m=(float(pose[0]), float(pose[1])), yaw_rad=float(pose[2]), forbidden_m=keep_off)
+    res = gone if gone.unplaced else lay.place([req])
     if res.unplaced:
-        raise EditRefused(f"`{oid}` cannot go there: {res.unplaced[0].reason}; drop it on a free spot or on a pile "
-                          "it may rest on")
+        raise EditRefused(f"`{oid}` cannot go there: " + "; ".join(f"`{u.id}`: {u.reason}" for u in res.unplaced)
+                          + "; drop it on a free spot or on a pile it may rest on")
     now = {q.id: q for q in lay.placements()}
     out = []
     for q in placements:

@@ -22,7 +22,7 @@ from pipeline.rerender import (
     recheck_scene,
     write_outputs_keeping_prev,
 )
-from pipeline.scene import Floor, Placement, read_scene
+from pipeline.scene import Floor, Placement, read_scene, replace
 
 CLI = [sys.executable, str(ROOT / "cli.py")]
 
@@ -388,3 +388,21 @@ def test_in_the_session_the_pile_re_settles_undo_restores_and_the_saved_scene_re
     report, problems = recheck_scene(list(scene.placements), scene.floor, furniture=find_furniture_list(
         work / "scene.json", scene))
     assert problems == [] and report["collisions"] == 0
+
+
+def test_caps_refusals_leave_the_scene_unchanged():
+    fl, floor, pl = _pile_on_a_table()
+    pl = resolve_drop(fl, pl, floor, "book-1", (2.75, 2.55), 0.0).placements  # book-1 alone, book-2 and 3 a pile
+    b1 = _by_id(pl)["book-1"]
+    # half on book-1, its centre off it: CAPS finds no stable rest there
+    with pytest.raises(EditRefused, match="`book-3` cannot go there: .*no stable resting position"):
+        resolve_drop(fl, pl, floor, "book-3", (float(b1.pos_m[0]) + 0.12, float(b1.pos_m[1])), 0.0)
+    # a book left (by hand) hanging off the one below: CAPS cannot take it up, so it is not moved
+    b2 = _by_id(pl)["book-2"]
+    hanging = [replace(p, pos_m=(float(b2.pos_m[0]) + 0.12, *p.pos_m[1:])) if p.id == "book-3" else p for p in pl]
+    with pytest.raises(EditRefused, match="`book-3` cannot be moved: CAPS cannot take up its pile .*`book-3`"):
+        resolve_drop(fl, hanging, floor, "book-3", (2.3, 2.35), 0.0)
+    # and the room it takes is kept free of the others: collisions stay on
+    h3 = _by_id(hanging)["book-3"]
+    with pytest.raises(EditRefused, match="`book-1` cannot go there: .*is not safe there"):
+        resolve_drop(fl, hanging, floor, "book-1", (float(h3.pos_m[0]), float(h3.pos_m[1])), 0.0)
