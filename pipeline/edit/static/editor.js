@@ -169,14 +169,17 @@ function boxPixels(p, pose) {
   return pts.some((q) => q === null) ? null : pts;
 }
 
-// the poses shown while dragging: the dragged piece and its pile
+// the poses shown while dragging: the dragged piece, and its pile when it stands on the floor
+// (a small object comes out from under its pile, which the server re-settles on the drop)
 function livePoses() {
   const out = {};
   if (!drag || !drag.moved) return out;
   const p = piece(drag.id);
   const from = [p.pos_m[0], p.pos_m[1], p.yaw_rad];
   out[p.id] = drag.pose;
-  for (const d of dependents(p.id)) out[d] = carried(piece(d), from, drag.pose);
+  if (!p.support || p.support === "floor") {
+    for (const d of dependents(p.id)) out[d] = carried(piece(d), from, drag.pose);
+  }
   return out;
 }
 
