@@ -10,7 +10,7 @@ run's own stages:
   second solve from there with the hard constraints alone (collisions,
   the floor, the forbidden zones) pushes the pieces apart, as CAPS keeps
   collision detection on while semantic constraints are off.
-- What rests on a piece that moved comes along rigidly
+- What rests on a floor-standing piece that moved comes along rigidly
   (:func:`synth.caps.piles.dependents`, :func:`synth.caps.piles.rigid_motion`,
   the grouping of ``CapsLayout.move_support``).
 - A small object (support not the floor) is moved by CAPS itself
