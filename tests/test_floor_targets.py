@@ -37,7 +37,14 @@ def board_on_a_table(tmp_path_factory):
     return res, d / "out"
 
 
-@pytest.mark.xfail(strict=True, reason=(
+def _network_installed() -> bool:
+    from models.installed import find_installed
+
+    return find_installed("ade20k-mosaic-r3") is not None
+
+
+@pytest.mark.xfail(not _network_installed(), strict=True, reason=(
+    "without the pretrained scene parser (`arlayout models install ade20k-mosaic-r3`): "
     "issue 4 target not reached: the shipped floor model (trained on indoor renders only) and GrabCut both mark "
     "about 40 % of this floorless photo as floor around the board (the table, the wall beside it), so furniture "
     "is laid on the walls; needs a floor model that finds under 2 % floor here (non-room negatives, more training)"))

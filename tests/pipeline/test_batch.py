@@ -64,7 +64,7 @@ def batch_run(photo_folder, tmp_path_factory):
     d, lst = photo_folder
     out = tmp_path_factory.mktemp("batch-out")
     seen = []
-    res = run_batch(d, lst, out, options=RunOptions(seed=2), workers=1, progress=lambda done, total, o: seen.append((done, total, o.status)))
+    res = run_batch(d, lst, out, options=RunOptions(seed=2, square="40mm"), workers=1, progress=lambda done, total, o: seen.append((done, total, o.status)))
     return res, out, seen
 
 
@@ -122,7 +122,7 @@ def test_quiet_batch_prints_only_the_summary_and_warnings_name_their_photo(photo
     sub.mkdir()
     shutil.copy(d / "room00.png", sub)
     shutil.copy(d / "notes.jpg", sub)
-    base = [sys.executable, str(ROOT / "cli.py"), "batch", str(sub), "--furniture", str(lst), "--workers", "2"]
+    base = [sys.executable, str(ROOT / "cli.py"), "batch", str(sub), "--furniture", str(lst), "--workers", "2", "--square", "40mm"]
     r = subprocess.run([*base, "--out", str(tmp_path / "loud")], capture_output=True, text=True, timeout=600)
     assert r.returncode == 1, r.stderr
     warned = [ln for ln in r.stderr.splitlines() if ln.startswith("WARNING")]
@@ -189,12 +189,12 @@ def test_rerun_skips_what_is_done(batch_run, photo_folder):
     res, out, _ = batch_run
     d, lst = photo_folder
     before = {p: p.stat().st_mtime_ns for p in out.rglob("scene.json")}
-    res2 = run_batch(d, lst, out, options=RunOptions(seed=2), workers=1)
+    res2 = run_batch(d, lst, out, options=RunOptions(seed=2, square="40mm"), workers=1)
     assert [o.status for o in res2.outcomes if o.photo.startswith("room")] == ["skipped"] * 4
     assert sum(1 for o in res2.outcomes if o.status == "failed") == 2  # failures are retried, and fail again
     assert before == {p: p.stat().st_mtime_ns for p in out.rglob("scene.json")}
     # other settings redo everything
-    res3 = run_batch(d, lst, out, options=RunOptions(seed=3), workers=1)
+    res3 = run_batch(d, lst, out, options=RunOptions(seed=3, square="40mm"), workers=1)
     assert [o.status for o in res3.outcomes if o.photo.startswith("room")] == ["ok"] * 4
 
 
@@ -204,7 +204,7 @@ def test_cli_exit_code_and_summary_line(photo_folder, tmp_path):
     sub.mkdir()
     shutil.copy(d / "room00.png", sub)
     shutil.copy(d / "notes.jpg", sub)
-    r = subprocess.run([sys.executable, str(ROOT / "cli.py"), "batch", str(sub), "--furniture", str(lst), "--out", str(tmp_path / "o"), "--workers", "1"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, str(ROOT / "cli.py"), "batch", str(sub), "--furniture", str(lst), "--out", str(tmp_path / "o"), "--workers", "1", "--square", "40mm"], capture_output=True, text=True)
     assert r.returncode == 1, r.stderr
     assert "1 ok, 1 failed: notes.jpg (ImageReadError)" in r.stdout
 
@@ -212,7 +212,7 @@ def test_cli_exit_code_and_summary_line(photo_folder, tmp_path):
 def test_sigkill_midway_then_rerun_recovers(photo_folder, tmp_path):
     d, lst = photo_folder
     out = tmp_path / "killed"
-    cmd = [sys.executable, str(ROOT / "cli.py"), "batch", str(d), "--furniture", str(lst), "--out", str(out), "--workers", "1", "-q"]
+    cmd = [sys.executable, str(ROOT / "cli.py"), "batch", str(d), "--furniture", str(lst), "--out", str(out), "--workers", "1", "--square", "40mm", "-q"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and not list(out.glob(f"*/{DONE_NAME}")):

@@ -49,7 +49,12 @@ def _ray():
 
 
 def _scene_bytes(out: Path) -> dict[str, bytes]:
-    return {p.parent.name: p.read_bytes() for p in sorted(out.glob("*/scene.json"))}
+    """Each photo's scene.json, the photo's path (relative to the output folder, which differs per test) taken out."""
+    def without_path(b: bytes) -> bytes:
+        lines = b.split(b"\n")
+        return b"\n".join(ln for ln in lines if not ln.strip().startswith(b'"path": "'))
+
+    return {p.parent.name: without_path(p.read_bytes()) for p in sorted(out.glob("*/scene.json"))}
 
 
 @pytest.fixture(scope="module")
