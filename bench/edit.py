@@ -119,11 +119,12 @@ def main(argv=None) -> int:
 
     tmp = Path(tempfile.mkdtemp(prefix="bench-edit-"))
     (tmp / "sixty.yaml").write_text(SIXTY)
-    scenes = [("living-room.yaml", ROOT / "examples" / "room.jpg", ROOT / "examples" / "living-room.yaml", 0.050),
-              ("60 pieces", big_room_photo(tmp), tmp / "sixty.yaml", 0.200)]
+    # the big room's photo shows a 40 mm board without its sheet: its square is given
+    scenes = [("living-room.yaml", ROOT / "examples" / "room.jpg", ROOT / "examples" / "living-room.yaml", 0.050, None),
+              ("60 pieces", big_room_photo(tmp), tmp / "sixty.yaml", 0.200, "40mm")]
     rows = []
-    for name, photo, lst, target in scenes:
-        res = run_photo(photo, lst, out_dir=tmp / name.replace(" ", "-"), options=RunOptions(seed=0))
+    for name, photo, lst, target, square in scenes:
+        res = run_photo(photo, lst, out_dir=tmp / name.replace(" ", "-"), options=RunOptions(seed=0, square=square))
         scene = res.scene
         fl = load_furniture_list(lst)
         layout_stage(fl, scene.floor, scene.camera, RunOptions(seed=1))  # warm
