@@ -1,4 +1,4 @@
 # at: pin an item at a floor position and yaw (degrees).
 items: [desk, office_chair]
 constraints:
-  - {type: at, subject: desk, xy: [1.0, 1.0], yaw: 90}
+  - {type: at, subject: desk, xy: [1.0, -2.0], yaw: 90}

@@ -2,4 +2,4 @@
 items:
   - {class: chair, count: 2}
 constraints:
-  - {type: heat_point, subject: chair, xy: [1.5, 1.0]}
+  - {type: heat_point, subject: chair, xy: [0.5, -2.0]}

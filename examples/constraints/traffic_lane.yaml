@@ -5,5 +5,5 @@ items:
   - tv_stand
   - {class: chair, count: 3}
 constraints:
-  - {type: at, subject: tv_stand, xy: [1.5, 1.2], yaw: 0}
+  - {type: at, subject: tv_stand, xy: [1.1, -2.3], yaw: 0}
   - {type: traffic_lane, subject: chair, origin: tv_stand, vector: [0, 2.5], width: 0.8}

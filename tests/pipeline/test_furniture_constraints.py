@@ -18,7 +18,7 @@ from pipeline.layout import layout_items, solve_furniture_layout
 from pipeline.scene import Floor
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "constraints"
-ROOM = Floor(shapely.geometry.box(0, 0, 4, 5), ("wall",) * 4)
+ROOM = Floor(shapely.geometry.box(-1, -4, 3, 1), ("wall",) * 4)  # 4 x 5 m, holding the examples' pins for room.jpg
 
 
 def _solve(name, seed=0):
@@ -73,9 +73,9 @@ def test_wall_types():
 
 def test_pins_heat_focal_symmetry_lane_balance():
     _, p, _ = _solve("at")
-    assert np.allclose(p["desk"].pos_m[:2], (1.0, 1.0)) and math.isclose(p["desk"].yaw_rad, math.pi / 2)
+    assert np.allclose(p["desk"].pos_m[:2], (1.0, -2.0)) and math.isclose(p["desk"].yaw_rad, math.pi / 2)
     _, p, _ = _solve("heat_point")
-    assert np.linalg.norm((p["chair-1"].pos_m[:2] + p["chair-2"].pos_m[:2]) / 2 - (1.5, 1.0)) < 0.05
+    assert np.linalg.norm((p["chair-1"].pos_m[:2] + p["chair-2"].pos_m[:2]) / 2 - (0.5, -2.0)) < 0.05
     _, p, _ = _solve("focal_point")
     for a in ("armchair-1", "armchair-2"):
         assert abs(np.linalg.norm(p[a].pos_m[:2] - p["tv_stand"].pos_m[:2]) - 1.8) <= 0.2 + 0.02
@@ -88,7 +88,7 @@ def test_pins_heat_focal_symmetry_lane_balance():
     # the lane: 0.8 m wide along (0, 2.5) from the pinned stand, a rectangle; beyond its far end the
     # constraint (eq. 7-8, centre to segment against half width plus the across-lane extent) lets
     # a footprint's corner come nearer the end point than 0.4 m, outside the rectangle
-    lane = shapely.geometry.LineString([(1.5, 0.3), (1.5, 2.8)]).buffer(0.4 - 0.02, cap_style="flat")
+    lane = shapely.geometry.LineString([(1.1, -3.2), (1.1, -0.7)]).buffer(0.4 - 0.02, cap_style="flat")
     for k in (1, 2, 3):
         assert not lane.intersects(_poly(p[f"chair-{k}"]))
     # side: left makes every chair that finds itself in the lane leave it by its left side
@@ -158,21 +158,21 @@ def test_new_constraint_errors(entry, match):
 
 def test_pinned_items_keep_their_yaw_and_bad_pins_are_named():
     fl = parse_furniture_list("items: [desk, office_chair]\nconstraints:\n"
-                              "  - {type: at, subject: desk, xy: [1.0, 1.0], yaw: 30}\n")
+                              "  - {type: at, subject: desk, xy: [1.0, -2.0], yaw: 30}\n")
     items, *_ = layout_items(fl)
     assert {it.id: it.parallel_to_wall for it in items}["desk"] is False  # a pin cannot turn to a wall
     _, p, rep = _solve_list(fl)
     assert rep["energy"] < 1e-6 and math.isclose(p["desk"].yaw_rad, math.radians(30))
     # off the floor: left out at once, the pin and the overhang named
     fl = parse_furniture_list("items: [desk, office_chair]\nconstraints:\n"
-                              "  - {type: at, subject: desk, xy: [3.9, 1.0]}\n")
+                              "  - {type: at, subject: desk, xy: [2.9, -3.0]}\n")
     placements, rep = solve_furniture_layout(fl, ROOM, seed=0)
     assert [q.id for q in placements] == ["office_chair"] and rep["unplaced"] == ["desk"]
     why = rep["unplaced_reasons"]["desk"]
-    assert "pinned at (3.90, 1.00) m" in why and "off the floor" in why
+    assert "pinned at (2.90, -3.00) m" in why and "off the floor" in why
     # in the zone kept clear in front of the camera
-    fl = parse_furniture_list("items: [desk]\nconstraints:\n  - {type: at, subject: desk, xy: [2.0, 1.0]}\n")
-    zone = shapely.geometry.Point(2.0, 0.0).buffer(1.2)
+    fl = parse_furniture_list("items: [desk]\nconstraints:\n  - {type: at, subject: desk, xy: [1.0, -3.0]}\n")
+    zone = shapely.geometry.Point(1.0, -4.0).buffer(1.2)
     placements, rep = solve_furniture_layout(fl, ROOM, seed=0, keep_clear=(zone,))
     assert placements == [] and "below the camera" in rep["unplaced_reasons"]["desk"]
 
