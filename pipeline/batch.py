@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Callable
 
 from pipeline.errors import ArlayoutError
+from pipeline.filestamp import file_sha256
 from pipeline.fitting import partial_summary
 from pipeline.layout import unmet_constraints
 from pipeline.run import OUTPUT_FILES, RunOptions
@@ -99,19 +100,11 @@ class BatchResult:
         return s
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def _job_key(photo: Path, furniture: Path, options: RunOptions) -> str:
     from pipeline import __version__
 
     cfg = json.dumps(options.to_config(), sort_keys=True)
-    return hashlib.sha256(f"{_sha256(photo)}|{_sha256(furniture)}|{cfg}|{__version__}".encode()).hexdigest()
+    return hashlib.sha256(f"{file_sha256(photo)}|{file_sha256(furniture)}|{cfg}|{__version__}".encode()).hexdigest()
 
 
 def _is_done(out: Path, key: str) -> bool:

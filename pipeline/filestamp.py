@@ -1,7 +1,8 @@
-"""What a per-process cache of a file's parsed contents is keyed on."""
+"""What identifies a file: the stamp a per-process cache of its parsed contents is keyed on, and its sha256."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 
 
@@ -16,3 +17,12 @@ def file_stamp(path) -> tuple:
     except OSError:
         return (str(path), None)
     return (os.path.realpath(path), st.st_mtime_ns, st.st_size)
+
+
+def file_sha256(path) -> str:
+    """Hex sha256 of the file's bytes, read in 1 MiB chunks; ``OSError`` when it cannot be read."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()

@@ -75,22 +75,8 @@ def _horizontal(v) -> np.ndarray:
 
 def _bright_source(gray: np.ndarray, floor_mask: np.ndarray, camera: Camera, *, min_fraction: float):
     """Centroid (u, v) of the largest near-saturated region off the floor and above the horizon, or None."""
-    h, w = gray.shape
-    thr = max(0.92, float(np.percentile(gray, 99.5)))
-    cand = (gray >= thr) & ~floor_mask
-    # above the horizon: the pixel's ray goes up (positive floor z)
-    M = camera.R.T @ np.linalg.inv(camera.K)
-    v, u = np.mgrid[0:h, 0:w]
-    cand &= (M[2, 0] * u + M[2, 1] * v + M[2, 2]) > 0
-    if cand.sum() < min_fraction * h * w:
-        return None
-    n, lab, stats, cent = cv2.connectedComponentsWithStats(cand.astype(np.uint8), connectivity=8)
-    if n <= 1:
-        return None
-    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    if stats[k, cv2.CC_STAT_AREA] < min_fraction * h * w:
-        return None
-    return tuple(float(c) for c in cent[k])
+    regions = _bright_regions(gray, floor_mask, camera, min_fraction=min_fraction)
+    return regions[0][:2] if regions else None
 
 
 def estimate_lighting(

@@ -44,7 +44,6 @@ objects stay exactly where the edit put them.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import time
@@ -57,6 +56,7 @@ import shapely
 import shapely.geometry
 
 from pipeline.errors import ArlayoutError
+from pipeline.filestamp import file_sha256
 from pipeline.scene import Floor, Placement, Scene
 
 __all__ = [
@@ -158,14 +158,6 @@ class RerenderResult:
         return s + f" -> {self.out_dir}/ in {sum(self.timings_s.values()):.1f} s"
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | os.PathLike | None = None) -> Path:
     """The original photo of the scene at ``scene_path``, checked against its recorded ``sha256``.
 
@@ -193,7 +185,7 @@ def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | 
         p = Path(photo)
         if not p.is_file():
             raise PhotoNotFound(f"{p}: no such file; give the photo that {scene_path} was made from to --photo")
-        if want and _sha256(p) != want:
+        if want and file_sha256(p) != want:
             raise PhotoMismatch(
                 f"{p}: is not the photo {scene_path} was made from (its sha256 differs from the recorded {want[:12]}...); "
                 f"give the original {name or 'photo'} to --photo"
@@ -220,7 +212,7 @@ def find_photo(scene_path: str | os.PathLike, photo_info: dict, *, photo: str | 
             continue
         tried.append(c)
         if c.is_file():
-            if not want or _sha256(c) == want:
+            if not want or file_sha256(c) == want:
                 return c
             mismatched.append(c)
     if mismatched and photo_info.get("path") and mismatched[0] == Path(photo_info["path"]):
@@ -252,7 +244,7 @@ def check_meshes(scene_path: str | os.PathLike, placements: Sequence[Placement])
                 f"{scene_path}: placement `{p.id}`'s mesh {path} is missing; move the mesh with the output folder "
                 "(scene.json records it relative to its folder), or set the placement's `mesh` to where it is now"
             )
-        if p.mesh_sha256 and _sha256(path) != p.mesh_sha256:
+        if p.mesh_sha256 and file_sha256(path) != p.mesh_sha256:
             raise MeshNotFound(
                 f"{scene_path}: placement `{p.id}`'s mesh {path} has other bytes than when the scene was made "
                 f"(sha256 {p.mesh_sha256[:12]}...); put the original back, or delete the placement's `mesh_sha256` "

@@ -457,11 +457,11 @@ def _jsonable(x: Any) -> Any:
 
 
 def _sha256_file(path: str | os.PathLike) -> str | None:
-    import hashlib
+    """The file's sha256, None when it cannot be read."""
+    from pipeline.filestamp import file_sha256
 
     try:
-        with open(path, "rb") as fh:
-            return hashlib.sha256(fh.read()).hexdigest()
+        return file_sha256(path)
     except OSError:
         return None
 
