@@ -5,7 +5,7 @@ Every segmenter takes an RGB ``uint8`` image of shape (H, W, 3) and optional
 map of shape (H, W), ``float32`` in [0, 1], and a binary floor mask.
 
 Priors are plain arrays, so this package does not depend on ``pipeline``
-(``pipeline.run.floor_priors`` builds them from a camera and a board):
+(``pipeline.floor_priors.floor_priors`` builds them from a camera and a board):
 
 - ``sure_floor_px``: polygons that are certainly floor (the printed board with
   its white margin, projected into the image), pixel coordinates ``(u, v)``;

@@ -47,6 +47,7 @@ from shapely.geometry.polygon import orient
 
 from pipeline.errors import NoFloorFound
 from pipeline.filestamp import file_stamp
+from pipeline.floor_priors import floor_priors
 from pipeline.scene import Camera, Floor
 
 __all__ = ["fit_floor_polygon", "backproject_to_floor", "depression_sine_map", "cut_radius_m", "segment_floor",
@@ -582,8 +583,6 @@ def segment_floor(rgb: np.ndarray, camera: Camera | None = None, board=None, *, 
     seg = _cached_segmenter(get_segmenter, segmenter, kw)
     priors = None
     if camera is not None:
-        from pipeline.run import floor_priors
-
         priors = floor_priors(camera, board)
     res = seg.segment(rgb, priors)
     no_floor = (res.info.get("room") or {}).get("no_floor")

@@ -15,9 +15,10 @@ import cv2
 import numpy as np
 import shapely.geometry
 
+from pipeline.floor_priors import horizon_line
 from pipeline.scene import Board, Camera, Floor, Placement
 
-__all__ = ["draw_plan", "draw_overlay", "horizon_line", "class_color"]
+__all__ = ["draw_plan", "draw_overlay", "class_color"]
 
 _EDGE_STYLE = {
     "wall": ((40, 40, 40), 5, False),
@@ -143,25 +144,6 @@ def draw_plan(
     legend = f"floor {floor.polygon.area:.1f} m2   walls: thick   image border: dashed   {len(placements)} objects"
     cv2.putText(img, legend, (margin_px + bar + 60, h - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (60, 60, 60), 1, cv2.LINE_AA)
     return img
-
-
-def horizon_line(camera: Camera) -> np.ndarray:
-    """The floor plane's vanishing line ``(a, b, c)``: ``a*u + b*v + c = 0`` in (undistorted) pixels.
-
-    Floor pixels have ``a*u + b*v + c < 0``.
-
-    >>> import numpy as np
-    >>> R = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)  # looking along +y, level
-    >>> T = np.eye(4); T[:3, :3] = R; T[:3, 3] = R @ [0, 0, -1.5]
-    >>> cam = Camera(np.array([[500, 0, 320], [0, 500, 240], [0, 0, 1.0]]), np.zeros(5), (640, 480), T, "t")
-    >>> l = horizon_line(cam); bool(abs(l[0] * 320 + l[1] * 240 + l[2]) < 1e-9)
-    True
-    >>> bool(l[0] * 320 + l[1] * 400 + l[2] < 0)  # below the horizon is floor
-    True
-    """
-    n_cam = camera.R[:, 2]  # floor +z in camera coordinates
-    line = np.linalg.inv(camera.K).T @ n_cam
-    return line / np.linalg.norm(line[:2])
 
 
 def draw_overlay(

@@ -196,22 +196,6 @@ def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = 
     return camera, board, tuple(cal.warnings) + tuple(scale_warnings) + ((hw,) if hw else ())
 
 
-def floor_priors(camera: Camera, board: Board | None):
-    """Segmentation priors from the geometry: the board with its margin is floor, above the horizon is not."""
-    from models.segment import Priors
-
-    from pipeline.plots import horizon_line
-
-    sure = []
-    if board is not None:
-        ring = np.asarray(board.footprint_m(margin_squares=0.9).exterior.coords)[:-1]
-        dense = np.concatenate([np.linspace(ring[i], ring[(i + 1) % len(ring)], 16, endpoint=False) for i in range(len(ring))])
-        uv = camera.project(np.c_[dense, np.zeros(len(dense))])
-        if np.all(np.isfinite(uv)):
-            sure.append(uv)
-    return Priors(sure_floor_px=tuple(sure), horizon=tuple(float(v) for v in horizon_line(camera)), floor_side_sign=-1)
-
-
 def segment_stage(rgb: np.ndarray, camera: Camera, board: Board | None, options: RunOptions, *,
                   return_info: bool = False):
     """Floor mask (H, W) bool and the name of the segmenter that ran (for ``Floor.segmenter``).

@@ -158,7 +158,7 @@ def truth_priors(photo):
     """
     from models.grabcut import _fill_polys
     from models.segment import Priors
-    from pipeline.plots import horizon_line
+    from pipeline.floor_priors import horizon_line
 
     sure = []
     if photo.spec.board_visible:
