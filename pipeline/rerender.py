@@ -345,6 +345,8 @@ def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_cov
     >>> check_placements([a, b], floor)[0]["collision_pairs"]
     [['a', 'b']]
     """
+    from pipeline.run import placement_violations
+
     if floor_coverings is None:
         floor_coverings = _floor_coverings(placements)
     groups: dict[tuple, list[Placement]] = {}
@@ -352,20 +354,14 @@ def check_placements(placements: Sequence[Placement], floor: Floor, *, floor_cov
         key = ("floor", 0.0) if p.support in FLOOR_SUPPORTS else (p.support, round(float(p.pos_m[2]), 2))
         groups.setdefault(key, []).append(p)
     on_floor = groups.get(("floor", 0.0), [])
-    # the rules of pipeline.run.measure_layout, with each footprint made once and candidate pairs from a tree
+    # the rules of pipeline.run.measure_layout: overlaps within each group, the floor and its zones for the floor's
+    floor_pairs, out, forbidden = placement_violations(on_floor, floor.polygon, floor.forbidden,
+                                                       floor_coverings=floor_coverings)
     pairs = []
-    for g in groups.values():
-        fps = [p.footprint_m() for p in g]
-        rug = [p.id in floor_coverings for p in g]
-        near = shapely.STRtree(fps).query(fps, predicate="intersects")
-        for i, j in sorted({(int(a), int(b)) for a, b in near.T if a < b}):
-            if rug[i] == rug[j] and fps[i].intersection(fps[j]).area > 1e-6:
-                pairs.append([g[i].id, g[j].id])
-    grown = floor.polygon.buffer(1e-6)
-    shapely.prepare(grown)
-    floor_fps = [p.footprint_m() for p in on_floor]
-    out_ids = [p.id for p, fp in zip(on_floor, floor_fps) if not grown.contains(fp)]
-    forbidden = sum(1 for fp in floor_fps for z in floor.forbidden if fp.intersection(z).area > 1e-6)
+    for key, g in groups.items():
+        ij = floor_pairs if key == ("floor", 0.0) else placement_violations(g, floor.polygon, floor_coverings=floor_coverings)[0]
+        pairs += [[g[i].id, g[j].id] for i, j in ij]
+    out_ids = [on_floor[i].id for i in out]
     report = {"collisions": len(pairs), "out_of_floor": len(out_ids), "in_forbidden": forbidden}
     off_support, support_problems = check_supports(placements)
     report.update(collision_pairs=pairs, out_of_floor_ids=out_ids, off_support=len(off_support), off_support_ids=off_support)

@@ -291,21 +291,47 @@ def measure_layout(placements, floor: Floor, *, floor_coverings=frozenset()) -> 
 
     ``collisions`` counts pairs of overlapping footprints (a floor covering
     such as a rug may lie under furniture), ``out_of_floor`` objects not
-    wholly on the floor polygon (holes excluded).
+    wholly on the floor polygon (holes excluded), ``in_forbidden`` (object,
+    forbidden zone) pairs that overlap; :func:`placement_violations` measures them.
     """
-    fps = [p.footprint_m() for p in placements]
+    pairs, out, forb = placement_violations(placements, floor.polygon, floor.forbidden, floor_coverings=floor_coverings)
+    return {"collisions": len(pairs), "out_of_floor": len(out), "in_forbidden": forb}
+
+
+def placement_violations(placements, container, forbidden=(), *, floor_coverings=frozenset()):
+    """The hard constraints of :func:`synth.check_layout` on placements, by the pipeline's rules.
+
+    Parameters
+    ----------
+    placements : sequence of Placement
+    container : shapely Polygon
+        The floor; a footprint not within it grown by 1e-6 m is off it.
+    forbidden : sequence of shapely Polygon
+        Zones; each (object, zone) pair overlapping by more than 1e-6 m2 counts.
+    floor_coverings : set of str
+        Ids of rugs and the like: they collide only with each other.
+
+    Returns
+    -------
+    pairs : list of (int, int)
+        Overlapping pairs ``i < j`` (area over 1e-6 m2), in sorted order.
+    out : list of int
+        Indices of the footprints off the container.
+    in_forbidden : int
+        Number of overlapping (object, zone) pairs.
+    """
+    from synth import check_layout
+
+    pos = np.array([np.asarray(p.pos_m, dtype=np.float64)[:2] for p in placements]).reshape(-1, 2)
+    yaw = np.array([float(p.yaw_rad) for p in placements], dtype=np.float64)
+    size = np.array([np.asarray(p.size_m, dtype=np.float64)[:3] for p in placements]).reshape(-1, 3)
     rug = [p.id in floor_coverings for p in placements]
-    collisions = 0
-    for i in range(len(fps)):
-        for j in range(i + 1, len(fps)):
-            if rug[i] != rug[j]:
-                continue
-            if fps[i].intersection(fps[j]).area > 1e-6:
-                collisions += 1
-    grown = floor.polygon.buffer(1e-6)
-    out = sum(1 for fp in fps if not grown.contains(fp))
-    forb = sum(1 for fp in fps for z in floor.forbidden if fp.intersection(z).area > 1e-6)
-    return {"collisions": collisions, "out_of_floor": out, "in_forbidden": forb}
+    grown = container.buffer(1e-6)
+    chk = check_layout(pos, yaw, size, grown)
+    pairs = [(i, j) for i, j, _ in chk["overlaps"] if rug[i] == rug[j]]
+    out = [int(i) for i in np.flatnonzero(chk["outside_m2"] > 0.0)]
+    forb = sum(int(np.sum(check_layout(pos, yaw, size, grown, (z,))["forbidden_m2"] > 1e-6)) for z in forbidden)
+    return pairs, out, forb
 
 
 SSAA_MAX_PIXELS = 1_300_000
@@ -328,7 +354,7 @@ def render_stage(rgb: np.ndarray, camera: Camera, placements, mask: np.ndarray, 
     (:func:`pipeline.light.estimate_photo_light`) and composited through the
     photo's response, blur, noise and ``jpeg_quality``
     (:func:`pipeline.composite.composite_look`);
-    frames up to 4 Mpx are supersampled 2x on top of 4x MSAA. With a
+    frames of up to :data:`SSAA_MAX_PIXELS` (1.3 Mpx) are supersampled 2x on top of 4x MSAA. With a
     ``board``, a virtual copy of it is rendered at the recovered pose and its
     corners measured against the detected ones (``board_alignment_px``).
 

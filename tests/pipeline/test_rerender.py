@@ -277,6 +277,32 @@ def test_a_rug_under_furniture_is_no_collision():
     assert rep["collision_pairs"] == [["sofa", "chair"]]  # the rug lies under both, which is allowed
 
 
+
+def test_check_placements_counts_what_the_shapely_rules_count_on_random_layouts():
+    # the one checker (synth.check_layout under pipeline.run.placement_violations) against the rules written out
+    # in shapely: overlapping pairs (rugs only with rugs), footprints not within the floor grown by 1e-6 m,
+    # (object, zone) pairs overlapping by more than 1e-6 m2
+    rng = np.random.default_rng(3)
+    zones = (shapely.geometry.box(0.5, 0.5, 1.5, 1.5), shapely.geometry.box(1.2, 0.5, 2.2, 1.5))
+    floor = Floor(shapely.geometry.box(0, 0, 5, 5), ("wall",) * 4, forbidden=zones)
+    seen = np.zeros(3, dtype=int)
+    for trial in range(20):
+        ps = [_p(f"o{i}", "rug" if i % 4 == 0 else "box", (*rng.uniform(0.2, 1.5, 2), 0.5),
+                 (*rng.uniform(-0.3, 5.3, 2), 0.0), yaw=rng.uniform(-3.2, 3.2)) for i in range(12)]
+        fps = [p.footprint_m() for p in ps]
+        rug = [p.cls == "rug" for p in ps]
+        want_pairs = [[ps[i].id, ps[j].id] for i in range(len(ps)) for j in range(i + 1, len(ps))
+                      if rug[i] == rug[j] and fps[i].intersection(fps[j]).area > 1e-6]
+        grown = floor.polygon.buffer(1e-6)
+        want_out = [p.id for p, fp in zip(ps, fps) if not grown.contains(fp)]
+        want_forb = sum(1 for fp in fps for z in zones if fp.intersection(z).area > 1e-6)
+        rep, _ = check_placements(ps, floor, floor_coverings={p.id for p in ps if p.cls == "rug"})
+        assert rep["collision_pairs"] == want_pairs, trial
+        assert rep["out_of_floor_ids"] == want_out, trial
+        assert rep["in_forbidden"] == want_forb, trial
+        seen += (len(want_pairs), len(want_out), want_forb)
+    assert np.all(seen > 0)  # the layouts exercise every rule
+
 # --- declared mesh axes, from the furniture list to the render, scene.json, re-render and scene.glb ----------------
 
 AXES_LIST = """\
