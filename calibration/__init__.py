@@ -5,7 +5,8 @@ dataclasses; ``pipeline/`` wraps them into the scene model.
 """
 
 from .board import BoardSpec, board_ambiguity_warning, parse_board, parse_length
-from .detect import Detection, detect_corners, homography_residual_px, orient_corners
+from .corner_order import orient_corners
+from .detect import Detection, detect_corners
 from .errors import (
     BoardCutOff,
     BoardSpecError,
@@ -18,6 +19,7 @@ from .errors import (
     PoseImplausible,
     WrongBoardSize,
 )
+from .grid_checks import homography_residual_px
 from .intrinsics import (
     CameraIntrinsics,
     adapt_intrinsics,

@@ -261,7 +261,7 @@ def test_two_boards_of_small_squares_in_view():
 def test_second_board_search_on_an_enlarged_copy_looks_only_where_the_gate_says_yes(monkeypatch):
     # an enlarged 2560x1920 search copy with one board of 30-40 px squares in its top-right corner: the detectors
     # run on the windows (1280x1120 here) that pass cv2.checkChessboard, never on the whole copy, and find that board
-    import calibration.detect as det
+    import calibration.diagnosis as det
 
     spec = BoardSpec(9, 6, 0.03)
     K2 = np.array([[2200.0, 0, 1279.5], [0, 2200.0, 959.5], [0, 0, 1]])
