@@ -2,8 +2,8 @@
 
 The steps, each recorded in the result:
 
-1. Detection: every image goes through :func:`calibration.detect_corners`
-   (search on a downscaled copy, sub-pixel refinement at full resolution).
+1. Detection (:mod:`calibration.views`; ChArUco boards: :mod:`calibration.charuco`):
+   every image goes through :func:`calibration.detect_corners` (search on a downscaled copy, sub-pixel refinement at full resolution).
    Images are read in their stored pixel order (EXIF orientation is ignored:
    the sensor's own frame is what is calibrated). A failed image is listed
    with the reason and left out; it does not stop the run.
@@ -24,8 +24,8 @@ The steps, each recorded in the result:
 4. Outliers: while the worst view's RMS exceeds both ``3 x`` the median and
    the median plus ``0.5 px``, it is dropped (and named) and the camera is
    calibrated again; at most until half of the views (and at least 3) remain.
-5. Checks: corner coverage of the frame on a 4 x 4 grid of cells (a warning
-   names the empty cells), and monotonic radial distortion up to the image
+5. Checks: corner coverage of the frame on a 4 x 4 grid of cells
+   (:mod:`calibration.coverage`; a warning names the empty cells), and monotonic radial distortion up to the image
    corners (a model that folds back maps part of the image wrongly; with
    ``fix_k3=None`` the camera is then refitted with ``k3`` fixed at 0).
 """
@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -42,27 +41,20 @@ import cv2
 import numpy as np
 
 from .board import BoardSpec, board_ambiguity_warning
-from .detect import detect_corners, to_gray
-from .errors import CalibrationError, CheckerboardNotFound
+from .charuco import CharucoSpec
+from .coverage import COVERAGE_GRID, Coverage, _coverage
+from .errors import CalibrationError
 from .intrinsics import CameraIntrinsics, write_camera_file
+from .views import detect_views
 
 __all__ = [
     "ImageSizeMismatch",
     "NotEnoughViews",
-    "ImageUnreadable",
-    "CharucoSpec",
-    "CharucoSpecError",
-    "MIN_CHARUCO_CORNERS",
-    "expand_image_paths",
-    "ViewDetection",
     "ViewResult",
-    "Coverage",
     "MultiViewCalibration",
-    "detect_views",
     "calibrate_detections",
     "calibrate_views",
     "distortion_fold_radius",
-    "coverage_image",
     "write_camera_file",
     "OUTLIER_FACTOR",
     "OUTLIER_MIN_EXCESS_PX",
@@ -78,8 +70,6 @@ OUTLIER_MIN_EXCESS_PX = 0.5
 MIN_VIEWS = 3
 #: Below this many views, fixing k3 is advised.
 FEW_VIEWS = 10
-#: Coverage grid (columns, rows) over the image frame.
-COVERAGE_GRID = (4, 4)
 
 STD_NAMES = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
 
@@ -90,8 +80,6 @@ _FLAG_NAMES = (
     "CALIB_FIX_K3",
 )
 
-_IMAGE_EXTS = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".webp")
-
 
 class ImageSizeMismatch(CalibrationError):
     """Calibration images of different sizes that are not 90-degree rotations of each other."""
@@ -99,167 +87,6 @@ class ImageSizeMismatch(CalibrationError):
 
 class NotEnoughViews(CalibrationError):
     """Fewer than :data:`MIN_VIEWS` images showed the board."""
-
-
-class ImageUnreadable(CalibrationError):
-    """A calibration image that cannot be decoded."""
-
-
-class CharucoSpecError(CalibrationError, ValueError):
-    """A ChArUco board description that does not parse or cannot exist."""
-
-
-@dataclass(frozen=True)
-class CharucoSpec:
-    """A ChArUco board: a checkerboard with ArUco markers in its white squares.
-
-    Detection survives partial occlusion and the board has no orientation
-    ambiguity (each corner is identified by the markers around it).
-
-    Parameters
-    ----------
-    squares_x, squares_y : int
-        Squares along the board's x and y (OpenCV counts squares here, not
-        inner corners: a 7 x 5 board has 6 x 4 inner corners).
-    square_m : float
-        Side of one square in metres.
-    marker_m : float
-        Side of one marker in metres (less than ``square_m``; 0.75 of it is usual).
-    dictionary : str
-        OpenCV ArUco dictionary name, e.g. ``"DICT_5X5_100"``.
-
-    >>> CharucoSpec(7, 5, 0.04, 0.03).n_corners
-    24
-    """
-
-    squares_x: int
-    squares_y: int
-    square_m: float
-    marker_m: float
-    dictionary: str = "DICT_5X5_100"
-
-    def __post_init__(self):
-        object.__setattr__(self, "squares_x", int(self.squares_x))
-        object.__setattr__(self, "squares_y", int(self.squares_y))
-        if min(self.squares_x, self.squares_y) < 3:
-            raise CharucoSpecError(
-                f"a {self.squares_x}x{self.squares_y} ChArUco board is too small: give at least 3 squares each way (e.g. 7x5)"
-            )
-        if not 0.002 <= float(self.square_m) <= 0.5:
-            raise CharucoSpecError(f"a square of {self.square_m:g} m is implausible: give the unit, e.g. 40mm")
-        if not 0.2 * self.square_m <= float(self.marker_m) < self.square_m:
-            raise CharucoSpecError(
-                f"the marker ({self.marker_m * 1000:g} mm) must be smaller than the square ({self.square_m * 1000:g} mm) "
-                "and at least a fifth of it; 0.75 of the square is usual"
-            )
-        if not hasattr(cv2.aruco, str(self.dictionary)) or not str(self.dictionary).startswith("DICT_"):
-            raise CharucoSpecError(f"unknown ArUco dictionary {self.dictionary!r}: use e.g. DICT_5X5_100 or DICT_4X4_50")
-        n_markers = (self.squares_x * self.squares_y) // 2
-        if n_markers > _dictionary_size(self.dictionary):
-            raise CharucoSpecError(
-                f"a {self.squares_x}x{self.squares_y} ChArUco board needs {n_markers} markers but {self.dictionary} "
-                f"has {_dictionary_size(self.dictionary)}: use a larger dictionary such as DICT_5X5_250"
-            )
-
-    @property
-    def name(self) -> str:
-        """``"charuco SXxSY"`` (squares)."""
-        return f"charuco {self.squares_x}x{self.squares_y}"
-
-    @property
-    def pattern_size(self) -> tuple[int, int]:
-        """Inner corners ``(squares_x - 1, squares_y - 1)``."""
-        return (self.squares_x - 1, self.squares_y - 1)
-
-    @property
-    def n_corners(self) -> int:
-        return (self.squares_x - 1) * (self.squares_y - 1)
-
-    def cv_board(self):
-        """The ``cv2.aruco.CharucoBoard``."""
-        d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary))
-        return cv2.aruco.CharucoBoard((self.squares_x, self.squares_y), self.square_m, self.marker_m, d)
-
-    def object_points(self) -> np.ndarray:
-        """Inner corners in metres, row-major by corner id, shape (n_corners, 3), float64.
-
-        Corner ``k`` is at ``((k % (sx - 1) + 1) s, (k // (sx - 1) + 1) s, 0)``:
-        OpenCV's ChArUco frame, origin at the board's outer corner.
-        """
-        return np.asarray(self.cv_board().getChessboardCorners(), dtype=np.float64).reshape(-1, 3)
-
-    def marker_bits(self) -> list[tuple[tuple[float, float], np.ndarray]]:
-        """Each marker's top-left corner in metres (board frame, y down as printed) and its cells.
-
-        Returns
-        -------
-        list of ((float, float), ndarray of shape (n, n) and dtype bool)
-            True for white cells; ``n`` is the dictionary's marker size plus
-            the two border cells.
-        """
-        b = self.cv_board()
-        d = b.getDictionary()
-        n = int(d.markerSize) + 2
-        out = []
-        for mid, corners in zip(np.asarray(b.getIds()).ravel(), b.getObjPoints()):
-            tl = np.asarray(corners, dtype=np.float64).reshape(-1, 3)[0]
-            cells = d.generateImageMarker(int(mid), n) > 127
-            out.append(((float(tl[0]), float(tl[1])), cells))
-        return out
-
-
-def _dictionary_size(name: str) -> int:
-    d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
-    return int(d.bytesList.shape[0])
-
-
-#: Fewest ChArUco corners a view must show to be used.
-MIN_CHARUCO_CORNERS = 8
-
-
-@dataclass(frozen=True, eq=False)
-class ViewDetection:
-    """One image's detection, in the image's own pixel frame.
-
-    Parameters
-    ----------
-    name : str
-        File name (or ``"image <i>"`` for arrays).
-    size_wh : (int, int)
-        Width and height of the image as stored.
-    corners_px : ndarray of shape (cols * rows, 2) and dtype float64, or None
-        Corners ``(u, v)`` in the image's frame; None when detection failed.
-    detector : str or None
-        ``"sb"`` or ``"classic"`` (see :class:`calibration.Detection`).
-    error : str or None
-        ``"<ErrorClass>: <message>"`` when detection failed.
-    ids : ndarray of shape (n,) and dtype int64, or None
-        ChArUco corner ids of ``corners_px`` (indices into the spec's
-        ``object_points()``); None for checkerboards (all corners, in order).
-    n_board : int
-        Corners on the whole ChArUco board (0 for checkerboards).
-    """
-
-    name: str
-    size_wh: tuple
-    corners_px: np.ndarray | None
-    detector: str | None = None
-    error: str | None = None
-    ids: np.ndarray | None = None
-
-    n_board: int = 0
-
-    @property
-    def ok(self) -> bool:
-        return self.corners_px is not None
-
-    def line(self) -> str:
-        """One progress line, e.g. ``left01.jpg 640x480: 54 corners (classic)``."""
-        size = f"{self.size_wh[0]}x{self.size_wh[1]}"
-        if self.ok:
-            of = f" of {self.n_board}" if self.ids is not None else ""
-            return f"{self.name} {size}: {len(self.corners_px)}{of} corners ({self.detector})"
-        return f"{self.name} {size}: not used: {self.error}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -297,25 +124,6 @@ class ViewResult:
     detector: str | None = None
     error: str | None = None
     ids: np.ndarray | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class Coverage:
-    """Where the used views' corners fall in the image frame.
-
-    Parameters
-    ----------
-    counts : ndarray of shape (rows, cols) and dtype int64
-        Corners per cell of a :data:`COVERAGE_GRID` grid over the frame.
-    empty_cells : tuple of str
-        Names of the empty cells, e.g. ``"top-left"``, ``"row 2 col 3"`` (from 1, top-left first).
-    covered_fraction : float
-        Fraction of cells with at least one corner.
-    """
-
-    counts: np.ndarray
-    empty_cells: tuple
-    covered_fraction: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -447,143 +255,6 @@ def _describe(spec) -> str:
     return f"{spec.name} inner corners, {spec.square_m * 1000:g} mm squares"
 
 
-# ----------------------------------------------------------------------------- reading and detection
-
-
-def _read_gray(item, i: int) -> tuple[np.ndarray, str]:
-    if isinstance(item, np.ndarray):
-        return to_gray(item), f"image {i}"
-    path = os.fspath(item)
-    name = os.path.basename(path)
-    data = np.fromfile(path, dtype=np.uint8) if os.path.isfile(path) else None
-    if data is None:
-        raise ImageUnreadable(f"calibration image {path} does not exist or is not a file")
-    img = cv2.imdecode(data, cv2.IMREAD_GRAYSCALE | cv2.IMREAD_IGNORE_ORIENTATION) if data.size else None
-    if img is None:
-        raise ImageUnreadable(f"cannot decode {name} as an image: pass JPEG, PNG, TIFF, BMP or WebP files")
-    return img, name
-
-
-def expand_image_paths(items) -> list[str]:
-    """Paths of the images named by ``items``: files as given, folders expanded to their images (sorted).
-
-    Raises
-    ------
-    ImageUnreadable
-        A path that does not exist, or a folder without images.
-    """
-    out: list[str] = []
-    for it in items:
-        p = os.fspath(it)
-        if os.path.isdir(p):
-            found = sorted(os.path.join(p, f) for f in os.listdir(p) if f.lower().endswith(_IMAGE_EXTS))
-            if not found:
-                raise ImageUnreadable(f"folder {p} holds no images ({', '.join(_IMAGE_EXTS)})")
-            out += found
-        elif os.path.isfile(p):
-            out.append(p)
-        else:
-            raise ImageUnreadable(f"calibration image {p} does not exist")
-    return out
-
-
-def _resubpix(gray: np.ndarray, corners_px: np.ndarray, half_window_px: int) -> np.ndarray:
-    pts = np.ascontiguousarray(corners_px, dtype=np.float32).reshape(-1, 1, 2)
-    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.1)
-    w = int(half_window_px)
-    return cv2.cornerSubPix(gray, pts, (w, w), (-1, -1), crit).reshape(-1, 2).astype(np.float64)
-
-
-def _detect_charuco(gray, spec: CharucoSpec, detector, name: str):
-    """ChArUco corners ``(n, 2)`` and their ids ``(n,)``; CheckerboardNotFound when too few."""
-    cc, ci, _, mi = detector.detectBoard(gray)
-    n = 0 if ci is None else len(ci)
-    n_markers = 0 if mi is None else len(mi)
-    if n >= MIN_CHARUCO_CORNERS:
-        ids = np.asarray(ci, dtype=np.int64).ravel()
-        cols = spec.squares_x - 1
-        if len(np.unique(ids % cols)) >= 2 and len(np.unique(ids // cols)) >= 2:
-            return np.asarray(cc, dtype=np.float64).reshape(-1, 2), ids
-    raise CheckerboardNotFound(
-        f"found {n} of {spec.n_corners} ChArUco corners ({n_markers} markers) in {name}, need at least "
-        f"{MIN_CHARUCO_CORNERS} not on one line: is the board in view and sharp, and are --charuco "
-        f"{spec.squares_x}x{spec.squares_y} (squares) and --dict {spec.dictionary} right?"
-    )
-
-
-def detect_views(
-    images_or_paths,
-    spec: BoardSpec,
-    *,
-    subpix_window_px: int | None = None,
-    max_side_px: int = 1280,
-    progress=None,
-) -> tuple[ViewDetection, ...]:
-    """Detect the board in every image.
-
-    Parameters
-    ----------
-    images_or_paths : sequence of path or ndarray
-        Image files (read in stored pixel order, EXIF orientation ignored),
-        or arrays of shape (H, W) or (H, W, 3).
-    spec : BoardSpec or CharucoSpec
-        A ChArUco board is found with ``cv2.aruco.CharucoDetector`` at full
-        resolution; a view needs :data:`MIN_CHARUCO_CORNERS` corners.
-    subpix_window_px : int, optional
-        When given, the detected corners are refined once more with
-        ``cv2.cornerSubPix`` at this half-window (30 iterations, epsilon
-        0.1), the way OpenCV's calibration sample does with 11; the default
-        keeps :func:`calibration.detect_corners`' own refinement (half-window
-        0.4 of a square).
-    max_side_px : int, optional
-        Longest side of the detection's search copy.
-    progress : callable, optional
-        Called as ``progress(done, total, view)`` after each image.
-
-    Returns
-    -------
-    tuple of ViewDetection
-        One per image, in input order.
-
-    Raises
-    ------
-    ImageUnreadable
-        An image file that does not exist or cannot be decoded.
-    """
-    items = list(images_or_paths)
-    out = []
-    detector = None
-    for i, item in enumerate(items):
-        gray, name = _read_gray(item, i)
-        h, w = gray.shape
-        if isinstance(spec, CharucoSpec):
-            if detector is None:
-                detector = cv2.aruco.CharucoDetector(spec.cv_board())
-            try:
-                c, ids = _detect_charuco(gray, spec, detector, name)
-            except CheckerboardNotFound as e:
-                view = ViewDetection(name, (w, h), None, None, f"{type(e).__name__}: {e}")
-            else:
-                if subpix_window_px is not None:
-                    c = _resubpix(gray, c, subpix_window_px)
-                view = ViewDetection(name, (w, h), c, "charuco", None, ids, spec.n_corners)
-            out.append(view)
-            if progress is not None:
-                progress(i + 1, len(items), view)
-            continue
-        try:
-            det = detect_corners(gray, spec, max_side_px=max_side_px, name=name)
-        except CheckerboardNotFound as e:
-            view = ViewDetection(name, (w, h), None, None, f"{type(e).__name__}: {e}")
-        else:
-            c = det.corners_px if subpix_window_px is None else _resubpix(gray, det.corners_px, subpix_window_px)
-            view = ViewDetection(name, (w, h), np.array(c, dtype=np.float64), det.detector, None)
-        out.append(view)
-        if progress is not None:
-            progress(i + 1, len(items), view)
-    return tuple(out)
-
-
 # ----------------------------------------------------------------------------- calibration
 
 
@@ -689,27 +360,6 @@ def distortion_fold_radius(K: np.ndarray, dist_coeffs: np.ndarray, size_wh: tupl
     return float(rd[i] * fx)
 
 
-def _cell_name(r: int, c: int, rows: int, cols: int) -> str:
-    vert = {0: "top"}.get(r, "bottom" if r == rows - 1 else None)
-    horiz = {0: "left"}.get(c, "right" if c == cols - 1 else None)
-    if vert and horiz:
-        return f"{vert}-{horiz}"
-    return f"row {r + 1} col {c + 1}"
-
-
-def _coverage(corners: list, size_wh: tuple) -> Coverage:
-    cols, rows = COVERAGE_GRID
-    w, h = size_wh
-    counts = np.zeros((rows, cols), dtype=np.int64)
-    if corners:
-        pts = np.concatenate(corners, axis=0)
-        ci = np.clip((pts[:, 0] / w * cols).astype(int), 0, cols - 1)
-        ri = np.clip((pts[:, 1] / h * rows).astype(int), 0, rows - 1)
-        np.add.at(counts, (ri, ci), 1)
-    empty = tuple(_cell_name(r, c, rows, cols) for r in range(rows) for c in range(cols) if counts[r, c] == 0)
-    return Coverage(counts, empty, float(np.mean(counts > 0)))
-
-
 def calibrate_detections(
     views,
     spec: BoardSpec,
@@ -735,19 +385,8 @@ def calibrate_detections(
     views = list(views)
     if not views:
         raise NotEnoughViews(f"no calibration images given: pass at least {MIN_VIEWS} photos of the board")
-    sizes = Counter(tuple(v.size_wh) for v in views)
-    # most common size; among equally common ones the first in input order
-    top = max(sizes.values())
-    frame = next(tuple(v.size_wh) for v in views if sizes[tuple(v.size_wh)] == top)
+    frame = _calibration_frame(views)
     W, H = frame
-    bad = [v for v in views if tuple(v.size_wh) not in (frame, (H, W))]
-    if bad:
-        listed = ", ".join(f"{v.name} ({v.size_wh[0]}x{v.size_wh[1]})" for v in bad[:5]) + (" ..." if len(bad) > 5 else "")
-        raise ImageSizeMismatch(
-            f"{len(bad)} image(s) differ in size from the other {top} ({W}x{H}) and are not their 90-degree "
-            f"rotation: {listed}. Calibrate one camera mode at a time with unresized photos: remove these, "
-            "or calibrate them separately"
-        )
     warnings: list[str] = []
     amb = board_ambiguity_warning(spec) if isinstance(spec, BoardSpec) else None
     if amb:
@@ -769,24 +408,7 @@ def calibrate_detections(
     board_obj = spec.object_points()
     objs = {i: board_obj if views[i].ids is None else board_obj[views[i].ids] for i in ok}
     if turned:
-        if len(straight) >= MIN_VIEWS:
-            _, K, D, _, _ = _calibrate([corners[i] for i in straight], [objs[i] for i in straight], frame, flags)
-            for i in turned:
-                cand = {r: _rotate_back(views[i].corners_px, frame, r) for r in ("cw", "ccw")}
-                err = {r: _pnp_rms(c, objs[i], K, D) for r, c in cand.items()}
-                best = min(err, key=err.get)
-                rotation[i], corners[i] = best, cand[best]
-        else:
-            # the frame is the most common size, so here at most 2 views are turned: try every combination
-            order = straight + turned
-            best = None
-            for combo in itertools.product(("cw", "ccw"), repeat=len(turned)):
-                pts = [corners[i] for i in straight] + [_rotate_back(views[i].corners_px, frame, r) for i, r in zip(turned, combo)]
-                rms0 = _calibrate(pts, [objs[i] for i in order], frame, flags)[0]
-                if best is None or rms0 < best[0]:
-                    best = (rms0, combo, pts)
-            for i, r, c in zip(turned, best[1], best[2][len(straight):]):
-                rotation[i], corners[i] = r, c
+        _turn_back(views, straight, turned, corners, objs, rotation, frame, flags)
         warnings.append(
             f"{len(turned)} image(s) are {H}x{W}, the 90-degree rotation of the other {len(straight)} ({W}x{H}); "
             "their corners were rotated back: " + ", ".join(f"{views[i].name} ({rotation[i]})" for i in turned)
@@ -852,7 +474,55 @@ def calibrate_detections(
             "distortion there is extrapolated; add views with the board near those parts of the frame"
         )
 
-    rms_of = dict(zip(used, per))
+    results = _view_results(views, dict(zip(used, per)), dropped, rotation, corners)
+    return MultiViewCalibration(
+        K=K, dist_coeffs=D, size_wh=frame, rms_px=rms, std_dev=std, flags=int(flags), flag_names=_flag_names(flags),
+        views=tuple(results), spec=spec, coverage=cov, fold_radius_px=fold, warnings=tuple(warnings),
+    )
+
+
+def _calibration_frame(views) -> tuple:
+    """The most common image size ``(W, H)`` of ``views``; ImageSizeMismatch for sizes that are not it turned."""
+    sizes = Counter(tuple(v.size_wh) for v in views)
+    # most common size; among equally common ones the first in input order
+    top = max(sizes.values())
+    frame = next(tuple(v.size_wh) for v in views if sizes[tuple(v.size_wh)] == top)
+    W, H = frame
+    bad = [v for v in views if tuple(v.size_wh) not in (frame, (H, W))]
+    if bad:
+        listed = ", ".join(f"{v.name} ({v.size_wh[0]}x{v.size_wh[1]})" for v in bad[:5]) + (" ..." if len(bad) > 5 else "")
+        raise ImageSizeMismatch(
+            f"{len(bad)} image(s) differ in size from the other {top} ({W}x{H}) and are not their 90-degree "
+            f"rotation: {listed}. Calibrate one camera mode at a time with unresized photos: remove these, "
+            "or calibrate them separately"
+        )
+    return frame
+
+
+def _turn_back(views, straight, turned, corners, objs, rotation, frame, flags):
+    """Rotate the ``turned`` views' corners back into ``frame``, each the way that fits best; fills ``corners`` and ``rotation``."""
+    if len(straight) >= MIN_VIEWS:
+        _, K, D, _, _ = _calibrate([corners[i] for i in straight], [objs[i] for i in straight], frame, flags)
+        for i in turned:
+            cand = {r: _rotate_back(views[i].corners_px, frame, r) for r in ("cw", "ccw")}
+            err = {r: _pnp_rms(c, objs[i], K, D) for r, c in cand.items()}
+            best = min(err, key=err.get)
+            rotation[i], corners[i] = best, cand[best]
+    else:
+        # the frame is the most common size, so here at most 2 views are turned: try every combination
+        order = straight + turned
+        best = None
+        for combo in itertools.product(("cw", "ccw"), repeat=len(turned)):
+            pts = [corners[i] for i in straight] + [_rotate_back(views[i].corners_px, frame, r) for i, r in zip(turned, combo)]
+            rms0 = _calibrate(pts, [objs[i] for i in order], frame, flags)[0]
+            if best is None or rms0 < best[0]:
+                best = (rms0, combo, pts)
+        for i, r, c in zip(turned, best[1], best[2][len(straight):]):
+            rotation[i], corners[i] = r, c
+
+
+def _view_results(views, rms_of, dropped, rotation, corners) -> list:
+    """One ViewResult per view: used (RMS in ``rms_of``), dropped (RMS in ``dropped``) or failed."""
     results = []
     for i, v in enumerate(views):
         if not v.ok:
@@ -863,10 +533,7 @@ def calibrate_detections(
         results.append(
             ViewResult(v.name, tuple(v.size_wh), status, rotation[i], corners[i], float(e), v.detector, None, v.ids)
         )
-    return MultiViewCalibration(
-        K=K, dist_coeffs=D, size_wh=frame, rms_px=rms, std_dev=std, flags=int(flags), flag_names=_flag_names(flags),
-        views=tuple(results), spec=spec, coverage=cov, fold_radius_px=fold, warnings=tuple(warnings),
-    )
+    return results
 
 
 def calibrate_views(
@@ -919,66 +586,3 @@ def calibrate_views(
         views, spec, fix_aspect_ratio=fix_aspect_ratio, fix_principal_point=fix_principal_point,
         no_tangential=no_tangential, fix_k3=fix_k3, drop_outliers=drop_outliers,
     )
-
-
-# ----------------------------------------------------------------------------- outputs
-
-
-def coverage_image(calib: MultiViewCalibration, *, max_side_px: int = 800) -> np.ndarray:
-    """A picture of every used corner over the image frame.
-
-    Each used view's board outline and corners are drawn in its own colour
-    (dropped views in grey), over the :data:`COVERAGE_GRID` grid whose empty
-    cells are tinted red.
-
-    Parameters
-    ----------
-    calib : MultiViewCalibration
-    max_side_px : int, optional
-        Longest side of the picture.
-
-    Returns
-    -------
-    ndarray of shape (h, w, 3) and dtype uint8
-        RGB; the frame scaled to ``max_side_px``.
-    """
-    W, H = calib.size_wh
-    s = min(1.0, max_side_px / max(W, H))
-    w, h = max(1, round(W * s)), max(1, round(H * s))
-    img = np.full((h, w, 3), 245, dtype=np.uint8)
-    gc, gr = COVERAGE_GRID
-    for r in range(gr):
-        for c in range(gc):
-            if calib.coverage.counts[r, c] == 0:
-                x0, x1 = round(c * w / gc), round((c + 1) * w / gc)
-                y0, y1 = round(r * h / gr), round((r + 1) * h / gr)
-                img[y0:y1, x0:x1] = (250, 215, 215)
-    for k in range(1, gc):
-        cv2.line(img, (round(k * w / gc), 0), (round(k * w / gc), h - 1), (190, 190, 190), 1)
-    for k in range(1, gr):
-        cv2.line(img, (0, round(k * h / gr)), (w - 1, round(k * h / gr)), (190, 190, 190), 1)
-    cols, rows = calib.spec.pattern_size
-    n = max(1, len(calib.used))
-    k = 0
-    for v in calib.views:
-        if v.corners_px is None:
-            continue
-        if v.status == "used":
-            hue = int(180 * k / n)
-            k += 1
-            col = cv2.cvtColor(np.uint8([[[hue, 220, 200]]]), cv2.COLOR_HSV2RGB)[0, 0].tolist()
-        else:
-            col = [150, 150, 150]
-        p = (v.corners_px + 0.5) * s - 0.5
-        if v.ids is None:
-            grid = p.reshape(rows, cols, 2)
-            quad = np.array([grid[0, 0], grid[0, -1], grid[-1, -1], grid[-1, 0]])
-        else:
-            quad = cv2.convexHull(p.astype(np.float32)).reshape(-1, 2)
-        cv2.polylines(img, [np.round(quad * 16).astype(np.int32)], True, col, 1, cv2.LINE_AA, shift=4)
-        for u, vv in p:
-            cv2.circle(img, (round(u * 16), round(vv * 16)), 2 * 16, col, -1, cv2.LINE_AA, shift=4)
-    cv2.rectangle(img, (0, 0), (w - 1, h - 1), (60, 60, 60), 1)
-    label = f"{len(calib.used)} views, RMS {calib.rms_px:.3f} px, {100 * calib.coverage.covered_fraction:.0f} % of cells covered"
-    cv2.putText(img, label, (8, h - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (30, 30, 30), 1, cv2.LINE_AA)
-    return img

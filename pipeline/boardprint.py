@@ -1,7 +1,7 @@
 """Printable checkerboards at true scale (``arlayout board``).
 
 Checkerboards (:class:`calibration.BoardSpec`) and ChArUco boards
-(:class:`calibration.multiview.CharucoSpec`) are supported. One layout, in millimetres on the page, is drawn twice: into a PDF with
+(:class:`calibration.charuco.CharucoSpec`) are supported. One layout, in millimetres on the page, is drawn twice: into a PDF with
 reportlab (vector, exact size) and into a PNG at a stated DPI (with that DPI
 in the file, so an image viewer that honours it prints at true scale too).
 The page holds the board, a white margin of at least one square (and at
@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from calibration import BoardSpec  # noqa: F401 (the doctests use it)
-from calibration.multiview import CharucoSpec
+from calibration.charuco import CharucoSpec
 from pipeline.errors import ArlayoutError
 
 __all__ = ["BoardDoesNotFit", "PAPER_MM", "PAGE_MARGIN_MM", "BoardLayout", "layout_board", "write_board"]

@@ -7,15 +7,10 @@ the board options of every command use these; the CLI imports only
 
 from calibration import BoardSpec, BoardSpecError, CalibrationError, parse_board, parse_length
 from calibration.board import DEFAULT_BOARD, DEFAULT_SQUARE
-from calibration.multiview import (
-    CharucoSpec,
-    calibrate_detections,
-    calibrate_views,
-    coverage_image,
-    detect_views,
-    expand_image_paths,
-    write_camera_file,
-)
+from calibration.charuco import CharucoSpec
+from calibration.coverage import coverage_image
+from calibration.multiview import calibrate_detections, calibrate_views, write_camera_file
+from calibration.views import detect_views, expand_image_paths
 
 __all__ = [
     "BoardSpec",

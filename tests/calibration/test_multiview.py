@@ -8,18 +8,16 @@ import numpy as np
 import pytest
 
 from calibration import BoardSpec, read_camera_file
+from calibration.coverage import coverage_image
 from calibration.multiview import (
     ImageSizeMismatch,
-    ImageUnreadable,
     NotEnoughViews,
     calibrate_detections,
     calibrate_views,
-    coverage_image,
-    detect_views,
     distortion_fold_radius,
-    expand_image_paths,
     write_camera_file,
 )
+from calibration.views import ImageUnreadable, detect_views, expand_image_paths
 
 DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 LEFT = sorted((DATA / "opencv-calib").glob("left[0-9]*.jpg"))
@@ -291,7 +289,7 @@ def test_synthetic_views_recover_the_camera():
 
 def _synthetic_detections(seed, K, D, spec, n=4):
     """Exact projections (plus 0.3 px noise) of boards near the image centre: k3 is poorly constrained."""
-    from calibration.multiview import ViewDetection
+    from calibration.views import ViewDetection
 
     rng = np.random.default_rng(seed)
     obj = spec.object_points()
@@ -352,7 +350,7 @@ def _charuco_views(spec, K, size_wh, n=8, seed=0, occlude=()):
 
 
 def test_charuco_views_recover_the_camera_despite_occlusion():
-    from calibration.multiview import CharucoSpec
+    from calibration.charuco import CharucoSpec
 
     spec = CharucoSpec(7, 5, 0.025, 0.019)
     K = np.array([[820.0, 0, 645.0], [0, 820.0, 475.0], [0, 0, 1]])
@@ -370,7 +368,7 @@ def test_charuco_views_recover_the_camera_despite_occlusion():
 
 
 def test_charuco_camera_file_records_the_board(tmp_path):
-    from calibration.multiview import CharucoSpec
+    from calibration.charuco import CharucoSpec
 
     spec = CharucoSpec(7, 5, 0.025, 0.019)
     K = np.array([[700.0, 0, 479.5], [0, 700.0, 359.5], [0, 0, 1]])
@@ -386,7 +384,7 @@ def test_charuco_camera_file_records_the_board(tmp_path):
 
 
 def test_charuco_failures_are_explained():
-    from calibration.multiview import CharucoSpec, CharucoSpecError
+    from calibration.charuco import CharucoSpec, CharucoSpecError
 
     spec = CharucoSpec(7, 5, 0.025, 0.019)
     views = detect_views([np.full((480, 640), 128, np.uint8)], spec)

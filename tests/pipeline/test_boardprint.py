@@ -126,7 +126,7 @@ def test_bad_paper_and_dpi_are_refused(tmp_path):
 
 
 def test_charuco_board_prints_at_scale_and_is_detected(tmp_path):
-    from calibration.multiview import CharucoSpec
+    from calibration.charuco import CharucoSpec
 
     spec = CharucoSpec(7, 5, 0.025, 0.019)
     pdf, png = write_board(spec, tmp_path / "charuco.pdf", paper="a4", dpi=200)
@@ -149,7 +149,7 @@ def test_charuco_board_prints_at_scale_and_is_detected(tmp_path):
 
 
 def test_charuco_board_too_large(tmp_path):
-    from calibration.multiview import CharucoSpec
+    from calibration.charuco import CharucoSpec
 
     with pytest.raises(BoardDoesNotFit, match=r"a 7x5-square ChArUco board of 40 mm squares is 280 x 200 mm"):
         write_board(CharucoSpec(7, 5, 0.04, 0.03), tmp_path / "c.pdf", paper="letter")
