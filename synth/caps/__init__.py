@@ -15,7 +15,8 @@ from synth.caps.minkowski import (
     minkowski_sums_convex,
     safe_translations,
 )
-from synth.caps.placement import CapsLayout, CapsResult, PlacedObject, PlaceRequest, Unplaced, place_objects
+from synth.caps.objects import CapsResult, PlacedObject, PlaceRequest, Unplaced
+from synth.caps.placement import CapsLayout, place_objects
 from synth.caps.requests import request_from_dict, requests_from_dicts
 from synth.caps.planning import Away, Near, RequestError, Surface, SupportObject, surfaces_of
 from synth.caps.semantics import (

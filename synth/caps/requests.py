@@ -20,7 +20,7 @@ import math
 
 import shapely
 
-from synth.caps.placement import PlaceRequest
+from synth.caps.objects import PlaceRequest
 from synth.caps.planning import Away, Near, RequestError
 
 __all__ = ["request_from_dict", "requests_from_dicts"]
