@@ -362,6 +362,60 @@ def fit_floor_polygon(
     """
     m = np.asarray(mask)
     W, H = camera.size_wh
+    _check_fit_inputs(m, camera, max_distance_m, simplify_m, horizon_margin_deg)
+    m = m.astype(bool)
+    board = None
+    if board_polygon_m is not None:
+        board = board_polygon_m if isinstance(board_polygon_m, Polygon) else Polygon(np.asarray(board_polygon_m))
+
+    radius_m = cut_radius_m(camera, max_distance_m, horizon_margin_deg)
+    q = depression_sine_map(camera, (H, W))
+    h = camera.height_m
+    valid = q >= h / math.hypot(h, radius_m)
+    floor_any = m & (q > 0)
+    region = m & valid
+
+    comp = _floor_component(region, board, camera, radius_m)
+
+    contours, hierarchy = cv2.findContours(comp, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    hier = hierarchy[0]
+    outer = [i for i in range(len(contours)) if hier[i][3] < 0]
+    top = max(outer, key=lambda i: cv2.contourArea(contours[i]))
+    ext_uv = _ring_px(contours[top], simplify_px)
+    ext_xy = _to_floor(ext_uv, camera, radius_m)
+    ref_xy = [ext_xy]
+    ref_border = [_border_flags(ext_uv, ext_xy, camera, (H, W), radius_m, border_tol_px)]
+    ref_occ = [_exterior_occluder_flags(ext_uv, floor_any, valid, camera)]
+
+    poly = shapely.make_valid(Polygon(ext_xy))
+    poly = _largest_polygon(poly, board)
+    if poly is None:
+        raise NoFloorFound("the floor region collapses to nothing on the floor plane; is the board lying on the floor?")
+    poly = _cut_holes(poly, [contours[i] for i in range(len(contours)) if hier[i][3] == top], camera, radius_m,
+                      simplify_px, min_hole_area_m2, (ref_xy, ref_border, ref_occ))
+    poly = _largest_polygon(poly, board)
+    if poly is None:
+        raise NoFloorFound("the floor region around the board is covered by obstacles; is the board lying on the floor?")
+    if simplify_m > 0:
+        simple = _largest_polygon(shapely.make_valid(poly.simplify(simplify_m, preserve_topology=True)), board)
+        poly = simple if simple is not None else poly
+    poly = orient(Polygon(poly.exterior.coords, [r.coords for r in poly.interiors
+                                                   if Polygon(r).area >= min_hole_area_m2]), 1.0)
+    if poly.area < min_area_m2:
+        raise NoFloorFound(
+            f"the floor region is {poly.area:.2f} m^2, under the minimum of {min_area_m2} m^2; "
+            "is the board lying on the floor, with free floor around it?"
+        )
+    if board is not None and poly.intersection(board).area < 0.5 * board.area:
+        raise NoFloorFound("the floor mask holds no region around the board; is the board lying on the floor?")
+    types = _edge_types(poly, np.concatenate(ref_xy), np.concatenate(ref_border), np.concatenate(ref_occ))
+    return Floor(polygon=poly, edge_types=types, segmenter=segmenter)
+
+
+
+def _check_fit_inputs(m, camera, max_distance_m, simplify_m, horizon_margin_deg):
+    """ValueError when :func:`fit_floor_polygon`'s mask, camera or settings cannot be used."""
+    W, H = camera.size_wh
     if m.ndim != 2:
         raise ValueError(f"`mask` must have shape (H, W), got {m.shape}")
     if m.shape != (H, W):
@@ -376,18 +430,11 @@ def fit_floor_polygon(
             f"need max_distance_m > 0, simplify_m >= 0 and 0 < horizon_margin_deg < 90; got "
             f"{max_distance_m}, {simplify_m}, {horizon_margin_deg}"
         )
-    m = m.astype(bool)
-    board = None
-    if board_polygon_m is not None:
-        board = board_polygon_m if isinstance(board_polygon_m, Polygon) else Polygon(np.asarray(board_polygon_m))
 
-    radius_m = cut_radius_m(camera, max_distance_m, horizon_margin_deg)
-    q = depression_sine_map(camera, (H, W))
-    h = camera.height_m
-    valid = q >= h / math.hypot(h, radius_m)
-    floor_any = m & (q > 0)
-    region = m & valid
 
+def _floor_component(region, board, camera, radius_m):
+    """The 8-connected region of ``region`` (H, W) bool that holds the board (the largest without one), as uint8."""
+    H, W = region.shape
     n, labels, stats, _ = cv2.connectedComponentsWithStats(region.astype(np.uint8), connectivity=8)
     if board is not None:
         bpx = _board_pixels(board, camera, (H, W))
@@ -408,21 +455,17 @@ def fit_floor_polygon(
                 "is the floor in view, below the horizon?"
             )
         keep = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    comp = (labels == keep).astype(np.uint8)
+    return (labels == keep).astype(np.uint8)
 
-    contours, hierarchy = cv2.findContours(comp, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
-    hier = hierarchy[0]
-    outer = [i for i in range(len(contours)) if hier[i][3] < 0]
-    top = max(outer, key=lambda i: cv2.contourArea(contours[i]))
-    ext_uv = _ring_px(contours[top], simplify_px)
-    ext_xy = _to_floor(ext_uv, camera, radius_m)
+
+def _exterior_occluder_flags(ext_uv, floor_any, valid, camera):
+    """:func:`_occluder_flags` of the exterior ring ``ext_uv`` (n, 2) px, on a copy at most 1024 px on its long side."""
+    H, W = floor_any.shape
     n_cam = camera.R[:, 2]
     line = np.linalg.inv(camera.K).T @ n_cam  # floor pixels have line . (u, v, 1) < 0
     toward_horizon = line[:2] / max(np.linalg.norm(line[:2]), 1e-12)
     if np.linalg.norm(line[:2]) < 1e-12:
         toward_horizon = np.array([0.0, -1.0])
-    ref_xy = [ext_xy]
-    ref_border = [_border_flags(ext_uv, ext_xy, camera, (H, W), radius_m, border_tol_px)]
     # the occluder test looks far across the image: run it on a copy at most 1024 px on its long side
     sc = min(1.0, 1024.0 / max(H, W))
     if sc < 1.0:
@@ -433,16 +476,21 @@ def fit_floor_polygon(
         ring_s = (ext_uv + 0.5) * [sx, sy] - 0.5
     else:
         fa, va, ring_s = floor_any, valid, ext_uv
-    ref_occ = [_occluder_flags(ring_s, fa, va, toward_horizon)]
+    return _occluder_flags(ring_s, fa, va, toward_horizon)
 
-    poly = shapely.make_valid(Polygon(ext_xy))
-    poly = _largest_polygon(poly, board)
-    if poly is None:
-        raise NoFloorFound("the floor region collapses to nothing on the floor plane; is the board lying on the floor?")
-    for i in range(len(contours)):
-        if hier[i][3] != top or len(contours[i]) < 3:
+
+def _cut_holes(poly, hole_contours, camera, radius_m, simplify_px, min_hole_area_m2, refs):
+    """``poly`` less the holes (on the floor plane) of ``hole_contours`` of at least ``min_hole_area_m2``.
+
+    Each hole cut adds its ring to ``refs`` (the lists of ring points, border
+    flags and occluder flags the edge types are read from): not on the
+    border, occluder.
+    """
+    ref_xy, ref_border, ref_occ = refs
+    for contour in hole_contours:
+        if len(contour) < 3:
             continue
-        hole_uv = _ring_px(contours[i], simplify_px)
+        hole_uv = _ring_px(contour, simplify_px)
         hole_xy = _to_floor(hole_uv, camera, radius_m)
         hole = shapely.make_valid(Polygon(hole_xy))
         if hole.area >= min_hole_area_m2:
@@ -450,24 +498,7 @@ def fit_floor_polygon(
             ref_xy.append(hole_xy)
             ref_border.append(np.zeros(len(hole_xy), bool))
             ref_occ.append(np.ones(len(hole_xy), bool))
-    poly = _largest_polygon(poly, board)
-    if poly is None:
-        raise NoFloorFound("the floor region around the board is covered by obstacles; is the board lying on the floor?")
-    if simplify_m > 0:
-        simple = _largest_polygon(shapely.make_valid(poly.simplify(simplify_m, preserve_topology=True)), board)
-        poly = simple if simple is not None else poly
-    poly = orient(Polygon(poly.exterior.coords, [r.coords for r in poly.interiors
-                                                   if Polygon(r).area >= min_hole_area_m2]), 1.0)
-    if poly.area < min_area_m2:
-        raise NoFloorFound(
-            f"the floor region is {poly.area:.2f} m^2, under the minimum of {min_area_m2} m^2; "
-            "is the board lying on the floor, with free floor around it?"
-        )
-    if board is not None and poly.intersection(board).area < 0.5 * board.area:
-        raise NoFloorFound("the floor mask holds no region around the board; is the board lying on the floor?")
-    types = _edge_types(poly, np.concatenate(ref_xy), np.concatenate(ref_border), np.concatenate(ref_occ))
-    return Floor(polygon=poly, edge_types=types, segmenter=segmenter)
-
+    return poly
 
 _SEGMENTERS: dict = {}
 

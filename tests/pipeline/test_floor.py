@@ -312,3 +312,21 @@ def test_the_march_kernel_answers_like_the_array_formulation():
         np.testing.assert_array_equal(_march_finds_floor(floor_any, valid, start, dirs, step, n), want)
         found += int(want.sum())
     assert found > 0  # some rays do find floor again
+
+
+def test_floor_priors_put_the_board_and_its_margin_below_the_horizon():
+    from pipeline.floor_priors import floor_priors
+    from pipeline.scene import Board
+
+    cam = make_camera(pitch_down_deg=30.0)
+    board = Board(9, 6, 0.03, np.zeros((54, 2)), 0.1, "sb")
+    pri = floor_priors(cam, board)
+    (ring,) = pri.sure_floor_px
+    a, b, c = pri.horizon
+    assert ring.shape == (64, 2) and pri.floor_side_sign == -1
+    assert np.all(ring @ [a, b] + c < 0)  # floor side of the horizon
+    # the ring is the board's outline with 0.9 squares of margin, projected
+    m = 1.9 * 0.03
+    corner = cam.project(np.array([[-m, -m, 0.0]]))[0]
+    assert np.linalg.norm(ring - corner, axis=1).min() < 1e-9
+    assert floor_priors(cam, None).sure_floor_px == ()
