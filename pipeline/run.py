@@ -463,29 +463,7 @@ def run_photo(
     with _timed(timings, "layout"):
         placements, solver_report = layout_stage(furniture, floor, camera, options,
                                                  extra_keep_clear=window_zones_for_tall(room, furniture) if room else ())
-    unplaced = list(solver_report.get("unplaced", []))
-    if options.strict and unplaced:
-        reasons = solver_report.get("unplaced_reasons", {})
-        why = "; ".join(dict.fromkeys(str(reasons[u]) for u in unplaced if reasons.get(u)))
-        raise FurnitureDidNotFit(
-            f"{Path(photo_path).name}: {len(unplaced)} of {len(unplaced) + len(placements)} items did not fit on the "
-            f"{floor.polygon.area:.1f} m2 of floor: {', '.join(unplaced)}" + (f" ({why})" if why else "")
-            + "; shorten the list, or drop --strict to place what fits and name the rest"
-        )
-    if unplaced and not placements:
-        from pipeline.errors import NothingFits
-
-        reasons = solver_report.get("unplaced_reasons", {})
-        why = "; ".join(f"{u}: {reasons[u]}" for u in unplaced[:4] if reasons.get(u))
-        raise NothingFits(
-            f"{Path(photo_path).name}: none of the {len(unplaced)} items fits on the {floor.polygon.area:.1f} m2 of "
-            f"floor found ({why}{'; ...' if len(unplaced) > 4 else ''}); shorten the list or use smaller pieces")
-    if unplaced:
-        from pipeline.fitting import partial_summary
-
-        reasons = solver_report.get("unplaced_reasons", {})
-        warnings.append(partial_summary({"unplaced": unplaced, "placed": len(placements)}) + ": "
-                        + "; ".join(f"{u}: {reasons.get(u, 'no reason given')}" for u in unplaced))
+    _check_unplaced(photo_path, placements, solver_report, floor, options, warnings)
     with _timed(timings, "render"):
         comp, render_report = render_stage(rgb, camera, placements, mask, board=board,
                                            jpeg_quality=read_jpeg_quality(photo.path),
@@ -504,18 +482,7 @@ def run_photo(
     if unmet:
         n_all = sum(1 for e in solver_report.get("constraints", []) if e.get("met") is not None)
         warnings.append(f"{len(unmet)} of {n_all} constraints of the list not met on this floor: " + "; ".join(unmet))
-    report = dict(solver_report)
-    # objects resting on furniture are checked by CAPS on their own surface; here the floor-standing ones
-    on_floor = [p for p in placements if p.support in (None, "floor")]
-    report.update(measure_layout(on_floor, floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
-    report["placed"] = len(placements)
-    report["floor_mask_fraction"] = float(mask.mean())
-    report["segmentation"] = {k: v for k, v in seg_info.items() if k != "seconds"}
-    if room is not None:
-        report["room"] = room.to_dict()
-    report["board_reprojection_rms_px"] = board.reprojection_rms_px
-    report["board_scale"] = scale_info  # where the square's side came from: --square, the sheet, or the default
-    report["warnings"] = list(warnings)
+    report = _photo_report(solver_report, placements, floor, furniture, mask, seg_info, room, board, scale_info, warnings)
     report.update(render_report)
     if variants:
         report["variants"] = [{"seed": options.seed, "placed": len(placements), "scene": "scene.json"}] + [
@@ -541,6 +508,50 @@ def run_photo(
     return RunResult(scene=scene, out_dir=out, timings_s=timings, composite=comp, warnings=tuple(warnings), photo_rgb=rgb,
                      variant_scenes=tuple(variant_scenes))
 
+
+
+def _check_unplaced(photo_path, placements, solver_report, floor, options, warnings):
+    """Refuse a run where nothing fits (or, with ``options.strict``, anything is left out); else warn of what is."""
+    unplaced = list(solver_report.get("unplaced", []))
+    if options.strict and unplaced:
+        reasons = solver_report.get("unplaced_reasons", {})
+        why = "; ".join(dict.fromkeys(str(reasons[u]) for u in unplaced if reasons.get(u)))
+        raise FurnitureDidNotFit(
+            f"{Path(photo_path).name}: {len(unplaced)} of {len(unplaced) + len(placements)} items did not fit on the "
+            f"{floor.polygon.area:.1f} m2 of floor: {', '.join(unplaced)}" + (f" ({why})" if why else "")
+            + "; shorten the list, or drop --strict to place what fits and name the rest"
+        )
+    if unplaced and not placements:
+        from pipeline.errors import NothingFits
+
+        reasons = solver_report.get("unplaced_reasons", {})
+        why = "; ".join(f"{u}: {reasons[u]}" for u in unplaced[:4] if reasons.get(u))
+        raise NothingFits(
+            f"{Path(photo_path).name}: none of the {len(unplaced)} items fits on the {floor.polygon.area:.1f} m2 of "
+            f"floor found ({why}{'; ...' if len(unplaced) > 4 else ''}); shorten the list or use smaller pieces")
+    if unplaced:
+        from pipeline.fitting import partial_summary
+
+        reasons = solver_report.get("unplaced_reasons", {})
+        warnings.append(partial_summary({"unplaced": unplaced, "placed": len(placements)}) + ": "
+                        + "; ".join(f"{u}: {reasons.get(u, 'no reason given')}" for u in unplaced))
+
+
+def _photo_report(solver_report, placements, floor, furniture, mask, seg_info, room, board, scale_info, warnings) -> dict:
+    """``scene.json``'s report of one run: the solver's, its hard constraints measured again, and what each stage found."""
+    report = dict(solver_report)
+    # objects resting on furniture are checked by CAPS on their own surface; here the floor-standing ones
+    on_floor = [p for p in placements if p.support in (None, "floor")]
+    report.update(measure_layout(on_floor, floor, floor_coverings={it.id for it in furniture.items if it.floor_covering}))
+    report["placed"] = len(placements)
+    report["floor_mask_fraction"] = float(mask.mean())
+    report["segmentation"] = {k: v for k, v in seg_info.items() if k != "seconds"}
+    if room is not None:
+        report["room"] = room.to_dict()
+    report["board_reprojection_rms_px"] = board.reprojection_rms_px
+    report["board_scale"] = scale_info  # where the square's side came from: --square, the sheet, or the default
+    report["warnings"] = list(warnings)
+    return report
 
 def variant_dir(k: int) -> str:
     """The folder, inside a run's output folder, of layout ``k`` (2 .. K) of ``--variants K``: ``variant-k``."""

@@ -375,76 +375,10 @@ def outdoor_scene(rng: np.random.Generator, size_wh=(256, 192), *, ssaa: int = 2
     ground = ground * (1 - fog) + haze * fog
     canvas = np.where(down[..., None], ground, sky).astype(np.float32)
 
-    objects = []  # (distance, draw function)
-    for _ in range(int(rng.integers(0, 7))):  # buildings
-        cy = _u(rng, 10, 90)
-        cx = _u(rng, -1.2, 1.2) * cy
-        wd, dp, ht = _u(rng, 6, 30), _u(rng, 6, 16), _u(rng, 3.5, 25)
-        objects.append((math.hypot(cx, cy), "building", (cx, cy, _u(rng, -0.6, 0.6), wd, dp, ht)))
-    for _ in range(int(rng.integers(0, 9))):  # trees and bushes
-        cy = _u(rng, 3, 60)
-        objects.append((math.hypot(0, cy), "tree", (_u(rng, -1.0, 1.0) * cy, cy)))
-    for _ in range(int(rng.integers(0, 3))):  # low walls and hedges
-        cy = _u(rng, 3, 30)
-        objects.append((cy, "wall", (_u(rng, -0.8, 0.8) * cy, cy, _u(rng, -0.8, 0.8))))
-    for _ in range(int(rng.integers(0, 4))):  # cars and poles
-        cy = _u(rng, 4, 40)
-        objects.append((cy, str(rng.choice(["car", "pole"])), (_u(rng, -0.6, 0.6) * cy, cy)))
-    objects.sort(key=lambda o: -o[0])
+    objects = _scene_objects(rng)
     for _, kind, p in objects:
         if kind in ("building", "wall", "car"):
-            if kind == "building":
-                cx, cy, yaw, wd, dp, ht = p
-                fk = str(rng.choice(_FACADES))
-                ppm, windows, z0 = 16.0, True, 0.0
-            elif kind == "wall":
-                cx, cy, yaw = p
-                wd, dp, ht = _u(rng, 3, 25), _u(rng, 0.3, 1.2), _u(rng, 0.5, 1.8)
-                fk = str(rng.choice(["stone", "brick", "hedge"]))
-                ppm, windows, z0 = 60.0, False, 0.0
-            else:
-                cx, cy = p
-                yaw = _u(rng, -0.4, 0.4) + (math.pi / 2 if rng.random() < 0.5 else 0)
-                wd, dp, ht = 1.8, 4.3, _u(rng, 1.3, 1.6)
-                fk, ppm, windows, z0 = "car", 40.0, False, 0.25
-            for quad, n, length in _box_faces(cx, cy, yaw, wd, dp, z0, ht):
-                if np.dot(n, view.C - quad.mean(0)) <= 0:
-                    continue
-                shade = amb + (1 - amb) * max(0.0, float(np.dot(n, sun)))
-                if fk == "hedge":
-                    leaf = _mix(rng, ((0.08, 0.2, 0.05), (0.3, 0.45, 0.15)))
-                    tw, th = int(length * ppm), int(ht * ppm)
-                    g = _sample(_periodic_noise(rng, 64, 0.8), *np.meshgrid(np.arange(tw) * 0.5, np.arange(th) * 0.5))
-                    tex = leaf * (1 + 0.35 * g[..., None])
-                elif fk == "car":
-                    body = _mix(rng, ((0.05, 0.05, 0.05), (0.9, 0.9, 0.9))) * np.asarray(
-                        rng.uniform(0.4, 1.0, 3), np.float32)
-                    tex = np.empty((int(ht * ppm) + 1, int(length * ppm) + 1, 3), np.float32)
-                    tex[:] = body
-                    tex[: tex.shape[0] // 2, int(0.15 * tex.shape[1]):int(0.85 * tex.shape[1])] = (0.1, 0.12, 0.15)
-                else:
-                    tex = _facade_texture(rng, fk, length, ht - z0, ppm, windows)
-                _draw_quad(canvas, view, quad, tex, ppm, shade, haze, vis)
-            if kind == "building" and rng.random() < 0.5:  # a pitched roof over the long side
-                roof_c = _mix(rng, ((0.25, 0.12, 0.08), (0.6, 0.35, 0.25)))
-                c, s = math.cos(yaw), math.sin(yaw)
-                ex, ey = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
-                ctr = np.array([cx, cy, ht])
-                rise = _u(rng, 1.5, 5.0)
-                for sy in (-1, 1):
-                    e0 = ctr + sy * dp / 2 * ey
-                    ridge = ctr + [0, 0, rise]
-                    quad = np.array([ridge - wd / 2 * ex, ridge + wd / 2 * ex, e0 + wd / 2 * ex, e0 - wd / 2 * ex])
-                    n = np.cross(quad[1] - quad[0], quad[3] - quad[0])
-                    n /= np.linalg.norm(n)
-                    n = n if n[2] > 0 else -n
-                    if np.dot(n, view.C - quad.mean(0)) <= 0:
-                        continue
-                    L = float(np.linalg.norm(quad[3] - quad[0]))
-                    tex = np.broadcast_to(roof_c, (int(L * 12) + 2, int(wd * 12) + 2, 3)).astype(np.float32)
-                    tex = tex * (1 - 0.3 * (np.mod(np.arange(tex.shape[0]), 4) == 0))[:, None, None]
-                    _draw_quad(canvas, view, quad, tex, 12.0,
-                               amb + (1 - amb) * max(0.0, float(np.dot(n, sun))), haze, vis)
+            _draw_box_object(canvas, view, rng, kind, p, sun, amb, haze, vis)
         elif kind == "pole":
             cx, cy = p
             ht = _u(rng, 3, 9)
@@ -473,6 +407,84 @@ def outdoor_scene(rng: np.random.Generator, size_wh=(256, 192), *, ssaa: int = 2
                        alpha=(leaf | trunk).astype(np.float32))
     out = cv2.resize(canvas, (W, H), interpolation=cv2.INTER_AREA) if ssaa > 1 else canvas
     return (np.clip(out, 0, 1) ** (1 / 1.8) * 255 + 0.5).astype(np.uint8)
+
+
+
+def _scene_objects(rng) -> list:
+    """The scene's buildings, trees, walls, cars and poles, ``(distance, kind, params)``, farthest first."""
+    objects = []  # (distance, draw function)
+    for _ in range(int(rng.integers(0, 7))):  # buildings
+        cy = _u(rng, 10, 90)
+        cx = _u(rng, -1.2, 1.2) * cy
+        wd, dp, ht = _u(rng, 6, 30), _u(rng, 6, 16), _u(rng, 3.5, 25)
+        objects.append((math.hypot(cx, cy), "building", (cx, cy, _u(rng, -0.6, 0.6), wd, dp, ht)))
+    for _ in range(int(rng.integers(0, 9))):  # trees and bushes
+        cy = _u(rng, 3, 60)
+        objects.append((math.hypot(0, cy), "tree", (_u(rng, -1.0, 1.0) * cy, cy)))
+    for _ in range(int(rng.integers(0, 3))):  # low walls and hedges
+        cy = _u(rng, 3, 30)
+        objects.append((cy, "wall", (_u(rng, -0.8, 0.8) * cy, cy, _u(rng, -0.8, 0.8))))
+    for _ in range(int(rng.integers(0, 4))):  # cars and poles
+        cy = _u(rng, 4, 40)
+        objects.append((cy, str(rng.choice(["car", "pole"])), (_u(rng, -0.6, 0.6) * cy, cy)))
+    objects.sort(key=lambda o: -o[0])
+    return objects
+
+
+def _draw_box_object(canvas, view, rng, kind, p, sun, amb, haze, vis):
+    """Draw a building (with a pitched roof, half the time), a low wall or hedge, or a car: a lit, textured box."""
+    if kind == "building":
+        cx, cy, yaw, wd, dp, ht = p
+        fk = str(rng.choice(_FACADES))
+        ppm, windows, z0 = 16.0, True, 0.0
+    elif kind == "wall":
+        cx, cy, yaw = p
+        wd, dp, ht = _u(rng, 3, 25), _u(rng, 0.3, 1.2), _u(rng, 0.5, 1.8)
+        fk = str(rng.choice(["stone", "brick", "hedge"]))
+        ppm, windows, z0 = 60.0, False, 0.0
+    else:
+        cx, cy = p
+        yaw = _u(rng, -0.4, 0.4) + (math.pi / 2 if rng.random() < 0.5 else 0)
+        wd, dp, ht = 1.8, 4.3, _u(rng, 1.3, 1.6)
+        fk, ppm, windows, z0 = "car", 40.0, False, 0.25
+    for quad, n, length in _box_faces(cx, cy, yaw, wd, dp, z0, ht):
+        if np.dot(n, view.C - quad.mean(0)) <= 0:
+            continue
+        shade = amb + (1 - amb) * max(0.0, float(np.dot(n, sun)))
+        if fk == "hedge":
+            leaf = _mix(rng, ((0.08, 0.2, 0.05), (0.3, 0.45, 0.15)))
+            tw, th = int(length * ppm), int(ht * ppm)
+            g = _sample(_periodic_noise(rng, 64, 0.8), *np.meshgrid(np.arange(tw) * 0.5, np.arange(th) * 0.5))
+            tex = leaf * (1 + 0.35 * g[..., None])
+        elif fk == "car":
+            body = _mix(rng, ((0.05, 0.05, 0.05), (0.9, 0.9, 0.9))) * np.asarray(
+                rng.uniform(0.4, 1.0, 3), np.float32)
+            tex = np.empty((int(ht * ppm) + 1, int(length * ppm) + 1, 3), np.float32)
+            tex[:] = body
+            tex[: tex.shape[0] // 2, int(0.15 * tex.shape[1]):int(0.85 * tex.shape[1])] = (0.1, 0.12, 0.15)
+        else:
+            tex = _facade_texture(rng, fk, length, ht - z0, ppm, windows)
+        _draw_quad(canvas, view, quad, tex, ppm, shade, haze, vis)
+    if kind == "building" and rng.random() < 0.5:  # a pitched roof over the long side
+        roof_c = _mix(rng, ((0.25, 0.12, 0.08), (0.6, 0.35, 0.25)))
+        c, s = math.cos(yaw), math.sin(yaw)
+        ex, ey = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
+        ctr = np.array([cx, cy, ht])
+        rise = _u(rng, 1.5, 5.0)
+        for sy in (-1, 1):
+            e0 = ctr + sy * dp / 2 * ey
+            ridge = ctr + [0, 0, rise]
+            quad = np.array([ridge - wd / 2 * ex, ridge + wd / 2 * ex, e0 + wd / 2 * ex, e0 - wd / 2 * ex])
+            n = np.cross(quad[1] - quad[0], quad[3] - quad[0])
+            n /= np.linalg.norm(n)
+            n = n if n[2] > 0 else -n
+            if np.dot(n, view.C - quad.mean(0)) <= 0:
+                continue
+            L = float(np.linalg.norm(quad[3] - quad[0]))
+            tex = np.broadcast_to(roof_c, (int(L * 12) + 2, int(wd * 12) + 2, 3)).astype(np.float32)
+            tex = tex * (1 - 0.3 * (np.mod(np.arange(tex.shape[0]), 4) == 0))[:, None, None]
+            _draw_quad(canvas, view, quad, tex, 12.0,
+                       amb + (1 - amb) * max(0.0, float(np.dot(n, sun))), haze, vis)
 
 
 def outdoor_set(n: int, size_wh=(256, 192), *, seed: int = OUTDOOR_SEED, start: int = 0, progress=None) -> np.ndarray:

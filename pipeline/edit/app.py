@@ -179,7 +179,7 @@ def create_app(session, *, token: str, allowed_hosts, on_ready=None):
     from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Response
     from starlette.routing import Route
 
-    from pipeline.edit.session import EditRefused, check_id, check_pose
+    from pipeline.edit.session import EditRefused
 
     worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="arlayout-edit")
 
@@ -235,6 +235,42 @@ def create_app(session, *, token: str, allowed_hosts, on_ready=None):
 
         return route
 
+    routes = [
+        Route("/", page, methods=["GET"]),
+        Route("/static/{name}", static, methods=["GET"]),
+        Route("/favicon.ico", lambda request: Response(status_code=204, headers=SECURITY_HEADERS), methods=["GET"]),
+        Route("/api/state", state, methods=["GET"]),
+        Route("/api/preview.jpg", preview, methods=["GET"]),
+        Route("/files/{name:path}", files, methods=["GET"]),
+    ] + [Route(f"/api/{name}", action(fn), methods=["POST"]) for name, fn in _edit_actions(session).items()]
+
+    async def not_found(request, exc):
+        return _error(getattr(exc, "status_code", 404), getattr(exc, "detail", None) or "not found")
+
+    async def server_error(request, exc):  # never a traceback to the page; the log has it
+        log.exception("editor request failed: %s", request.url.path)
+        return _error(500, f"internal error: {type(exc).__name__}")
+
+    from starlette.exceptions import HTTPException
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app):
+        await in_worker(session.preview_jpeg)  # the worker's renderer made, the first preview ready
+        if on_ready is not None:
+            on_ready()
+        yield
+        worker.shutdown(wait=False)
+
+    app = Starlette(routes=routes, exception_handlers={HTTPException: not_found, Exception: server_error},
+                    lifespan=lifespan)
+    app.state.session = session
+    return Guard(app, token, allowed_hosts)
+
+
+def _edit_actions(session) -> dict:
+    """The editor's POST actions, ``name -> fn(body) -> extra``: each checks its body, then edits ``session``."""
+    from pipeline.edit.session import check_id, check_pose
+
     def drop(body):
         _fields(body, ("id", "xy_m", "yaw_rad"))
         xy, yaw = check_pose(body["xy_m"], body["yaw_rad"])
@@ -263,39 +299,4 @@ def create_app(session, *, token: str, allowed_hosts, on_ready=None):
         _fields(body, ())
         return {"save": session.save()}
 
-    routes = [
-        Route("/", page, methods=["GET"]),
-        Route("/static/{name}", static, methods=["GET"]),
-        Route("/favicon.ico", lambda request: Response(status_code=204, headers=SECURITY_HEADERS), methods=["GET"]),
-        Route("/api/state", state, methods=["GET"]),
-        Route("/api/preview.jpg", preview, methods=["GET"]),
-        Route("/files/{name:path}", files, methods=["GET"]),
-        Route("/api/drop", action(drop), methods=["POST"]),
-        Route("/api/delete", action(delete), methods=["POST"]),
-        Route("/api/add", action(add), methods=["POST"]),
-        Route("/api/undo", action(undo), methods=["POST"]),
-        Route("/api/redo", action(redo), methods=["POST"]),
-        Route("/api/save", action(save), methods=["POST"]),
-    ]
-
-    async def not_found(request, exc):
-        return _error(getattr(exc, "status_code", 404), getattr(exc, "detail", None) or "not found")
-
-    async def server_error(request, exc):  # never a traceback to the page; the log has it
-        log.exception("editor request failed: %s", request.url.path)
-        return _error(500, f"internal error: {type(exc).__name__}")
-
-    from starlette.exceptions import HTTPException
-
-    @contextlib.asynccontextmanager
-    async def lifespan(app):
-        await in_worker(session.preview_jpeg)  # the worker's renderer made, the first preview ready
-        if on_ready is not None:
-            on_ready()
-        yield
-        worker.shutdown(wait=False)
-
-    app = Starlette(routes=routes, exception_handlers={HTTPException: not_found, Exception: server_error},
-                    lifespan=lifespan)
-    app.state.session = session
-    return Guard(app, token, allowed_hosts)
+    return {"drop": drop, "delete": delete, "add": add, "undo": undo, "redo": redo, "save": save}
