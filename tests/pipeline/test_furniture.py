@@ -27,6 +27,10 @@ from pipeline.furniture import (
     parse_furniture_list,
     register_constraint_type,
 )
+from pipeline.furniture.colors import _hex_rgb
+from pipeline.furniture.entries import _ITEM_KEYS
+from pipeline.furniture.parse import _TOP_KEYS
+from pipeline.furniture.units import _UNITS_M
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples"
@@ -424,7 +428,9 @@ def test_deep_nesting_is_refused():
 
 
 def test_value_budget_is_enforced(monkeypatch):
-    monkeypatch.setattr(F, "MAX_NODES", 20)
+    from pipeline.furniture import nodes
+
+    monkeypatch.setattr(nodes, "MAX_NODES", 20)
     fails("items: [sofa, chair, bed, rug, desk, plant, bench, ottoman, dresser, wardrobe, armchair, bookshelf,"
           " side_table, tv_stand, floor_lamp, nightstand, sideboard, coffee_table, dining_table, office_chair]\n",
           r"line 1: the document holds more than 20 values")
@@ -648,7 +654,7 @@ def _valid_entry(draw):
         k = {"": 1.0, "cm": 100.0, "mm": 1000.0}[unit]
         entry["size"] = [v if not unit else f"{v * k!r}{unit}" for v in size]
         if unit:
-            size = tuple(v * k * F._UNITS_M[unit] for v in size)
+            size = tuple(v * k * _UNITS_M[unit] for v in size)
     count = draw(st.integers(1, 4))
     if count > 1 or draw(st.booleans()):
         entry["count"] = count
@@ -661,7 +667,7 @@ def _valid_entry(draw):
     elif form == "name":
         name = draw(st.sampled_from(sorted(F.CSS_COLORS)))
         entry["color"] = name
-        color = F._hex_rgb(F.CSS_COLORS[name])
+        color = _hex_rgb(F.CSS_COLORS[name])
     elif form == "unit":
         color = tuple(draw(st.floats(0, 1)) for _ in range(3))
         entry["color"] = list(color)
@@ -740,7 +746,7 @@ _SCALARS = st.one_of(
     st.none(), st.booleans(), st.integers(-10**6, 10**6), st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=12), st.sampled_from(_CLASSES + ["#zz", "#fff", "navy", "1e3", "12cm", "-1"]),
 )
-_KEYS = st.sampled_from(list(F._ITEM_KEYS) + list(F._TOP_KEYS) + ["type", "subject", "target", "a", "b", "min", "max",
+_KEYS = st.sampled_from(list(_ITEM_KEYS) + list(_TOP_KEYS) + ["type", "subject", "target", "a", "b", "min", "max",
                                                                  "xy", "yaw", "colour", "x"])
 _JUNK = st.recursive(_SCALARS, lambda c: st.lists(c, max_size=4) | st.dictionaries(_KEYS, c, max_size=5), max_leaves=25)
 
