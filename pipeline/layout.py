@@ -18,7 +18,9 @@ import math
 import numpy as np
 import shapely.geometry
 
-from pipeline.errors import FurnitureListError, NoFloorFound
+from pipeline.errors import NoFloorFound
+from pipeline.furniture.schema import CONSTRAINT_TYPES, SolverPlan, UnsupportedConstraintType
+from pipeline.furniture.schema import constraint_label as _label  # ranks.py and rerender.py read it here
 from pipeline.scene import Floor, Placement
 
 __all__ = ["solve_furniture_layout", "layout_items", "solver_compiled", "check_list_constraints", "check_free_floor",
@@ -30,32 +32,6 @@ MIN_FREE_FLOOR_M2 = 0.01
 
 #: Classes whose yaw is free even when nothing else fixes it (round, or turned by whoever uses them).
 FREE_YAW_CLASSES = frozenset({"plant", "floor_lamp", "office_chair", "stool", "round_table"})
-
-
-def _around_offsets(target, members) -> tuple:
-    """Rigid offsets: ``target`` at the origin, ``members`` evenly round it facing it (on its sides)."""
-    w, d = 0.5 * target.size_m[0], 0.5 * target.size_m[1]
-    out = [(0.0, 0.0, 0.0)]
-    n = len(members)
-    for k, (m, gap) in enumerate(members):
-        phi = -0.5 * math.pi + 2.0 * math.pi * k / n  # the first one in front (-y side)
-        ux, uy = math.cos(phi), math.sin(phi)
-        # where the ray from the centre leaves the table's rectangle
-        t = min(w / abs(ux) if abs(ux) > 1e-9 else math.inf, d / abs(uy) if abs(uy) > 1e-9 else math.inf)
-        r = t + gap + 0.5 * m.size_m[1]
-        out.append((r * ux, r * uy, math.atan2(ux, -uy)))
-    return tuple(out)
-
-
-def _label(c) -> str:
-    """Where a list's constraint was written, with the file's name only: ``"list.yaml, line 23, constraints[0]"``.
-
-    >>> from types import SimpleNamespace
-    >>> _label(SimpleNamespace(where="/home/me/rooms/list.yaml, line 23, constraints[0]"))
-    'list.yaml, line 23, constraints[0]'
-    """
-    head, sep, tail = c.where.partition(", line ")
-    return (head.replace("\\", "/").rsplit("/", 1)[-1] + sep + tail) if sep else c.where
 
 
 def solver_compiled() -> bool:
@@ -88,82 +64,64 @@ def unmet_constraints(report) -> list[str]:
     return out
 
 
-def _row_offsets(sizes, gap: float) -> tuple:
-    """Local poses ``(x, y, yaw)`` of a rigid row: side by side along x, ``gap`` between footprints, backs aligned.
-
-    Members face the group's front (+y) and their backs lie on one line, so
-    a row of a bed between two nightstands stands against a wall as one.
-
-    >>> _row_offsets([(0.45, 0.4, 0.5), (1.0, 2.0, 0.9), (0.45, 0.4, 0.5)], 0.05)
-    ((-0.775, -0.8, 0.0), (0.0, 0.0, 0.0), (0.775, -0.8, 0.0))
-    """
-    widths = [float(s[0]) for s in sizes]
-    depths = [float(s[1]) for s in sizes]
-    x = -0.5 * (sum(widths) + gap * (len(widths) - 1))
-    out = []
-    for w, d in zip(widths, depths):
-        out.append((round(x + 0.5 * w, 12), round(0.5 * (d - max(depths)), 12), 0.0))
-        x += w + gap
-    return tuple(out)
-
-
 def layout_items(furniture, *, exclude=()):
     """The synth request for a furniture list: ``(items, constraints, pinned_ids, groups)``.
 
-    Every constraint type of :data:`pipeline.furniture.CONSTRAINT_TYPES` maps
-    to the solver: ``distance``, ``near``, ``away`` to footprint-gap
-    :class:`synth.Distance`; ``face`` to :class:`synth.Facing`; ``at`` pins;
-    ``against_wall`` (``gap``) and ``wall_distance`` (``min``, ``max``) to the
-    wall constraint with a gap range; ``parallel_to_wall``; ``heat_point``,
-    ``focal_point``, ``traffic_lane``, ``symmetry``, ``visual_balance``,
-    ``stack``; the group forms ``row`` (segment group, or rigid),
-    ``arc`` and ``around`` (a rigid group round a table). Items that are
-    neither against a wall nor facing anything nor in a group turn parallel
-    to the nearest wall, except :data:`FREE_YAW_CLASSES`.
+    Each constraint goes through the ``to_solver`` its type was registered
+    with (:data:`pipeline.furniture.CONSTRAINT_TYPES`, declared in
+    :mod:`pipeline.furniture.constraint_types`), which adds requests,
+    groups and item flags (pins, walls, facing) to a
+    :class:`~pipeline.furniture.schema.SolverPlan`. Items that are neither
+    against a wall nor facing anything nor in a group turn parallel to the
+    nearest wall, except :data:`FREE_YAW_CLASSES`.
+
+    Parameters
+    ----------
+    furniture : pipeline.furniture.FurnitureList
+        Its floor items (CAPS items split off).
+    exclude : collection of str
+        Ids left out of the layout; requests naming them are dropped.
+
+    Returns
+    -------
+    items : list of synth.LayoutItem
+        One per item not excluded, in list order.
+    constraints : list
+        The synth requests, in list order.
+    pinned_ids : set of str
+    groups : list
+        The synth groups.
+
+    Raises
+    ------
+    UnsupportedConstraintType
+        A constraint's type is not registered, or has no ``to_solver``.
     """
-    from synth import (
-        ArcGroup, Distance, Facing, FocalPoint, HeatPoint, LayoutItem, RigidGroup, SegmentGroup, Stack, Symmetry,
-        TrafficLane, VisualBalance,
-    )
+    from synth import LayoutItem
 
     from pipeline.fitting import solver_priorities
 
-    by_id = {it.id: it for it in furniture.items}
     rank = solver_priorities([it for it in furniture.items if it.id not in exclude])
-    pins = {}
-    wall = {it.id: it.against_wall for it in furniture.items}
-    wall_gap: dict[str, tuple[float, float]] = {}
-    parallel: set[str] = set()
-    faces: set[str] = set()
-    grouped: set[str] = set()
-    for c in furniture.constraints:
-        refs = {k: tuple(v) for k, v in c.refs.items()}
-        p = dict(c.params)
-        if c.type == "at":
-            (sid,) = refs["subject"]
-            x, y = p["xy_m"]
-            pins[sid] = (float(x), float(y), float(p.get("yaw_rad") or 0.0))
-        elif c.type == "against_wall":
-            for sid in refs["subject"]:
-                wall[sid] = True
-                wall_gap[sid] = (0.0, float(p.get("gap_m", 0.05)))
-        elif c.type == "wall_distance":
-            for sid in refs["subject"]:
-                wall[sid] = True
-                wall_gap[sid] = (float(p.get("min_m", 0.0)), float(p["max_m"]))
-        elif c.type == "parallel_to_wall":
-            parallel.update(refs["subject"])
-        elif c.type in ("face", "focal_point") and p.get("face", True) is not False:
-            faces.update(refs["subject"])
-        elif c.type in ("row", "arc", "around", "stack"):
-            grouped.update(refs["subject"])
-            grouped.update(refs.get("target", ()))
+    plan = SolverPlan(by_id={it.id: it for it in furniture.items},
+                      kept=frozenset(it.id for it in furniture.items if it.id not in exclude),
+                      wall={it.id: it.against_wall for it in furniture.items})
+    for k, c in enumerate(furniture.constraints):
+        ctype = CONSTRAINT_TYPES.get(c.type)
+        if ctype is None or ctype.to_solver is None:
+            why = "is not registered" if ctype is None else "was registered without a `to_solver`"
+            raise UnsupportedConstraintType(
+                f"{c.where}: constraint type `{c.type}` {why}, so the layout solver cannot lay it out; register it "
+                "with its conversion (see pipeline/furniture/schema.py) or remove the constraint"
+            )
+        plan.index = k
+        ctype.to_solver(c, plan)
+    pins = plan.pins
     items = []
     for it in furniture.items:
         if it.id in exclude:
             continue
-        on_wall = bool(wall[it.id]) and it.id not in pins
-        free = not on_wall and it.id not in faces and it.id not in grouped and it.cls not in FREE_YAW_CLASSES
+        on_wall = bool(plan.wall[it.id]) and it.id not in pins
+        free = not on_wall and it.id not in plan.faces and it.id not in plan.grouped and it.cls not in FREE_YAW_CLASSES
         items.append(
             LayoutItem(
                 id=it.id,
@@ -174,97 +132,11 @@ def layout_items(furniture, *, exclude=()):
                 clearance_front_m=float(it.min_clearance_front_m),
                 clearance_m=(float(it.min_clearance_back_m), 0.0, 0.0, 0.0) if it.min_clearance_back_m > 0 else None,
                 priority=rank.get(it.id, 0.0),
-                parallel_to_wall=(free or it.id in parallel) and not on_wall and it.id not in pins,
-                wall_gap_m=wall_gap.get(it.id) if on_wall else None,
+                parallel_to_wall=(free or it.id in plan.parallel) and not on_wall and it.id not in pins,
+                wall_gap_m=plan.wall_gap_m.get(it.id) if on_wall else None,
             )
         )
-    kept = {i.id for i in items}
-    constraints: list = []
-    groups: list = []
-
-    def keep(ids):
-        return tuple(i for i in ids if i in kept)
-
-    for k, c in enumerate(furniture.constraints):
-        refs = {key: tuple(v) for key, v in c.refs.items()}
-        p = dict(c.params)
-        w = float(p.get("weight", 1.0))
-        pairs = []
-        if c.type == "distance":
-            pairs = [(a, b, p.get("min_m"), p.get("max_m")) for a in refs["a"] for b in refs["b"]]
-        elif c.type == "near":
-            pairs = [(a, b, None, p.get("max_m", 1.0)) for a in refs["subject"] for b in refs["target"]]
-        elif c.type == "away":
-            pairs = [(a, b, p.get("min_m", 1.5), None) for a in refs["subject"] for b in refs["target"]]
-        elif c.type == "face":
-            constraints += [Facing(a, b, weight=w, tolerance_rad=float(p.get("tolerance_rad", 0.0)), label=_label(c))
-                            for a in keep(refs["subject"]) for b in keep(refs["target"]) if a != b]
-        elif c.type == "heat_point":
-            rel = refs.get("relative_to", (None,))[0]
-            subj = keep(refs["subject"])
-            if subj and (rel is None or rel in kept):
-                constraints.append(HeatPoint(subj, tuple(p["xy_m"]), relative_to=rel, weight=w, label=_label(c)))
-        elif c.type == "focal_point":
-            (focus,) = refs["focus"]
-            subj = keep(refs["subject"])
-            if subj and focus in kept:
-                tol = min(float(p.get("tolerance_m", 0.1)), float(p["distance_m"]))
-                constraints.append(FocalPoint(focus, subj, float(p["distance_m"]), tol, face=bool(p.get("face", True)),
-                                              weight=w, label=_label(c)))
-        elif c.type == "traffic_lane":
-            (origin,) = refs["origin"]
-            subj = keep(refs["subject"])
-            if subj and origin in kept:
-                side = int(p.get("side", 0))
-                constraints.append(TrafficLane(subj, origin, tuple(p["vector_m"]), 0.5 * float(p.get("width_m", 1.0)),
-                                               sides=(side,) * len(subj) if side else (), weight=w, label=_label(c)))
-        elif c.type == "symmetry":
-            (focus,) = refs["focus"]
-            subj = keep(refs["subject"])
-            if subj and focus in kept:
-                constraints.append(Symmetry(subj, focus, weight=w, label=_label(c)))
-        elif c.type == "visual_balance":
-            constraints.append(VisualBalance(weight=w, label=_label(c)))
-        elif c.type == "stack":
-            (top,), (bottom,) = refs["subject"], refs["target"]
-            if top in kept and bottom in kept:
-                constraints.append(Stack(top, bottom, label=_label(c)))
-        elif c.type in ("row", "arc"):
-            subj = keep(refs["subject"])
-            if not subj:
-                continue
-            gap = float(p.get("gap_m", 0.05))
-            widths = [by_id[i].size_m[0] for i in subj]
-            pitch = max(widths) + gap
-            length = pitch * len(subj)
-            gid = f"{c.type}-{k + 1}"
-            if c.type == "row" and p.get("rigid"):
-                groups.append(RigidGroup(gid, subj, _row_offsets([by_id[i].size_m for i in subj], gap)))
-            elif c.type == "row":
-                groups.append(SegmentGroup(gid, subj, length, spacing_m=pitch))
-            else:
-                r = float(p["radius_m"])
-                if r <= 0:
-                    raise FurnitureListError(f"{c.where}: `radius` must be a positive length, got {r}")
-                groups.append(ArcGroup(gid, subj, r, min(2.0 * math.pi, length / r), spacing_m=pitch))
-        elif c.type == "around":
-            (target,) = refs["target"]
-            subj = tuple(i for i in keep(refs["subject"]) if i != target)
-            if subj and target in kept:
-                offs = _around_offsets(by_id[target], [(by_id[i], float(p.get("gap_m", 0.1))) for i in subj])
-                groups.append(RigidGroup(f"around-{k + 1}", (target,) + subj, offs))
-        elif c.type in ("at", "against_wall", "wall_distance", "parallel_to_wall"):
-            continue
-        else:
-            raise FurnitureListError(f"{c.where}: constraint type `{c.type}` is not supported by the layout solver yet")
-        for a, b, lo, hi in pairs:
-            if a not in kept or b not in kept or a == b:
-                continue
-            lo_c = 0.0 if lo is None else float(lo)
-            hi_c = math.inf if hi is None else float(hi)
-            constraints.append(Distance(a, b, min_m=lo_c, max_m=max(hi_c, lo_c), between="footprints", weight=w,
-                                        label=_label(c)))
-    return items, constraints, set(pins), groups
+    return items, plan.constraints, set(plan.pins), plan.groups
 
 
 def _covering_yaws(target: Placement | None, floor: Floor) -> list[float]:
@@ -324,18 +196,12 @@ def _rug_pose(rug, target: Placement | None, free, floor: Floor, rng) -> tuple[f
 
 
 #: Fresh random starts the floor solver tries after a failed exact check before it drops an object
-#: (synth.solve_layout's ``restarts``; its own default is 4). A room's furniture solves in a few
-#: milliseconds a start, and on the shipped example (examples/room.jpg, living-room.yaml) 4
-#: restarts left an object out for 6 of 40 seeds that 12 place in full, at the same median time.
+#: (synth.solve_layout's ``restarts``, its own default 4): a start takes milliseconds, so more of them
+#: cost little and leave fewer pieces out.
 LAYOUT_RESTARTS = 12
 
 #: Independent random starts of the floor solver whose valid layouts compete on energy (synth.solve_layout's
-#: ``starts``; its own default is 3 below 50 objects). The first ones are the same as with fewer, so the
-#: energy can only drop: on examples/room.jpg, seeds 0-5, 3 -> 8 took bedroom.yaml's worst seed from 2.13 to
-#: 0.96 and bookshelf-room.yaml's from 3.43 to 0; seeds 0-7, 8 -> 16 took bedroom.yaml's worst from 10.85 to
-#: 0.96 and living-room.yaml's median from 1.09 to 0.70, for 0.02-0.09 s more of layout (median). 32 starts
-#: lower living-room.yaml's median to 0.30 but add 0.14 s to bench/pipeline.py's 12 MP run (2.72 -> 2.96 s
-#: warm, against its 3 s target).
+#: ``starts``, its own default 3 below 50 objects); the first ones are those of fewer starts, so more only lower it.
 LAYOUT_STARTS = 16
 
 

@@ -130,7 +130,8 @@ multiplies the constraint's share of the layout's energy, where walls weigh
 pins, stacks and groups) take none.
 Lengths take units like sizes do; angles are degrees. The types known are
 listed by :func:`describe_constraint_types` (the registry
-:data:`CONSTRAINT_TYPES`; :func:`register_constraint_type` adds one):
+:data:`CONSTRAINT_TYPES`, declared in :mod:`pipeline.furniture.constraint_types`;
+:func:`register_constraint_type` adds one, see :mod:`pipeline.furniture.schema`):
 
 ``distance``: ``a``, ``b``, ``min``, ``max``
     Footprints of ``a`` and ``b`` between ``min`` and ``max`` metres apart
@@ -174,8 +175,8 @@ from pipeline.furniture.model import ConstraintSpec, FrozenDict, FurnitureItem, 
 from pipeline.furniture.nodes import MAX_FILE_BYTES
 from pipeline.furniture.parse import load_furniture_list, parse_furniture_list
 from pipeline.furniture.schema import (
-    CONSTRAINT_TYPES, PARAM_KINDS, ConstraintType, ParamField, RefField, describe_constraint_types,
-    register_constraint_type,
+    CONSTRAINT_TYPES, PARAM_KINDS, ConstraintType, ParamField, RefField, SolverPlan, UnsupportedConstraintType,
+    constraint_label, describe_constraint_types, register_constraint_type,
 )
 from pipeline.furniture.units import MAX_SIZE_M
 from pipeline.scene import MESH_AXES  # values of `mesh_front` and `mesh_up`
@@ -193,6 +194,9 @@ __all__ = [
     "PARAM_KINDS",
     "register_constraint_type",
     "describe_constraint_types",
+    "SolverPlan",
+    "UnsupportedConstraintType",
+    "constraint_label",
     "load_catalogue",
     "load_furniture_list",
     "parse_furniture_list",

@@ -1,23 +1,53 @@
 """The constraint schema of the furniture list: parameter kinds, field declarations and the registry.
 
 :class:`ConstraintType` declares one ``type:`` of the ``constraints:``
-section (its reference fields, its parameters, a cross-field check and a
-line of doc); :func:`register_constraint_type` adds it to
-:data:`CONSTRAINT_TYPES`, which the list parser and
-:func:`describe_constraint_types` read. The built-in types are declared in
+section in one place: its reference fields, its parameters, a cross-field
+check, a line of doc and ``to_solver``, its conversion to the floor
+solver's requests. :func:`register_constraint_type` adds it to
+:data:`CONSTRAINT_TYPES`, which the list parser,
+:func:`describe_constraint_types` and :func:`pipeline.layout.layout_items`
+read. The built-in types are declared in
 :mod:`pipeline.furniture.constraint_types`.
-"""
 
+Adding a constraint type
+------------------------
+A type that an existing solver request (``synth.Distance``, ``Facing``,
+``HeatPoint``, ... or a group) expresses touches one file,
+``pipeline/furniture/constraint_types.py`` (a plug-in may do the same from
+its own module, imported before the list is read):
+
+1. write ``_mytype_to_solver(c, plan)``: it reads ``c.refs`` (item ids per
+   reference field) and ``c.params`` (SI units, ``weight`` included) of the
+   :class:`~pipeline.furniture.model.ConstraintSpec` and appends synth
+   requests to ``plan.constraints`` (or groups to ``plan.groups``, or sets
+   item flags such as ``plan.pins``) of the :class:`SolverPlan`, naming only
+   ids in ``plan.keep(...)`` and labelled ``plan.label(c)``;
+2. register it: ``register_constraint_type(ConstraintType("mytype",
+   refs=(RefField("subject"), ...), params=(ParamField("max", "length"), ...),
+   check=..., doc="...", to_solver=_mytype_to_solver))``.
+
+The parser, its messages and the layout stage need nothing more. The
+tests ask for an example list ``examples/constraints/mytype.yaml``
+(``test_every_constraint_type_has_an_example``).
+"""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping
 
 from yaml.nodes import Node, SequenceNode
 
+from pipeline.errors import FurnitureListError
 from pipeline.furniture.nodes import _bool, _Doc, _string
 from pipeline.furniture.units import MAX_LENGTH_M, _length, _length_signed, _number
+
+if TYPE_CHECKING:
+    from pipeline.furniture.model import ConstraintSpec, FurnitureItem
+
+
+class UnsupportedConstraintType(FurnitureListError):
+    """A list constraint whose type is not registered, or has no conversion to the floor solver (``to_solver``)."""
 
 
 def _kind_length(doc: _Doc, node: Node, path: str) -> float:
@@ -134,6 +164,10 @@ class ConstraintType:
     weighted : bool
         Whether it takes ``weight`` (soft constraints do; rules the layout
         always keeps, such as walls, pins and groups, do not).
+    to_solver : callable or None
+        ``to_solver(spec, plan) -> None``: adds what a parsed constraint of
+        this type asks of the floor solver to the :class:`SolverPlan`. None
+        for a type that parses but that the layout stage refuses.
     """
 
     name: str
@@ -143,6 +177,7 @@ class ConstraintType:
     distinct: tuple[tuple[str, str], ...] = ()
     doc: str = ""
     weighted: bool = True
+    to_solver: Callable[[ConstraintSpec, SolverPlan], None] | None = None
 
     @property
     def fields(self) -> tuple[str, ...]:
@@ -184,6 +219,9 @@ def register_constraint_type(ctype: ConstraintType, *, replace: bool = False) ->
     for a, b in ctype.distinct:
         if a not in names or b not in names:
             raise ValueError(f"`distinct` of `{ctype.name}` names a field it does not have: ({a}, {b})")
+    if ctype.to_solver is not None and not callable(ctype.to_solver):
+        raise ValueError(f"`to_solver` of `{ctype.name}` must be a function (spec, plan) -> None, "
+                         f"got {type(ctype.to_solver).__name__}")
     CONSTRAINT_TYPES[ctype.name] = ctype
     return ctype
 
@@ -218,3 +256,66 @@ def _default_si(p: ParamField) -> Any:
         return _SIDES[p.default]
     return p.default
 
+
+
+def constraint_label(c) -> str:
+    """Where a list's constraint was written, with the file's name only: ``"list.yaml, line 23, constraints[0]"``.
+
+    >>> from types import SimpleNamespace
+    >>> constraint_label(SimpleNamespace(where="/home/me/rooms/list.yaml, line 23, constraints[0]"))
+    'list.yaml, line 23, constraints[0]'
+    """
+    head, sep, tail = c.where.partition(", line ")
+    return (head.replace("\\", "/").rsplit("/", 1)[-1] + sep + tail) if sep else c.where
+
+
+@dataclass
+class SolverPlan:
+    """What a furniture list asks of the floor solver, filled in by each constraint's ``to_solver``.
+
+    :func:`pipeline.layout.layout_items` makes one per list, hands it to the
+    ``to_solver`` of every constraint in list order, then builds one
+    ``synth.LayoutItem`` per kept item from the item flags.
+
+    Attributes
+    ----------
+    by_id : Mapping[str, FurnitureItem]
+        Every item of the list, by id.
+    kept : frozenset of str
+        The ids laid out (the list's floor items less those left out); a
+        request may name only these.
+    wall : dict of str to bool
+        Whether the item's back goes against a wall; starts as the items' ``against_wall``.
+    index : int
+        Place of the constraint being converted in the list's constraints, 0-based (group ids use it).
+    pins : dict of str to (float, float, float)
+        ``(x_m, y_m, yaw_rad)`` of the items pinned in place.
+    wall_gap_m : dict of str to (float, float)
+        The ``(min, max)`` gap in metres between an item's back and its wall.
+    parallel, faces, grouped : set of str
+        Items asked to turn parallel to a wall; turned to face something;
+        held by a group or a stack (none of these turns to a wall by itself).
+    constraints, groups : list
+        The synth requests (``Distance``, ``Facing``, ...) and groups
+        (``RigidGroup``, ``SegmentGroup``, ``ArcGroup``), in list order.
+    """
+
+    by_id: Mapping[str, FurnitureItem]
+    kept: frozenset[str]
+    wall: dict[str, bool]
+    index: int = 0
+    pins: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    wall_gap_m: dict[str, tuple[float, float]] = field(default_factory=dict)
+    parallel: set[str] = field(default_factory=set)
+    faces: set[str] = field(default_factory=set)
+    grouped: set[str] = field(default_factory=set)
+    constraints: list = field(default_factory=list)
+    groups: list = field(default_factory=list)
+
+    def keep(self, ids: Iterable[str]) -> tuple[str, ...]:
+        """The ids of ``ids`` that are laid out, in their order."""
+        return tuple(i for i in ids if i in self.kept)
+
+    def label(self, c) -> str:
+        """The label a request made from constraint ``c`` carries (:func:`constraint_label`)."""
+        return constraint_label(c)

@@ -331,6 +331,8 @@ def test_a_registered_constraint_type_is_parsed(scratch_type):
         (ConstraintType("x_test", refs=(RefField("weight"),)), r"repeats or reuses the field\(s\) \['weight'\]"),
         (ConstraintType("x_test", refs=(RefField("a"),), params=(ParamField("p", "colour"),)), r"unknown kind `colour`"),
         (ConstraintType("x_test", refs=(RefField("a"),), distinct=(("a", "b"),)), r"names a field it does not have"),
+        (ConstraintType("x_test", refs=(RefField("a"),), to_solver="distance"),  # type: ignore[arg-type]
+         r"`to_solver` of `x_test` must be a function \(spec, plan\) -> None, got str"),
     ],
 )
 def test_bad_constraint_types_are_refused(ctype, match):
