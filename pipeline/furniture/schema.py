@@ -26,10 +26,12 @@ its own module, imported before the list is read):
    refs=(RefField("subject"), ...), params=(ParamField("max", "length"), ...),
    check=..., doc="...", to_solver=_mytype_to_solver))``.
 
-The parser, its messages and the layout stage need nothing more. The
-tests ask for an example list ``examples/constraints/mytype.yaml``
-(``test_every_constraint_type_has_an_example``).
+The parser, its messages and the layout stage need nothing more. For a
+built-in type the tests then ask for an example list
+``examples/constraints/mytype.yaml`` and a case in
+``tests/pipeline/test_layout.py`` (the request the list gives).
 """
+
 from __future__ import annotations
 
 import math
