@@ -44,258 +44,53 @@ decreasing stiffnesses, whose every correction shrinks, gains little.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 
-from collections import namedtuple
-
 from .borrow import borrowed
-
-from .constraints import (
+from .broadphase import candidate_pairs, grid_pairs, typical_radius
+from .families import modules
+from .families.registry import (
     CONSTRAINT_TYPES,
     MODE_DECREASE,
     MODE_INCREASE,
-    T_GROUP,
-    T_HEAT,
-    T_LANE,
-    T_STACKING,
-    T_SYMMETRY,
     T_ACCESSIBILITY,
     T_BALANCE,
     T_COLLISION,
     T_CONTAINMENT,
     T_DISTANCE,
+    T_GROUP,
+    T_HEAT,
+    T_LANE,
     T_ORIENTATION,
+    T_STACKING,
+    T_SYMMETRY,
     T_WALL_DISTANCE,
     T_WALL_ORIENTATION,
-    accessibility_value,
-    balance_value,
-    collision_value,
-    containment_probes,
-    deep_inside,
-    distance_value,
-    facing_value,
-    nearest_wall,
-    parallel_value,
-    project_parallel,
-    project_accessibility,
-    project_balance,
-    project_collision,
-    project_containment_probes,
-    project_distance,
-    project_distance_chain,
-    project_facing,
-    project_wall,
-    project_wall_collision,
     stiffness,
-    wall_values,
-    gap_value,
-    project_gap,
-    sphere_collision_value,
-    project_sphere_collision,
-    lane_value_cs,
-    project_lane_cs,
-    mass_centre_value,
-    project_mass_centre,
-    stack_value,
-    stack_yaw_value,
-    project_stack,
-    project_rigid,
-    rigid_residual,
-    curve_values,
-    project_curve,
 )
+from .families.accessibility import accessibility_value, project_accessibility
+from .families.base import correct_pair, weighted_stiffness
+from .families.collision import (COLLIDE_OBB, COLLIDE_OFF, COLLIDE_SPHERE, collision_value, project_collision,
+                                 project_sphere_collision, project_wall_collision, sphere_collision_value)
+from .families.containment import containment_probes, deep_inside, project_containment_probes
+from .families.distance import distance_row, project_distance, project_distance_chain, project_gap
+from .families.facing import facing_value, project_facing
+from .families.group import curve_values, project_curve, project_rigid, rigid_residual
+from .families.lane import lane_value_cs, origin_trig, project_lane_cs
+from .families.mass_centre import mass_centre_value, project_mass_centre
+from .families.stack import project_stack, stack_value, stack_yaw_value
+from .families.wall import nearest_wall, parallel_value, project_parallel, project_wall, wall_values
 
-__all__ = ["distance_chains", "candidate_pairs", "grid_pairs", "typical_radius", "evaluate", "evaluate_pairs",
-           "project_all_pairs", "run_pbd", "bounding_radius", "N_TYPES", "Problem", "PROBLEM_FIELDS",
-           "COLLIDE_OBB", "COLLIDE_SPHERE", "COLLIDE_OFF"]
+__all__ = ["evaluate", "evaluate_pairs", "row_values", "project_all_pairs", "run_pbd", "worst_residual", "N_TYPES",
+           "Problem", "PROBLEM_FIELDS", "COLLIDE_OBB", "COLLIDE_SPHERE", "COLLIDE_OFF"]
 
 N_TYPES = len(CONSTRAINT_TYPES)
 
-
-@numba.njit(cache=True)
-def typical_radius(radius):
-    """The 90th percentile of the positive radii (the grid's cell size is twice it); 0 when none."""
-    r = radius[radius > 0.0]
-    if r.shape[0] == 0:
-        return 0.0
-    r = np.sort(r)
-    return r[min(r.shape[0] - 1, int(0.9 * r.shape[0]))]
-
-
-@numba.njit(cache=True)
-def candidate_pairs(pos, radius):
-    """Pairs ``(i, j), i < j`` whose bounding circles overlap, via a uniform grid (spatial hash).
-
-    The cell size follows the typical radius (twice the 90th percentile),
-    so a few large objects (a stage, a carousel) do not make the grid
-    coarse; objects larger than half a cell are tested against all others.
-
-    Parameters
-    ----------
-    pos : ndarray of shape (n, 2), float64
-        Centres.
-    radius : ndarray of shape (n,), float64
-        Bounding-circle radii (footprint plus clearance plus margin); 0
-        leaves a particle out (group particles).
-
-    Returns
-    -------
-    ndarray of shape (p, 2), int64
-        Deterministic for given inputs.
-    """
-    return grid_pairs(pos, radius, typical_radius(radius))
-
-
-@numba.njit(cache=True)
-def grid_pairs(pos, radius, r90):
-    """:func:`candidate_pairs` with the typical radius given (computed once per solve).
-
-    One pass over the grid cells with a half stencil (each pair tested
-    once), reading the small objects' data sorted by cell; the output
-    grows by doubling. Pairs come in grid order, then the large objects'.
-    """
-    n = pos.shape[0]
-    if n < 2:
-        return np.zeros((0, 2), dtype=np.int64)
-    xmin = np.inf
-    ymin = np.inf
-    xmax = -np.inf
-    ymax = -np.inf
-    m_act = 0
-    for i in range(n):
-        if radius[i] <= 0.0:
-            continue
-        m_act += 1
-        xmin = min(xmin, pos[i, 0])
-        xmax = max(xmax, pos[i, 0])
-        ymin = min(ymin, pos[i, 1])
-        ymax = max(ymax, pos[i, 1])
-    if m_act < 2 or not (math.isfinite(xmin + xmax + ymin + ymax)):
-        return np.zeros((0, 2), dtype=np.int64)
-    wx = xmax - xmin
-    wy = ymax - ymin
-    cell = max(2.0 * r90, math.sqrt(max(wx * wy, 1e-12) / m_act), 1e-9)
-    nx = min(int(wx / cell) + 1, 4 * m_act + 1)
-    ny = min(int(wy / cell) + 1, max(1, (16 * m_act) // nx + 1))
-    cell = max(cell, wx / nx * (1.0 + 1e-12), wy / ny * (1.0 + 1e-12))
-    big = np.zeros(n, dtype=np.bool_)
-    cid = np.full(n, -1, dtype=np.int64)
-    cx = np.zeros(n, dtype=np.int64)
-    cy = np.zeros(n, dtype=np.int64)
-    nbig = 0
-    for i in range(n):
-        if radius[i] <= 0.0:
-            continue
-        if radius[i] > 0.5 * cell:
-            big[i] = True
-            nbig += 1
-            continue
-        cx[i] = min(nx - 1, max(0, int((pos[i, 0] - xmin) / cell)))
-        cy[i] = min(ny - 1, max(0, int((pos[i, 1] - ymin) / cell)))
-        cid[i] = cx[i] * ny + cy[i]
-    start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for i in range(n):
-        if cid[i] >= 0:
-            start[cid[i] + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(max(1, start[nx * ny]), dtype=np.int64)
-    for i in range(n):
-        if cid[i] >= 0:
-            order[fill[cid[i]]] = i
-            fill[cid[i]] += 1
-    bigs = np.empty(nbig, dtype=np.int64)
-    k = 0
-    for i in range(n):
-        if big[i]:
-            bigs[k] = i
-            k += 1
-    # the small objects' data in cell order, so the neighbour loops read memory in sequence
-    msm = order.shape[0] if start[nx * ny] > 0 else 0
-    sx = np.empty(msm)
-    sy = np.empty(msm)
-    sr = np.empty(msm)
-    for t in range(msm):
-        sx[t] = pos[order[t], 0]
-        sy[t] = pos[order[t], 1]
-        sr[t] = radius[order[t]]
-    out = np.empty((4 * m_act + 16, 2), dtype=np.int64)
-    m = 0
-    for gx in range(nx):
-        for gy in range(ny):
-            c0 = gx * ny + gy
-            for t in range(start[c0], start[c0 + 1]):
-                # the same cell (later entries), then the half stencil of neighbours
-                for nb in range(5):
-                    if nb == 0:
-                        hx, hy = gx, gy
-                    elif nb == 1:
-                        hx, hy = gx + 1, gy - 1
-                    elif nb == 2:
-                        hx, hy = gx + 1, gy
-                    elif nb == 3:
-                        hx, hy = gx + 1, gy + 1
-                    else:
-                        hx, hy = gx, gy + 1
-                    if hx >= nx or hy < 0 or hy >= ny:
-                        continue
-                    c = hx * ny + hy
-                    t2 = t + 1 if nb == 0 else start[c]
-                    for u in range(t2, start[c + 1]):
-                        dx = sx[u] - sx[t]
-                        dy = sy[u] - sy[t]
-                        rr = sr[t] + sr[u]
-                        if dx * dx + dy * dy < rr * rr:
-                            if m == out.shape[0]:
-                                out = _grow(out)
-                            i = order[t]
-                            j = order[u]
-                            out[m, 0] = min(i, j)
-                            out[m, 1] = max(i, j)
-                            m += 1
-    for a in range(nbig):  # a big object against every other (each pair once)
-        i = bigs[a]
-        for j in range(n):
-            if radius[j] <= 0.0 or j == i or (big[j] and j < i):
-                continue
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            rr = radius[i] + radius[j]
-            if dx * dx + dy * dy < rr * rr:
-                if m == out.shape[0]:
-                    out = _grow(out)
-                out[m, 0] = min(i, j)
-                out[m, 1] = max(i, j)
-                m += 1
-    return out[:m]
-
-
-@numba.njit(cache=True)
-def _grow(out):
-    bigger = np.empty((2 * out.shape[0], 2), dtype=np.int64)
-    bigger[: out.shape[0]] = out
-    return bigger
-
-
-@numba.njit(cache=True)
-def bounding_radius(half, clear, margin):
-    """Radius (n,) of a circle around each footprint and its clearance boxes, plus ``margin``."""
-    n = half.shape[0]
-    r = np.empty(n)
-    for i in range(n):
-        ex = half[i, 0] + max(clear[i, 1], clear[i, 3])
-        ey = half[i, 1] + max(clear[i, 0], clear[i, 2])
-        r[i] = math.sqrt(ex * ex + ey * ey) + margin
-    return r
-
-
-COLLIDE_OBB, COLLIDE_SPHERE, COLLIDE_OFF = 0, 1, 2
-
-#: Fields of :class:`Problem`: (name, what it holds). n particles (objects, then group particles).
-PROBLEM_FIELDS = (
+#: Fields of every object (particle) of a :class:`Problem`. n particles: objects, then group particles.
+PARTICLE_FIELDS = (
     ("half", "(n, 2) float64: half width, half depth (0 for group particles)"),
     ("height", "(n,) float64: heights, metres"),
     ("inv_mass", "(n,) float64: inverse masses, 0 = pinned"),
@@ -305,46 +100,10 @@ PROBLEM_FIELDS = (
     ("against", "(n,) bool: back against the nearest wall"),
     ("parallel", "(n,) bool: edges parallel to the nearest wall"),
     ("wall_gap", "(n, 2) float64: range (lo, hi) of the back's gap to the wall; hi <= lo: equality at lo"),
-    ("segs", "(m, 4) float64: region boundary edges (region on the left)"),
-    ("reflex", "(r, 2) float64: reflex vertices of the region"),
-    ("walls", "(k, 4) float64: wall segments"),
-    ("wall_n", "(k, 2) float64: inward wall normals"),
-    ("dist_idx", "(d, 2) int64: distance pairs (i, j)"),
-    ("dist_lim", "(d, 2) float64: (lo, hi)"),
-    ("dist_anchor", "(d,) bool: j does not move (focal point)"),
-    ("dist_mode", "(d,) int64: 0 between centres, 1 between footprints"),
-    ("dist_chained", "(d,) bool: projected with its chain (chain_*), not on its own"),
-    ("chain_ptr", "(K + 1,) int64: CSR offsets into chain_mem of each chain of centre distances"),
-    ("chain_mem", "(k,) int64: each chain's particles in order"),
-    ("chain_lim", "(k, 2) float64: (lo, hi) of the link from each particle to the next (a chain's last row unused)"),
-    ("dist_w", "(d,) float64: weight of each distance row (energy factor; stiffness k -> 1 - (1 - k)^w)"),
-    ("face_idx", "(f, 2) int64: i faces j"),
-    ("face_w", "(f,) float64: weight of each facing row"),
-    ("face_tol", "(f,) float64: angle from facing j that still counts as facing it, radians"),
-    ("lane_idx", "(L, 2) int64: object i keeps out of the lane from particle j"),
-    ("lane_par", "(L, 4) float64: lane vector (x, y) in j's frame, half width, side i leaves by (+1 left, -1 right)"),
-    ("lane_anchor", "(L,) bool: j does not move"),
-    ("lane_w", "(L,) float64: weight of each lane row"),
-    ("mc_ptr", "(H + 1,) int64: CSR offsets into mc_mem of each mass-centre constraint"),
-    ("mc_mem", "(h,) int64: members"),
-    ("mc_wt", "(h,) float64: their weights (mass or area)"),
-    ("mc_kind", "(H,) int64: 0 heat point / balance, 1 symmetry"),
-    ("mc_par", "(H, 2) float64: target (or direction for symmetry)"),
-    ("mc_ref", "(H,) int64: particle the target is relative to, -1 = floor frame"),
-    ("mc_type", "(H,) int64: constraint type index (heat_point, symmetry, visual_balance)"),
-    ("mc_w", "(H,) float64: weight of each mass-centre constraint"),
-    ("stack_idx", "(s, 2) int64: (below, above)"),
-    ("rg_ptr", "(G + 1,) int64: CSR offsets of rigid groups"),
-    ("rg_mem", "(g,) int64: members"),
-    ("rg_local", "(g, 3) float64: member pose (x, y, yaw) in the group frame"),
-    ("rg_group", "(G,) int64: the group's particle"),
-    ("cg_ptr", "(C + 1,) int64: CSR offsets of curve groups"),
-    ("cg_mem", "(c,) int64: members in parametric order"),
-    ("cg_group", "(C,) int64: the group's particle"),
-    ("cg_kind", "(C,) int64: 0 segment, 1 arc"),
-    ("cg_par", "(C, 5) float64: curve parameters (see constraints.curve_point)"),
-    ("cg_tol", "(C,) float64: allowed distance from the curve"),
-    ("cg_gap", "(C,) float64: least arc-length spacing of consecutive members"),
+)
+
+#: Fields of the solver's settings, after the families' rows.
+SETTINGS_FIELDS = (
     ("weights", "(T,) float64: energy weights"),
     ("k0", "(T,) float64"),
     ("m_rate", "(T,) float64"),
@@ -357,121 +116,9 @@ PROBLEM_FIELDS = (
 )
 
 
-def distance_chains(dist_idx, dist_lim, dist_anchor, dist_mode, enabled=True):
-    """Chains among the centre distances, for :func:`~synth.constraints.project_distance_chain`.
-
-    A chain is a connected set of at least two centre-distance constraints
-    (neither end anchored) forming a simple path: every particle in at most
-    two of them, no cycle, no pair constrained twice. Branched or cyclic
-    sets stay with the one-at-a-time projection, as everything does when
-    ``enabled`` is False. Chains come in the order of their smallest
-    particle, each walked from the smaller of its two ends.
-
-    Returns the Problem fields ``(dist_chained, chain_ptr, chain_mem, chain_lim)``.
-    """
-    idx = np.ascontiguousarray(np.asarray(dist_idx, dtype=np.int64).reshape(-1, 2))
-    lim = np.ascontiguousarray(np.asarray(dist_lim, dtype=np.float64).reshape(-1, 2))
-    mode = np.ascontiguousarray(np.asarray(dist_mode, dtype=np.int64).reshape(-1))
-    anchor = np.ascontiguousarray(np.asarray(dist_anchor, dtype=np.bool_).reshape(-1))
-    return _distance_chains(idx, lim, anchor, mode, bool(enabled))
-
-
-@numba.njit(cache=True)
-def _distance_chains(idx, lim, anchor, mode, enabled):
-    """:func:`distance_chains` on typed arrays: adjacency in CSR form, components by breadth-first search."""
-    d = idx.shape[0]
-    chained = np.zeros(d, dtype=np.bool_)
-    nn = 0
-    for q in range(d):
-        nn = max(nn, idx[q, 0] + 1, idx[q, 1] + 1)
-    ok = np.zeros(d, dtype=np.bool_)
-    deg = np.zeros(nn + 1, dtype=np.int64)
-    if enabled:
-        for q in range(d):
-            if mode[q] == 0 and not anchor[q] and idx[q, 0] != idx[q, 1]:
-                ok[q] = True
-                deg[idx[q, 0]] += 1
-                deg[idx[q, 1]] += 1
-    start = np.zeros(nn + 1, dtype=np.int64)  # CSR: the links of particle v are adj[start[v]:start[v + 1]]
-    for v in range(nn):
-        start[v + 1] = start[v] + deg[v]
-    fill = start[:nn].copy()
-    adj_v = np.empty(start[nn], dtype=np.int64)
-    adj_q = np.empty(start[nn], dtype=np.int64)
-    for q in range(d):
-        if ok[q]:
-            for e in range(2):
-                v, u = idx[q, e], idx[q, 1 - e]
-                adj_v[fill[v]] = u
-                adj_q[fill[v]] = q
-                fill[v] += 1
-    seen = np.zeros(nn, dtype=np.bool_)
-    comp = np.empty(nn, dtype=np.int64)
-    ptr = np.zeros(nn + 1, dtype=np.int64)
-    mem = np.empty(nn, dtype=np.int64)
-    rows = np.empty(nn, dtype=np.int64)
-    n_chains = 0
-    n_mem = 0
-    for s0 in range(nn):
-        if deg[s0] == 0 or seen[s0]:
-            continue
-        # the component of s0 (its smallest particle: every smaller one with links is seen already)
-        seen[s0] = True
-        comp[0] = s0
-        size = 1
-        top = 0
-        while top < size:
-            v = comp[top]
-            top += 1
-            for e in range(start[v], start[v + 1]):
-                u = adj_v[e]
-                if not seen[u]:
-                    seen[u] = True
-                    comp[size] = u
-                    size += 1
-        links = 0
-        ends = 0
-        first_end = nn
-        branched = False
-        for a in range(size):
-            v = comp[a]
-            links += deg[v]
-            if deg[v] == 1:
-                ends += 1
-                first_end = min(first_end, v)
-            elif deg[v] > 2:
-                branched = True
-        links //= 2
-        # connected with one link fewer than particles: a tree (no cycle, no pair twice); two ends and
-        # no particle in three links: a path
-        if links < 2 or links != size - 1 or ends != 2 or branched:
-            continue
-        v = first_end
-        prev = -1
-        while True:
-            mem[n_mem] = v
-            nxt = -1
-            for e in range(start[v], start[v + 1]):
-                if adj_v[e] != prev:
-                    nxt = e
-                    break
-            if nxt < 0:
-                rows[n_mem] = -1  # the chain's last particle: no link onwards
-                n_mem += 1
-                break
-            rows[n_mem] = adj_q[nxt]
-            chained[adj_q[nxt]] = True
-            n_mem += 1
-            prev = v
-            v = adj_v[nxt]
-        n_chains += 1
-        ptr[n_chains] = n_mem
-    chain_lim = np.zeros((n_mem, 2))
-    for a in range(n_mem):
-        if rows[a] >= 0:
-            chain_lim[a, 0] = lim[rows[a], 0]
-            chain_lim[a, 1] = lim[rows[a], 1]
-    return chained, ptr[: n_chains + 1].copy(), mem[:n_mem].copy(), chain_lim
+#: Fields of :class:`Problem`: (name, what it holds).
+#: The families' fields come from the modules of :data:`synth.families.registry.TABLE`, in its order.
+PROBLEM_FIELDS = PARTICLE_FIELDS + tuple(f for mod in modules() for f in getattr(mod, "FIELDS", ())) + SETTINGS_FIELDS
 
 
 Problem = namedtuple("Problem", [f for f, _ in PROBLEM_FIELDS])
@@ -505,40 +152,10 @@ def _vertical_overlap(z, height, i, j):
     return abs(z[i] - z[j]) < 0.5 * (height[i] + height[j]) - 1e-9
 
 
-@numba.njit(cache=True, inline="always")
-def _kw(k, w):
-    """Stiffness ``k`` of a constraint of weight ``w``: ``1 - (1 - k)^w`` (``w`` projections' worth; ``k`` at 1)."""
-    if w == 1.0:
-        return k
-    return 1.0 - (1.0 - k) ** w
-
-
-@numba.njit(cache=True, inline="always")
-def _distance_row(pos, yaw, half, P, q):
-    """Value of distance row ``q`` of ``P``: between footprints (gap) or centres, outside its range."""
-    i = P.dist_idx[q, 0]
-    j = P.dist_idx[q, 1]
-    if P.dist_mode[q] == 1:
-        c, ux, uy = gap_value(pos, yaw, half, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
-    else:
-        c, ux, uy = distance_value(pos, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1])
-    return c
-
-
 @numba.njit(cache=True)
 def evaluate(pos, yaw, z, P):
     """Energy (eq. 1) of a state and its per-type residuals; see :func:`evaluate_pairs`."""
     return evaluate_pairs(pos, yaw, z, P, candidate_pairs(pos, P.radius))
-
-
-@numba.njit(cache=True, inline="always")
-def _origin_trig(yaw, j, lj, cj, sj):
-    """``(j, cos yaw_j, sin yaw_j)``, reusing ``(cj, sj)`` when ``j`` is ``lj``: consecutive rows of a
-    lane share its origin, whose yaw nothing changes within one loop over the lanes (one cosine and
-    sine per lane, not per row)."""
-    if j != lj:
-        return j, math.cos(yaw[j]), math.sin(yaw[j])
-    return j, cj, sj
 
 
 @numba.njit(cache=True)
@@ -622,7 +239,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
     sq[T_WALL_ORIENTATION], mx[T_WALL_ORIENTATION], cnt[T_WALL_ORIENTATION] = s_o, m_o, k_o
     s_, m_, k_, x_ = sq[T_DISTANCE], mx[T_DISTANCE], cnt[T_DISTANCE], extra[T_DISTANCE]
     for q in range(P.dist_idx.shape[0]):
-        c = _distance_row(pos, yaw, half, P, q)
+        c = distance_row(pos, yaw, half, P, q)
         s_, m_, k_ = _acc(s_, m_, k_, c)
         x_ += (P.dist_w[q] - 1.0) * c * c
     sq[T_DISTANCE], mx[T_DISTANCE], cnt[T_DISTANCE], extra[T_DISTANCE] = s_, m_, k_, x_
@@ -635,7 +252,7 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
     s_, m_, k_, x_ = sq[T_LANE], mx[T_LANE], cnt[T_LANE], extra[T_LANE]
     lj, cj, sj = -1, 1.0, 0.0
     for q in range(P.lane_idx.shape[0]):
-        lj, cj, sj = _origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
+        lj, cj, sj = origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
         c, ux, uy = lane_value_cs(pos, yaw, cj, sj, half, P.lane_idx[q, 0], lj, P.lane_par[q, 0],
                                   P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
         s_, m_, k_ = _acc(s_, m_, k_, c)
@@ -692,7 +309,7 @@ def row_values(pos, yaw, z, P):
     nd = P.dist_idx.shape[0]
     dist = np.zeros(nd)
     for q in range(nd):
-        dist[q] = abs(_distance_row(pos, yaw, half, P, q))
+        dist[q] = abs(distance_row(pos, yaw, half, P, q))
     nf = P.face_idx.shape[0]
     face = np.zeros(nf)
     for q in range(nf):
@@ -701,7 +318,7 @@ def row_values(pos, yaw, z, P):
     lane = np.zeros(nl)
     lj, cj, sj = -1, 1.0, 0.0
     for q in range(nl):
-        lj, cj, sj = _origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
+        lj, cj, sj = origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
         c, ux, uy = lane_value_cs(pos, yaw, cj, sj, half, P.lane_idx[q, 0], lj, P.lane_par[q, 0],
                                   P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3])
         lane[q] = abs(c)
@@ -766,11 +383,7 @@ def _project_pairs(pos, yaw, z, P, kk, wall_of, forward, dp, dcnt, pairs, has_cl
                 c, nx, ny = collision_value(pos, yaw, half, i, j, P.margin)
             if c <= 0.0:
                 continue
-            s = kk[T_COLLISION] * c / wsum
-            dp[i, 0] -= s * P.inv_mass[i] * nx
-            dp[i, 1] -= s * P.inv_mass[i] * ny
-            dp[j, 0] += s * P.inv_mass[j] * nx
-            dp[j, 1] += s * P.inv_mass[j] * ny
+            correct_pair(dp, i, j, P.inv_mass[i], P.inv_mass[j], kk[T_COLLISION] * c / wsum, nx, ny)
             dcnt[i] += 1.0
             dcnt[j] += 1.0
         elif P.collide == COLLIDE_SPHERE:
@@ -793,12 +406,6 @@ def project_rigid_groups(pos, yaw, P, k):
         a0 = P.rg_ptr[q]
         a1 = P.rg_ptr[q + 1]
         project_rigid(pos, yaw, P.inv_mass, P.rg_group[q], P.rg_mem[a0:a1], P.rg_local[a0:a1], k, P.solid)
-
-
-@numba.njit(cache=True)
-def project_all(pos, yaw, z, P, kk, l, wall_of, dp, dcnt):
-    """One iteration of constraint projections (Algorithm 1, lines 6-9), in place; see :func:`project_all_pairs`."""
-    project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, candidate_pairs(pos, P.radius))
 
 
 @numba.njit(cache=True)
@@ -853,7 +460,7 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
             continue
         i = P.dist_idx[q, 0]
         j = P.dist_idx[q, 1]
-        k = _kw(kk[T_DISTANCE], P.dist_w[q])
+        k = weighted_stiffness(kk[T_DISTANCE], P.dist_w[q])
         if P.dist_mode[q] == 1:
             project_gap(pos, yaw, half, P.inv_mass, i, j, P.dist_lim[q, 0], P.dist_lim[q, 1], P.dist_anchor[q], k)
         else:
@@ -871,23 +478,23 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     nf = P.face_idx.shape[0]
     for t in range(nf):
         q = t if forward else nf - 1 - t
-        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], _kw(kk[T_ORIENTATION], P.face_w[q]),
+        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], weighted_stiffness(kk[T_ORIENTATION], P.face_w[q]),
                        P.face_tol[q])
     nl = P.lane_idx.shape[0]
     lj, cj, sj = -1, 1.0, 0.0  # lane projections move positions only: an origin's yaw holds over the loop
     for t in range(nl):
         q = t if forward else nl - 1 - t
-        lj, cj, sj = _origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
+        lj, cj, sj = origin_trig(yaw, P.lane_idx[q, 1], lj, cj, sj)
         project_lane_cs(pos, yaw, cj, sj, half, P.inv_mass, P.lane_idx[q, 0], lj, P.lane_par[q, 0],
                         P.lane_par[q, 1], P.lane_par[q, 2], P.lane_par[q, 3], P.lane_anchor[q],
-                        _kw(kk[T_LANE], P.lane_w[q]))
+                        weighted_stiffness(kk[T_LANE], P.lane_w[q]))
     nh = P.mc_kind.shape[0]
     for t in range(nh):
         q = t if forward else nh - 1 - t
         a0 = P.mc_ptr[q]
         a1 = P.mc_ptr[q + 1]
         project_mass_centre(pos, yaw, P.inv_mass, P.mc_mem[a0:a1], P.mc_wt[a0:a1], P.mc_kind[q], P.mc_par[q, 0],
-                            P.mc_par[q, 1], P.mc_ref[q], _kw(kk[P.mc_type[q]], P.mc_w[q]))
+                            P.mc_par[q, 1], P.mc_ref[q], weighted_stiffness(kk[P.mc_type[q]], P.mc_w[q]))
     for q in range(P.stack_idx.shape[0]):  # bottom-up: the builder lists stacks from the floor up
         project_stack(pos, yaw, z, P.height, P.inv_mass, P.z_inv, P.stack_idx[q, 0], P.stack_idx[q, 1],
                       kk[T_STACKING])

@@ -17,13 +17,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely.geometry
 
-from ..layout import (
+from ..families import (
     ArcGroup,
     Distance,
     Facing,
     FocalPoint,
     HeatPoint,
-    LayoutItem,
     RigidGroup,
     SegmentGroup,
     Stack,
@@ -31,6 +30,7 @@ from ..layout import (
     TrafficLane,
     VisualBalance,
 )
+from ..items import LayoutItem
 
 __all__ = ["PaperScene", "SCENES", "build_scene", "theater1", "theater2", "picnic", "living_room", "desk",
            "tp_bedroom", "tp_picnic", "box_walls"]

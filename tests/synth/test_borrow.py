@@ -83,18 +83,19 @@ def test_solvers_return_arrays_that_own_their_memory(monkeypatch):
     # run_pbd and run_sa lend borrowed views to their loops; the arrays they return must be owned
     # (numba hands an owned array to Python with its meminfo as base; a borrowed one would have none)
     import synth.layout as layout
+    import synth.policy as policy
     from synth.scenes import build_scene
 
     seen = []
     for name in ("run_pbd", "run_sa"):
-        original = getattr(layout, name)
+        original = getattr(policy, name)
 
         def spy(*a, _original=original):
             out = _original(*a)
             seen.append(out)
             return out
 
-        monkeypatch.setattr(layout, name, spy)
+        monkeypatch.setattr(policy, name, spy)
     s = build_scene("living-room")
     kw = dict(constraints=s.constraints, groups=s.groups, seed=0, starts=1, on_failure="report")
     layout.solve_layout(s.items, s.container, s.walls_m, **kw)

@@ -147,7 +147,7 @@ def test_sat_is_symmetric(yaw):
 
 
 def test_grid_broad_phase_finds_exactly_the_overlapping_circles():
-    from synth.pbd import candidate_pairs
+    from synth.broadphase import candidate_pairs
 
     rng = np.random.default_rng(9)
     for n, spread in [(2, 1.0), (30, 5.0), (200, 20.0), (50, 0.5)]:
@@ -195,7 +195,7 @@ def test_wall_normals_on_a_ragged_outline():
 
 def test_convex_overlap_areas_match_geos():
     from synth.geometry import convex_overlap_areas
-    from synth.layout import footprint_corners
+    from synth.checker import footprint_corners
 
     rng = np.random.default_rng(7)
     n = 300

@@ -20,7 +20,7 @@ from synth import (
     footprints,
     solve_layout,
 )
-from synth.constraints import CONSTRAINT_TYPES
+from synth.families.registry import CONSTRAINT_TYPES
 
 ROOM = shapely.geometry.box(0, 0, 5, 4)
 ROOM_WALLS = np.array([[[0, 0], [5, 0]], [[5, 0], [5, 4]], [[5, 4], [0, 4]], [[0, 4], [0, 0]]], dtype=float)
@@ -498,13 +498,13 @@ def test_bad_constraints_raise():
 
 
 def test_ring_runs_and_spread_split_a_circular_ring_in_order():
-    from synth.layout import _ring_runs, _spread
+    from synth.warmstart import ring_runs, spread
 
     ok = np.array([1, 1, 0, 0, 1, 1, 1, 0, 1, 1], dtype=bool)  # the last run wraps into the first
-    assert _ring_runs(ok) == [(4, 3), (8, 4)]
-    assert _ring_runs(np.ones(6, dtype=bool)) == [(0, 6)]
-    assert _spread(4, [3, 4]) == [2, 2] and _spread(5, [1, 1, 2]) == [1, 1, 3] and sum(_spread(7, [5, 1, 3])) == 7
-    assert _ring_runs(np.zeros(5, dtype=bool)) == []
+    assert ring_runs(ok) == [(4, 3), (8, 4)]
+    assert ring_runs(np.ones(6, dtype=bool)) == [(0, 6)]
+    assert spread(4, [3, 4]) == [2, 2] and spread(5, [1, 1, 2]) == [1, 1, 3] and sum(spread(7, [5, 1, 3])) == 7
+    assert ring_runs(np.zeros(5, dtype=bool)) == []
 
 
 def _runs_by_walking(ok):
@@ -531,18 +531,18 @@ def _runs_by_walking(ok):
 
 @pytest.mark.parametrize("seed", range(30))
 def test_ring_runs_match_a_walk_round_the_ring(seed):
-    from synth.layout import _ring_runs
+    from synth.warmstart import ring_runs
 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 60))
     ok = rng.random(n) < rng.uniform(0.1, 0.95)
-    assert _ring_runs(ok) == _runs_by_walking(ok)
+    assert ring_runs(ok) == _runs_by_walking(ok)
 
 
 def test_focal_members_start_on_the_ring_clear_of_a_long_focus():
     """Four chairs on a 0.85 m ring round a 1.8 x 0.8 table start two by two along its long sides, where the
     ring is clear of the table: at its ends a chair would stand inside the table and be pushed off the ring."""
-    from synth.layout import _warm_start
+    from synth.warmstart import warm_start
 
     room = shapely.geometry.box(0, 0, 8, 6)
     chairs = [f"c{k}" for k in range(4)]
@@ -555,7 +555,7 @@ def test_focal_members_start_on_the_ring_clear_of_a_long_focus():
         y = np.zeros(5)
         p[0] = (4.0, 3.0)
         y[0] = rng.uniform(0, 2 * np.pi)
-        _warm_start(p, y, index, set(chairs), {"table"}, [], [fp], room, rng, half)
+        warm_start(p, y, index, set(chairs), {"table"}, [], [fp], room, rng, half)
         c, s = math.cos(y[0]), math.sin(y[0])
         d = p[1:] - p[0]
         u, v = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]

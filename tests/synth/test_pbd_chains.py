@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from synth import solve_layout
-from synth.constraints import project_distance, project_distance_chain
-from synth.pbd import distance_chains
+from synth.families.distance import distance_chains, project_distance, project_distance_chain
 
 from pbd_helpers import rope_of_chairs
 

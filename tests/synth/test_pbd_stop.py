@@ -9,9 +9,9 @@ import shapely.geometry
 import shapely.ops
 
 from synth import Distance, LayoutInputError, LayoutItem, solve_layout
-from synth.constraints import curve_values, project_curve
+from synth.families.group import curve_values, project_curve
 from synth.geometry import rect_corners
-from synth.layout import check_layout, footprints, navigability
+from synth.checker import check_layout, footprints, navigability
 
 ROOM = shapely.geometry.box(0, 0, 6, 5)
 WALLS = np.array([[[0, 0], [6, 0]], [[6, 0], [6, 5]], [[6, 5], [0, 5]], [[0, 5], [0, 0]]], dtype=float)

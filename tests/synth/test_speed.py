@@ -7,8 +7,8 @@ import pytest
 import shapely.geometry
 
 from synth import FocalPoint, HeatPoint, LayoutInputError, LayoutItem, solve_layout
-from synth.layout import _warm_start
-from synth.pbd import candidate_pairs, grid_pairs, typical_radius
+from synth.warmstart import warm_start
+from synth.broadphase import candidate_pairs, grid_pairs, typical_radius
 from synth.scenes import theater1
 
 ROOM = shapely.geometry.box(0, 0, 6, 5)
@@ -87,7 +87,7 @@ def test_warm_start_puts_focal_members_on_their_ring_facing_the_focus():
     y = np.zeros(len(items))
     p[0] = (3.0, 0.3)
     free = {it.id for it in items[1:]}
-    _warm_start(p, y, index, free, {"tv"}, [cons[1]], [cons[0]], ROOM, np.random.default_rng(0))
+    warm_start(p, y, index, free, {"tv"}, [cons[1]], [cons[0]], ROOM, np.random.default_rng(0))
     assert np.linalg.norm(p[1] - (1.0, 3.0)) < 1e-12  # the heat point's object, alone: on its target
     ring = p[2:]
     np.testing.assert_allclose(np.linalg.norm(ring - (3.0, 0.3), axis=1), 2.5, atol=1e-9)
@@ -104,7 +104,7 @@ def test_warm_start_leaves_members_of_an_unplaced_focus_random():
     index = {it.id: k for k, it in enumerate(items)}
     p = np.full((len(items), 2), 7.0)
     y = np.zeros(len(items))
-    _warm_start(p, y, index, {it.id for it in items}, set(), [], [cons[0]], ROOM, np.random.default_rng(0))
+    warm_start(p, y, index, {it.id for it in items}, set(), [], [cons[0]], ROOM, np.random.default_rng(0))
     assert (p == 7.0).all()  # the focus is neither pinned nor placed by a heat point
 
 

@@ -6,26 +6,13 @@ import numpy as np
 import pytest
 import shapely.geometry
 
-from synth.constraints import (
-    curve_point,
-    curve_values,
-    gap_value,
-    lane_value,
-    mass_centre_value,
-    project_curve,
-    project_gap,
-    project_lane,
-    project_mass_centre,
-    project_rigid,
-    project_sphere_collision,
-    project_stack,
-    project_wall,
-    rigid_residual,
-    sphere_collision_value,
-    stack_value,
-    stack_yaw_value,
-    wall_values,
-)
+from synth.families.collision import project_sphere_collision, sphere_collision_value
+from synth.families.distance import gap_value, project_gap
+from synth.families.group import curve_point, curve_values, project_curve, project_rigid, rigid_residual
+from synth.families.lane import lane_value, project_lane
+from synth.families.mass_centre import mass_centre_value, project_mass_centre
+from synth.families.stack import project_stack, stack_value, stack_yaw_value
+from synth.families.wall import project_wall, wall_values
 from synth.geometry import rect_corners, rect_gap_s, wall_normals
 
 

@@ -1,4 +1,5 @@
-"""solve_layout with the constraint types, groups, stacks and options added for issue 5."""
+"""solve_layout meets each family's constraints (gaps, lanes, heat points, symmetry, stacks, groups) and
+its options (sphere collisions, batch projection, variants, simplified floors)."""
 
 import math
 
@@ -24,11 +25,9 @@ from synth import (
     footprints,
     navigability,
     solve_layout,
-    solve_layout_sa,
     solve_variants,
 )
-from synth.constraints import curve_point
-from synth.layout import _curve_of
+from synth.families.group import curve_of, curve_point
 
 ROOM = shapely.geometry.box(0, 0, 6, 5)
 WALLS = np.array([[[0, 0], [6, 0]], [[6, 0], [6, 5]], [[6, 5], [0, 5]], [[0, 5], [0, 0]]], dtype=float)
@@ -134,7 +133,7 @@ def test_groups_on_segments_and_arcs_keep_their_order(make):
     res = solve_layout(items, ROOM, WALLS, groups=[g], seed=1)
     _valid(res, items)
     gx, gy, gyaw = res.groups["row"]
-    kind, par = _curve_of(g)
+    kind, par = curve_of(g)
     gp, gy_ = np.array([[gx, gy]]), np.array([gyaw])
     svals = []
     for k in range(6):
@@ -172,17 +171,6 @@ def test_batch_jacobi_projection_separates_objects():
     items = [LayoutItem(f"b{k}", "box", (0.7, 0.5, 0.5)) for k in range(10)]
     res = solve_layout(items, ROOM, WALLS, batch=True)
     _valid(res, items)
-
-
-def test_sa_baseline_runs_on_the_same_energy():
-    items = [LayoutItem("sofa", "sofa", (2.0, 0.9, 0.8), against_wall=True),
-             LayoutItem("table", "table", (1.0, 0.6, 0.4)), LayoutItem("lamp", "lamp", (0.3, 0.3, 1.5))]
-    cons = [Distance("table", "sofa", 0.4, 0.6, between="footprints"), HeatPoint(("lamp",), (5.0, 4.0))]
-    sa = solve_layout_sa(items, ROOM, WALLS, constraints=cons, starts=1, sa_iters=3000, on_failure="report")
-    pbd = solve_layout(items, ROOM, WALLS, constraints=cons, starts=1)
-    assert np.all(np.isfinite(sa.pos_m)) and sa.iterations <= 3000
-    assert pbd.energy <= sa.energy + 1e-9
-    assert sa.report["residuals"].keys() == pbd.report["residuals"].keys()
 
 
 def test_variants_are_sorted_by_energy():

@@ -6,32 +6,15 @@ import numpy as np
 import pytest
 import shapely.geometry
 
-from synth.constraints import (
-    CONSTRAINT_TYPES,
-    STIFFNESS,
-    balance_value,
-    distance_value,
-    facing_value,
-    project_balance,
-    project_distance,
-    project_facing,
-    accessibility_value,
-    collision_value,
-    containment_value,
-    nearest_wall,
-    project_accessibility,
-    project_collision,
-    project_containment,
-    parallel_value,
-    project_parallel,
-    project_wall,
-    project_wall_collision,
-    schedule_arrays,
-    stiffness,
-    wall_values,
-    mod_tau,
-    wrap_angle,
-)
+from synth.families.accessibility import accessibility_value, project_accessibility
+from synth.families.balance import balance_value, project_balance
+from synth.families.base import mod_tau, wrap_angle
+from synth.families.collision import collision_value, project_collision, project_wall_collision
+from synth.families.containment import containment_value, project_containment
+from synth.families.distance import distance_value, project_distance
+from synth.families.facing import facing_value, project_facing
+from synth.families.registry import CONSTRAINT_TYPES, STIFFNESS, schedule_arrays, stiffness
+from synth.families.wall import nearest_wall, parallel_value, project_parallel, project_wall, wall_values
 from synth.geometry import region_arrays, wall_normals
 
 
@@ -338,3 +321,19 @@ def test_mod_tau_is_pythons_modulo_to_the_bit():
             assert math.isnan(got)
         else:
             assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), x
+
+
+def test_the_registry_gives_every_type_a_weight_a_schedule_and_its_fields():
+    from synth import families
+    from synth.families.registry import ENERGY_WEIGHTS, TABLE
+    from synth.pbd import PROBLEM_FIELDS, Problem
+
+    assert CONSTRAINT_TYPES == tuple(e.name for e in TABLE) == tuple(ENERGY_WEIGHTS) == tuple(STIFFNESS)
+    assert CONSTRAINT_TYPES[:5] == ("collision", "containment", "wall_distance", "wall_orientation", "accessibility")
+    family_fields = [f for mod in families.modules() for f, _ in getattr(mod, "FIELDS", ())]
+    assert set(family_fields) <= set(Problem._fields) and len(set(family_fields)) == len(family_fields)
+    assert Problem._fields == tuple(f for f, _ in PROBLEM_FIELDS)
+    for mod in families.modules():  # every type is counted by its family
+        assert hasattr(mod, "counts")
+    assert [t.__name__ for t in families.REQUEST_TYPES] == [
+        "Distance", "Facing", "FocalPoint", "VisualBalance", "TrafficLane", "HeatPoint", "Symmetry", "Stack"]
