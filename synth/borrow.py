@@ -4,9 +4,8 @@ numba counts references to every array: each array argument of a compiled
 function is increfed on entry and decrefed after its last use, and each
 helper inlined at numba level rebinds its arguments the same way. These
 are atomic operations on the array's meminfo, and LLVM's pruning of them
-fails across the loops and branches of the constraint code. In one
-projection sweep of the ten-object Living-Room scene they took about 70 %
-of the samples (18.9 us a sweep; 7.5 us on borrowed views).
+fails across the loops and branches of the constraint code, where they
+cost more than the constraint maths themselves.
 
 :func:`borrowed` returns the same array (or a tuple, such as a
 :class:`synth.pbd.Problem`, with each array member replaced) without a
