@@ -478,8 +478,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     nf = P.face_idx.shape[0]
     for t in range(nf):
         q = t if forward else nf - 1 - t
-        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1], weighted_stiffness(kk[T_ORIENTATION], P.face_w[q]),
-                       P.face_tol[q])
+        project_facing(pos, yaw, P.inv_mass, P.face_idx[q, 0], P.face_idx[q, 1],
+                       weighted_stiffness(kk[T_ORIENTATION], P.face_w[q]), P.face_tol[q])
     nl = P.lane_idx.shape[0]
     lj, cj, sj = -1, 1.0, 0.0  # lane projections move positions only: an origin's yaw holds over the loop
     for t in range(nl):

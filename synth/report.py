@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .checker import AREA_TOL_M2, footprints, navigability
+from .families import modules
 from .families.registry import CONSTRAINT_TYPES
 from .pbd import evaluate, row_values
 
@@ -22,15 +23,14 @@ def constraint_report(constraints, source, rows, values) -> list[dict]:
 
     ``source`` maps the id of each expanded constraint to its index in
     ``constraints``; ``rows`` lists the constraint behind each row of the
-    problem's distance, facing, lane, mass-centre and stack arrays, and
-    ``values`` are :func:`synth.pbd.row_values` for those rows (the stack
-    rows twice: offsets, then yaw). A constraint with no row (its items were
+    problem's arrays, by the keys of the families' ``REPORT_ROWS``, and
+    ``values`` are :func:`synth.pbd.row_values` for those rows, in the same
+    order (the stack rows twice: offsets, then yaw). A constraint with no row (its items were
     not placed) has ``met`` None.
     """
     nc = len(constraints)
     worst = {"m": np.full(nc + 1, -1.0), "rad": np.full(nc + 1, -1.0)}  # -1: no row; index nc: rows of no source
-    for key, vals, unit in zip(("distance", "facing", "lane", "mc", "stack", "stack"), values,
-                               ("m", "rad", "m", "m", "m", "rad")):
+    for (key, unit), vals in zip([r for mod in modules() for r in getattr(mod, "REPORT_ROWS", ())], values):
         src = np.array([source.get(id(c), nc) for c in rows[key]], dtype=np.int64)
         if len(src):
             np.maximum.at(worst[unit], src, np.asarray(vals, dtype=np.float64))

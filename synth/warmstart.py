@@ -143,7 +143,8 @@ class PoseSampler:
         self.req, self.rng, self.init, self.warm = req, rng, init, warm
         gb = req.groups
         self.pinned_ids = {it.id for it in req.items if it.pinned is not None}
-        free_top = {it.id for it in req.items if it.pinned is None and it.id not in gb.parent and it.id not in req.below}
+        free_top = {it.id for it in req.items
+                    if it.pinned is None and it.id not in gb.parent and it.id not in req.below}
         self.free_top = free_top | {g.id for g in gb.groups if g.id not in gb.parent}
         self.heat_init = [c for c in req.constraints if isinstance(c, HeatPoint) and c.relative_to is None]
         self.focal_init = [c for c in req.constraints if isinstance(c, FocalPoint)]

@@ -16,22 +16,33 @@ half width / half depth, ``inv_mass (n,)`` with 0 meaning pinned,
 
 Adding a constraint type (at most three files):
 
-1. a module here with its request dataclass, ``FIELDS``, a ``rows``
-   function giving those fields from the requests, a ``value`` and a
-   ``project`` kernel;
+1. ``synth/families/<name>.py``: the request dataclass (with ``bucket``,
+   the list :func:`synth.problem.expand_constraints` sorts it into, and
+   ``named()``, the ids it names), ``REQUESTS``, ``FIELDS``,
+   ``rows(request, particles)`` giving those fields (and the request behind
+   each row) from the requests, ``counts(problem)``, ``REPORT_ROWS`` and its
+   numba kernels: ``<name>_value`` and ``project_<name>``;
 2. one :class:`~synth.families.registry.Entry` line in
-   :data:`~synth.families.registry.TABLE` (name, weight, stiffness,
-   module); the problem builder and the Problem's fields follow from it;
-3. where it has kernels, one call in each of :func:`synth.pbd.evaluate_pairs`
-   and :func:`synth.pbd.project_all_pairs` (numba cannot dispatch on a
-   table at run time, so the loops call the families in a fixed order).
+   :data:`~synth.families.registry.TABLE` (name, energy weight, stiffness
+   schedule, module): the type's index, the Problem's fields, the problem
+   builder, the request types and the report all follow from the table;
+3. ``synth/pbd.py``: one loop over its rows in :func:`synth.pbd.evaluate_pairs`
+   (energy), :func:`synth.pbd.project_all_pairs` (projection) and
+   :func:`synth.pbd.row_values` (the report's residuals). numba cannot
+   dispatch on a table at run time, so the loops call the families in a
+   fixed order.
+
+The pipeline's list schema (``pipeline/furniture.py``) and its mapping to
+requests (``pipeline/layout.py``) are the pipeline's side of a new type.
 """
 
+import functools
 import importlib
 
 from .registry import CONSTRAINT_TYPES, ENERGY_WEIGHTS, STIFFNESS, TABLE, Entry
 
 
+@functools.cache
 def modules() -> tuple:
     """The family modules of :data:`~synth.families.registry.TABLE`, each once, in its order."""
     out: list = []

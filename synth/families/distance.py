@@ -64,6 +64,10 @@ class Distance:
         check_weight(self, f"Distance({self.a!r}, {self.b!r})")
 
 
+#: The report's rows of this family: (key of ``rows``, unit of its value in
+#: :func:`synth.pbd.row_values`), in the order row_values returns them.
+REPORT_ROWS = (("distance", "m"),)
+
 #: Request types of this family (what a caller passes in ``constraints=``).
 REQUESTS = (Distance,)
 

@@ -89,6 +89,10 @@ class FocalPoint:
         return out
 
 
+#: The report's rows of this family: (key of ``rows``, unit of its value in
+#: :func:`synth.pbd.row_values`), in the order row_values returns them.
+REPORT_ROWS = (("facing", "rad"),)
+
 #: Request types of this family (what a caller passes in ``constraints=``).
 REQUESTS = (Facing, FocalPoint)
 

@@ -62,6 +62,10 @@ class TrafficLane:
         check_weight(self, owner)
 
 
+#: The report's rows of this family: (key of ``rows``, unit of its value in
+#: :func:`synth.pbd.row_values`), in the order row_values returns them.
+REPORT_ROWS = (("lane", "m"),)
+
 #: Request types of this family (what a caller passes in ``constraints=``).
 REQUESTS = (TrafficLane,)
 

@@ -70,6 +70,10 @@ class Symmetry:
         check_weight(self, owner)
 
 
+#: The report's rows of this family: (key of ``rows``, unit of its value in
+#: :func:`synth.pbd.row_values`), in the order row_values returns them.
+REPORT_ROWS = (("mc", "m"),)
+
 #: Request types of this family (what a caller passes in ``constraints=``).
 REQUESTS = (HeatPoint, Symmetry,)
 

@@ -33,6 +33,10 @@ class Stack:
             raise LayoutInputError(f"Stack({self.top!r}, {self.bottom!r}): an item cannot stand on itself")
 
 
+#: The report's rows of this family: (key of ``rows``, unit of its value in
+#: :func:`synth.pbd.row_values`), in the order row_values returns them.
+REPORT_ROWS = (("stack", "m"), ("stack", "rad"))
+
 #: Request types of this family (what a caller passes in ``constraints=``).
 REQUESTS = (Stack,)
 
