@@ -610,6 +610,16 @@ SUBCOMMANDS["models"] = _main_models
 SUBCOMMANDS["edit"] = _main_edit
 
 
+def _main_synthroom(argv: list[str]) -> int:
+    """``arlayout synthroom``: the synthetic room generator's command (tooling, imported only for it)."""
+    from models.synthroom.cli import main as synthroom_main
+
+    return synthroom_main(argv)
+
+
+SUBCOMMANDS["synthroom"] = _main_synthroom
+
+
 INTERRUPTED_EXIT = 130
 """Exit status after Ctrl-C (128 + SIGINT), as shells report it."""
 

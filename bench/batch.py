@@ -2,7 +2,7 @@
 
     python bench/batch.py [--n 20] [--size 1600x1200] [--workers 1,2] [--executor local] [--json FILE]
 
-The photos are synthetic rooms from ``pipeline.synthroom`` (seeded, so every
+The photos are synthetic rooms from ``models.synthroom`` (seeded, so every
 run sees the same photos). Each worker count gets a fresh output folder, so
 nothing is skipped. "photo/s" is the whole batch's wall-clock rate, start-up
 of the worker processes included (what a user waits for); "steady" leaves
@@ -31,7 +31,7 @@ def make_photos(folder: Path, n: int, size_wh: tuple[int, int], seed: int = 0) -
     import numpy as np
 
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     folder.mkdir(parents=True, exist_ok=True)
     out = []

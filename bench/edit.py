@@ -66,7 +66,7 @@ constraints:
 def big_room_photo(folder: Path) -> Path:
     """A synthetic 1280 x 960 photo of an 8 x 10 m room with the board on the floor."""
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(7)
     spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect", size_m=(8.0, 10.0))

@@ -78,7 +78,7 @@ def make_photo(path: Path, size_wh: tuple[int, int]) -> Path:
     import numpy as np
 
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(5)
     spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect")

@@ -5,7 +5,7 @@ scenario of a list with ``scenarios:`` comments, see :data:`SCENARIOS`), on
 each photo (``room``: ``examples/room.jpg``; ``IMG_0214``, ``IMG_0217``:
 the book's birdseye photos with their ``intrinsics.xml``, a 12x12 board of
 25 mm squares assumed; ``gen-L``, ``gen-door``: rooms from
-``pipeline/synthroom.py``), the floor is found once and the list laid out
+``models/synthroom/``), the floor is found once and the list laid out
 for seeds 0..N-1 (layout and CAPS only; no rendering). One row per list and
 photo: the share of runs with every constraint of the list met (and the
 scenario's promise kept), the catalogue defaults that gave way (per run),
@@ -57,7 +57,7 @@ def _photo(name: str, tmp: Path):
         import numpy as np
 
         from pipeline.imageio import write_image_atomic
-        from pipeline.synthroom import random_camera, random_room_spec, render_room
+        from models.synthroom import random_camera, random_room_spec, render_room
 
         for seed in range(40):  # the first draw of the wanted kind
             rng = np.random.default_rng(seed)

@@ -4,7 +4,7 @@
 
 For each photo (examples/room.jpg, IMG_0214 and IMG_0217 of
 ../shared/data/learning-opencv3/birdseye with their intrinsics.xml, and
-``--synthetic`` rooms of pipeline.synthroom.random_photo_spec, whose camera
+``--synthetic`` rooms of models.synthroom.random_photo_spec, whose camera
 look and lamp the generator knows) the board itself is rendered as a flat
 piece (its printed pattern: paper and the measured toner, at the recovered
 pose) under the estimated light, composited through the estimated response,
@@ -209,7 +209,7 @@ def main() -> int:
     from pipeline.look import read_jpeg_quality
     from pipeline.run import RunOptions, calibrate_stage, segment_stage
     from pipeline.scene import Board
-    from pipeline.synthroom import light_truth, random_camera, random_photo_spec, render_room
+    from models.synthroom import light_truth, random_camera, random_photo_spec, render_room
 
     sheet = Path(args.sheet) if args.sheet else None
     if sheet:

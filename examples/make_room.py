@@ -26,7 +26,7 @@ def main() -> int:
 
     from calibration.board import DEFAULT_BOARD, DEFAULT_SQUARE, parse_board, parse_length
     from pipeline.imageio import encode_image, write_bytes_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(args.seed)
     board = (*parse_board(DEFAULT_BOARD), parse_length(DEFAULT_SQUARE))

@@ -54,7 +54,7 @@ def floor_occlusion(fr, parts_world, *, blur_m: float) -> np.ndarray:
 
     Parameters
     ----------
-    fr : pipeline.render._FloorRaster
+    fr : pipeline.render.shadows._FloorRaster
         The metric floor raster (``zeros()``, ``to_px(xy)``, ``res_m``).
     parts_world : sequence of sequence of ndarray of shape (n, 3)
         Per piece, its parts' vertices in the floor frame, metres (a piece

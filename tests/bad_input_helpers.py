@@ -103,7 +103,7 @@ def assert_success(res: Cli, out: Path) -> None:
 def room_shot(size_wh=(640, 480), board=(9, 6, 0.04), seed: int = 21, pitch_down_deg: float = 25.0,
               board_distance_m: float = 2.4):
     """A synthetic photo of a 4.5 x 6.5 m room with a board on the floor (``SynthPhoto``), cached."""
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(seed)
     spec = random_room_spec(rng, board=board, shape="rect", size_m=(4.5, 6.5))

@@ -40,7 +40,7 @@ def _camera_file(path, shot, scale_wh):
 
 def _fronto_parallel_photo():
     """The camera 1 m above the board, looking down 84 degrees: the board faces it within 6 degrees."""
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(21)
     spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect", size_m=(4.5, 6.5))

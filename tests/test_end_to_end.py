@@ -19,7 +19,7 @@ EXAMPLES = ROOT / "examples"
 @pytest.fixture(scope="module")
 def synthetic_photo(tmp_path_factory):
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     # a wide view across a 4.5 x 6.5 m room, as a stager would take it
     rng = np.random.default_rng(21)

@@ -2,6 +2,6 @@
 
 Nothing here is imported by a run of the pipeline. ``torch`` is imported only
 inside :mod:`models.training.train_floor`; the data generator renders with
-:mod:`pipeline.synthroom` (the one allowed exception to the layering, see
-ARCHITECTURE.md).
+:mod:`models.synthroom`, tooling like this package: both may import
+``pipeline``, and nothing at runtime imports them (see tests/test_layering.py).
 """

@@ -1,8 +1,8 @@
-"""Synthetic training data for the floor model, rendered with :mod:`pipeline.synthroom`.
+"""Synthetic training data for the floor model, rendered with :mod:`models.synthroom`.
 
 Each sample is drawn from its own seed: a room (rectangular, L-shaped or
-irregular, :func:`~pipeline.synthroom.random_room_spec`) widened by
-:func:`~pipeline.synthroom.randomize_room_spec` (photo textures, glossy
+irregular, :func:`~models.synthroom.random_room_spec`) widened by
+:func:`~models.synthroom.randomize_room_spec` (photo textures, glossy
 floors, windows, clutter, sometimes no board), seen by a camera 0.9 to
 1.9 m high, pitched 0 to 60 degrees down, rolled up to 10 degrees, with a
 40 to 90 degree field of view: 80 % aimed so that the board is in view, 20 %
@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.training.augment import augment
-from pipeline.synthroom import (
+from models.synthroom import (
     SynthError,
     random_camera,
     random_room_camera,
@@ -33,6 +32,7 @@ from pipeline.synthroom import (
     randomize_room_spec,
     render_room,
 )
+from models.training.augment import augment
 
 __all__ = [
     "TRAIN_SEED_BASE",
@@ -55,7 +55,7 @@ RECIPES = {
     "v3": {"p_tiled_wall": 0.3, "p_photo_wall": 0.3, "max_clutter": 10, "p_mirror_floor": 0.4, "p_pale_floor": 0.35,
            "p_dark_wall": 0.15},
 }
-"""Data recipes: keyword arguments of :func:`~pipeline.synthroom.randomize_room_spec` on top of its defaults.
+"""Data recipes: keyword arguments of :func:`~models.synthroom.randomize_room_spec` on top of its defaults.
 ``v1`` made the shipped model's first two stages and the held-out set; ``v2`` adds tiled walls (bathrooms,
 kitchens), more photo-textured walls and up to ten clutter objects; ``v3`` is ``v2`` with polished floors that
 mirror the room and its ceiling lights (40 %), pale floors (35 %) and dark walls (15 %)."""
@@ -65,7 +65,7 @@ SHAPES = ("rect", "rect", "L", "irregular")
 
 
 def render_sample_photo(seed: int, size_wh=(256, 192), *, ssaa: int = 2, recipe: str = "v1"):
-    """The :class:`~pipeline.synthroom.SynthPhoto` of sample ``seed`` (no degradation): see :func:`render_sample`."""
+    """The :class:`~models.synthroom.SynthPhoto` of sample ``seed`` (no degradation): see :func:`render_sample`."""
     if recipe not in RECIPES:
         raise ValueError(f"unknown data recipe {recipe!r}; known: {sorted(RECIPES)}")
     for attempt in range(20):

@@ -448,7 +448,7 @@ def write_card(card_path, onnx_path, size_wh, facts, metrics):
                   "mean": list(MEAN_RGB), "std": list(STD_RGB), "name": "image"},
         "output": {"kind": "probability", "floor_classes": [0], "name": "floor_prob"},
         "provenance": ("trained by arlayout (python -m models.training.train_floor) from scratch on its own "
-                       "synthetic renders (pipeline.synthroom, domain randomised); no external data or weights"),
+                       "synthetic renders (models.synthroom, domain randomised); no external data or weights"),
         "licence": "same as arlayout",
         "training": facts,
         "metrics": metrics,

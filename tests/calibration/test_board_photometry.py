@@ -10,7 +10,7 @@ from calibration.board_photometry import (BoardPhotometryError, Response, jpeg_q
 
 
 def _room(seed, **look):
-    from pipeline.synthroom import random_camera, random_photo_spec, render_room
+    from models.synthroom import random_camera, random_photo_spec, render_room
 
     rng = np.random.default_rng(seed)
     spec = random_photo_spec(rng)
@@ -29,7 +29,7 @@ def rooms():
 
 
 def test_blur_noise_and_light_colour_are_recovered(rooms):
-    from pipeline.synthroom import light_truth
+    from models.synthroom import light_truth
 
     for spec, cam, photo, corners in rooms:
         bp = measure_board(photo.image, corners)

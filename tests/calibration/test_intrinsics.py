@@ -283,10 +283,10 @@ def test_board_intrinsics_keeps_the_plain_estimate_for_a_straight_lens():
 def _bent_sheet(bend_m, axis, noise_px, seed, f_px=1750.0, size=(1200, 1600)):
     """Corners of the 12x12 board of :func:`_bent_board` through a pinhole lens, its sheet bent by ``bend_m``.
 
-    The sheet (board with a one-square margin) is bent as ``pipeline.synthroom`` bends it, about an axis
+    The sheet (board with a one-square margin) is bent as ``models.synthroom`` bends it, about an axis
     along y (``axis`` 0: the rows bend) or along x (``axis`` 1: the columns bend).
     """
-    from pipeline.synthroom import bent_sheet_xz
+    from models.synthroom import bent_sheet_xz
 
     w, h = size
     K = np.array([[f_px, 0, (w - 1) / 2], [0, f_px, (h - 1) / 2], [0, 0, 1.0]])

@@ -142,7 +142,7 @@ def test_rendered_sheet_that_is_not_flat_is_not_taken_for_lens_distortion(bend_m
     # and stayed 9 to 12 % off; the sheet's bend explains the rows, and f fitted with it is within 1 %
     import dataclasses
 
-    from pipeline.synthroom import bent_sheet_xz, random_camera, random_room_spec, render_room
+    from models.synthroom import bent_sheet_xz, random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(0)
     spec = random_room_spec(rng)
@@ -155,7 +155,7 @@ def test_rendered_sheet_that_is_not_flat_is_not_taken_for_lens_distortion(bend_m
     obj = board.object_points().copy()
     lo, hi = -(1 + spec.board_margin_squares) * sq, (cols - 1) * sq + (1 + spec.board_margin_squares) * sq
     obj[:, 0], z = bent_sheet_xz(obj[:, 0], lo, hi, bend_m)
-    from pipeline.synthroom import BENT_SHEET_LIFT_M
+    from models.synthroom import BENT_SHEET_LIFT_M
 
     obj[:, 2] = z + BENT_SHEET_LIFT_M
     assert np.abs(cal.corners_px - cam.project(obj)).max() < 0.3

@@ -3,7 +3,7 @@
 Cameras: horizontal field of view 25 to 80 degrees, height 1.0 to 1.8 m,
 pitch 10 to 50 degrees down and board centre 1.5 to 5 m away, each drawn
 uniformly; the camera's heading and its place in the room come from
-``pipeline.synthroom.random_camera``. The whole board with its margin must
+``models.synthroom.random_camera``. The whole board with its margin must
 be in view: a draw for which no printable board fits (the board is above or
 below the frame) is drawn again.
 
@@ -61,7 +61,7 @@ def draw_shot(seed: int):
 
     Returns ``(room, camera, drawn)`` with ``drawn`` the four drawn values.
     """
-    from pipeline.synthroom import SynthError, random_camera, random_room_spec
+    from models.synthroom import SynthError, random_camera, random_room_spec
 
     rng = np.random.default_rng(1000 + seed)
     while True:
@@ -83,7 +83,7 @@ def draw_shot(seed: int):
 def render_shot(room, cam, seed: int) -> np.ndarray:
     """Grey photo (h, w) uint8: the room at 1/ROOM_DOWNSCALE scaled up, the board drawn in at full resolution."""
     from pipeline.scene import Camera
-    from pipeline.synthroom import render_room
+    from models.synthroom import render_room
 
     q = ROOM_DOWNSCALE
     S = np.array([[1 / q, 0, 0.5 / q - 0.5], [0, 1 / q, 0.5 / q - 0.5], [0, 0, 1.0]])  # pixel centres

@@ -9,16 +9,9 @@ import numpy as np
 import pytest
 
 from pipeline.meshes import KNOWN_CLASSES, SMALL_OBJECT_CLASSES, furniture_mesh
-from pipeline.render import (
-    _BOARD_LIGHT,
-    BoardAlignmentError,
-    RenderObject,
-    _board_gray,
-    _distortion_maps,
-    board_alignment_px,
-    board_mesh,
-    render_objects,
-)
+from pipeline.render import BoardAlignmentError, RenderObject, board_alignment_px, board_mesh, render_objects
+from pipeline.render.board import _BOARD_LIGHT, _board_gray
+from pipeline.render.lens import _distortion_maps
 from pipeline.scene import Board, Camera, board_object_points
 
 from tests.pipeline.test_render import SIZES, make_camera
@@ -91,7 +84,7 @@ def test_board_mesh_colours_match_the_print():
 
 
 def _synthetic_photo(dist):
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(11)
     spec = random_room_spec(rng, shape="rect")

@@ -28,7 +28,7 @@ items:
 
 def _make_photos(folder: Path, n: int, size=(640, 480)):
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     folder.mkdir(parents=True, exist_ok=True)
     for k in range(n):

@@ -27,7 +27,7 @@ OPTIONS = RunOptions(seed=7, square="40mm")  # the test photos show a 40 mm boar
 @pytest.fixture(scope="module")
 def photos(tmp_path_factory):
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     d = tmp_path_factory.mktemp("ray-photos")
     for k in range(N_PHOTOS):

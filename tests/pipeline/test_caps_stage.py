@@ -278,7 +278,7 @@ def test_cli_scenario_option():
 @pytest.fixture(scope="module")
 def books_run(tmp_path_factory):
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(21)
     spec = random_room_spec(rng, board=(9, 6, 0.04), shape="rect", size_m=(4.5, 6.5))

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from models.synthroom import random_camera, random_room_spec, render_room
 from pipeline.composite import CompositeError, composite, floor_shading
 from pipeline.meshes import furniture_mesh
 from pipeline.render import Lighting, RenderObject, RenderResult, render_objects
-from pipeline.synthroom import random_camera, random_room_spec, render_room
 
 
 @pytest.fixture(scope="module")

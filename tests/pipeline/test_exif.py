@@ -12,10 +12,10 @@ from PIL import Image
 from PIL.TiffImagePlugin import IFDRational
 
 from calibration import IntrinsicsUnreliable
+from models.synthroom import random_camera, random_room_spec, render_room
 from pipeline.imageio import ExifInfo, read_exif, read_photo
 from pipeline.run import RunOptions, calibrate_stage
 from pipeline.scene import Camera
-from pipeline.synthroom import random_camera, random_room_spec, render_room
 
 SIZE_WH = (1024, 768)
 DIAG_35MM = math.hypot(36.0, 24.0)

@@ -14,7 +14,7 @@ from pipeline.scene import Board
 
 
 def _room(seed):
-    from pipeline.synthroom import random_camera, random_photo_spec, render_room
+    from models.synthroom import random_camera, random_photo_spec, render_room
 
     rng = np.random.default_rng(seed)
     spec = random_photo_spec(rng)
@@ -73,7 +73,7 @@ def test_blur_and_noise_applied_match_the_measured_ones(room):
 
 def test_the_lamp_is_found_from_the_floors_falloff(room):
     from pipeline.light import estimate_photo_light
-    from pipeline.synthroom import light_truth
+    from models.synthroom import light_truth
 
     spec, cam, photo, board = room
     look = estimate_look(photo.image, cam, board)
@@ -141,7 +141,7 @@ def test_bad_strength_is_refused(room):
 
 
 def test_camera_look_checks_its_values():
-    from pipeline.synthroom import CameraLook, SynthError
+    from models.synthroom import CameraLook, SynthError
 
     with pytest.raises(SynthError, match="bad CameraLook"):
         CameraLook(gamma=5.0)

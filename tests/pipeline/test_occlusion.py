@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 import shapely.geometry as sg
 
+from models.synthroom import RoomSpec, random_camera, render_room
 from pipeline.composite import CompositeError, composite, occluded_pixels
 from pipeline.meshes import furniture_mesh
 from pipeline.render import Lighting, RenderObject, RenderResult, render_objects
 from pipeline.scene import Camera
-from pipeline.synthroom import RoomSpec, random_camera, render_room
 
 BOX_SIZE_M = (0.5, 0.4, 0.55)
 

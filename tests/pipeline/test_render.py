@@ -479,7 +479,7 @@ def test_split_render_matches_the_single_pass_render():
 
 
 def test_big_crops_take_the_split_path_by_default(monkeypatch):
-    import pipeline.render as R
+    import pipeline.render.furniture as R
 
     cam = make_camera((320, 240))
     objs = [RenderObject(trimesh.creation.box((0.3, 0.3, 0.3)), translate(0.3, 0.2, 0.15), (0.5, 0.5, 0.5))]
@@ -517,7 +517,7 @@ def test_msaa_sample_count_is_checked():
 
 
 def test_lights_are_summed_in_insertion_order_whatever_the_memory_layout():
-    from pipeline.render import _pyrender, _scene_add
+    from pipeline.render.gl import _pyrender, _scene_add
 
     pyrender = _pyrender()
     orders = []
@@ -538,7 +538,7 @@ import numpy as np
 from pipeline.composite import composite
 from pipeline.render import RenderObject, render_objects
 from pipeline.meshes import furniture_mesh
-from pipeline.synthroom import random_camera, random_room_spec, render_room
+from models.synthroom import random_camera, random_room_spec, render_room
 rng = np.random.default_rng(3)
 spec = random_room_spec(rng)
 cam = random_camera(rng, (320, 240), room=spec)

@@ -18,7 +18,7 @@ from pipeline.scene import Board, Floor, Placement, Scene, board_object_points
 
 @pytest.fixture(scope="module")
 def room():
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(5)
     spec = random_room_spec(rng, shape="rect")

@@ -37,7 +37,7 @@ items:
 def run_dir(tmp_path_factory):
     """A finished run: ``base/room.png`` and its outputs in ``base/out/room/``."""
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     base = tmp_path_factory.mktemp("rerender")
     lst = base / "list.yaml"
@@ -305,7 +305,7 @@ def _write_post_mesh(path: Path) -> None:
 def axes_run(tmp_path_factory):
     """A run whose only item is a user mesh declared ``mesh_front: +x, mesh_up: +y``, pinned side-on to the camera."""
     from pipeline.imageio import write_image_atomic
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     base = tmp_path_factory.mktemp("axes")
     rng = np.random.default_rng(42)

@@ -126,7 +126,7 @@ def test_tall_pieces_keep_out_of_window_zones(scene):
 
 def _door_room(seed):
     """A synthetic room with a door: its floor polygon, the door edge typed, as the parser would type it."""
-    from pipeline.synthroom import random_room_spec
+    from models.synthroom import random_room_spec
 
     for attempt in range(50):
         spec = random_room_spec(np.random.default_rng([seed, attempt]), shape="rect")
@@ -177,7 +177,7 @@ def table_at_the_edge():
     import dataclasses
 
     from pipeline.floor import backproject_to_floor
-    from pipeline.synthroom import RoomSpec, random_camera, render_room
+    from models.synthroom import RoomSpec, random_camera, render_room
 
     rng = np.random.default_rng(11)
     spec = RoomSpec(floor_polygon_m=((-3.5, -3.5), (3.8, -3.5), (3.8, 3.8), (-3.5, 3.8)), noise_std=0.0)

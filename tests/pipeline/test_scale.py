@@ -15,7 +15,7 @@ BIRDSEYE = DATA / "learning-opencv3" / "birdseye"
 
 def _room(paper, square_m, seed, *, floor_kind="wood"):
     """A 1280x960 render of a 9x6 board printed by `arlayout board` on ``paper`` (None: a one-square margin)."""
-    from pipeline.synthroom import random_camera, random_room_spec, render_room
+    from models.synthroom import random_camera, random_room_spec, render_room
 
     rng = np.random.default_rng(seed)
     spec = random_room_spec(rng, board=(9, 6, square_m), shape="rect", size_m=(4.0, 6.0), paper=paper)

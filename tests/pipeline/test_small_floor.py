@@ -100,7 +100,7 @@ def test_cli_on_a_photo_of_a_small_floor_says_what_to_change(tmp_path, capsys):
     import cv2
 
     import cli
-    from pipeline.synthroom import RoomSpec, random_camera, render_room
+    from models.synthroom import RoomSpec, random_camera, render_room
 
     spec = RoomSpec(floor_polygon_m=((-0.7, -1.3), (0.9, -1.3), (0.9, 0.5), (-0.7, 0.5)), board=(9, 6, 0.02))
     cam = random_camera(np.random.default_rng(0), (960, 720), room=spec, height_m=(1.1, 1.3),

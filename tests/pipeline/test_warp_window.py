@@ -1,11 +1,11 @@
-"""The lens warp's output window (``pipeline.render._warp_window``) against a scan of every pixel."""
+"""The lens warp's output window (``pipeline.render.lens._warp_window``) against a scan of every pixel."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from pipeline.render import _distortion_maps, _warp_window
+from pipeline.render.lens import _distortion_maps, _warp_window
 from pipeline.scene import Camera
 
 

@@ -9,9 +9,7 @@ import numpy as np
 import pytest
 import shapely
 
-from pipeline.render import floor_xy_from_pixels
-from pipeline.scene import Camera, board_object_points
-from pipeline.synthroom import (
+from models.synthroom import (
     RoomSpec,
     SynthError,
     board_cells,
@@ -20,6 +18,8 @@ from pipeline.synthroom import (
     random_room_spec,
     render_room,
 )
+from pipeline.render import floor_xy_from_pixels
+from pipeline.scene import Camera, board_object_points
 
 
 def polygon_raster(camera: Camera, polygon) -> np.ndarray:
@@ -171,6 +171,18 @@ def test_cli_writes_photo_mask_and_camera(tmp_path):
         main(["--seed", "3", "--board", "9x6", "--out", str(out)])
 
 
+
+def test_arlayout_synthroom_is_the_generators_command(tmp_path, capsys):
+    import cli
+
+    direct, via_cli = tmp_path / "direct.png", tmp_path / "cli.png"
+    assert main(["--seed", "3", "--size", "320x240", "--out", str(direct)]) == 0
+    assert cli.main(["synthroom", "--seed", "3", "--size", "320x240", "--out", str(via_cli)]) == 0
+    assert direct.read_bytes() == via_cli.read_bytes()
+    with pytest.raises(SystemExit):
+        cli.main(["synthroom", "--help"])
+    assert "usage: arlayout synthroom" in capsys.readouterr().out
+
 def test_cli_reports_impossible_rooms(tmp_path, capsys):
     rc = main(["--seed", "1", "--size", "320x240", "--board", "9x6x0.9", "--out", str(tmp_path / "x.png")])
     assert rc == 1
@@ -245,7 +257,7 @@ def test_irregular_rooms_are_valid_and_hold_the_board():
 
 def test_clutter_hides_floor_and_is_not_floor():
     """A box standing on the floor between the camera and the board: its pixels leave the floor mask."""
-    from pipeline.synthroom import random_room_camera  # noqa: F401  (public API)
+    from models.synthroom import random_room_camera  # noqa: F401  (public API)
 
     rng = np.random.default_rng(5)
     spec = _rect_spec()
@@ -289,7 +301,7 @@ def test_window_is_bright_and_not_floor():
     spec = RoomSpec(floor_polygon_m=((-1, -1), (3, -1), (3, 3), (-1, 3)), windows=((2, 0.8, 1.6, 0.4, 2.3),),
                     window_intensity=10.0)
     # a camera in the room looking at the window wall (the edge from (3, 3) to (-1, 3)), level
-    from pipeline.synthroom import _look_rotation
+    from models.synthroom.cameras import _look_rotation
 
     R = _look_rotation(np.pi / 2, 0.0, 0.0)
     T = np.eye(4)
@@ -306,7 +318,7 @@ def test_window_is_bright_and_not_floor():
 
 
 def test_randomized_specs_are_deterministic_and_varied():
-    from pipeline.synthroom import randomize_room_spec
+    from models.synthroom import randomize_room_spec
 
     def draw(seed):
         rng = np.random.default_rng(seed)
@@ -320,13 +332,14 @@ def test_randomized_specs_are_deterministic_and_varied():
     assert {"photo"} & {s.floor_kind for s in specs} and {"photo"} & {s.wall_kind for s in specs}
     for s in specs:  # clutter never covers the board
         for item in s.clutter:
-            from pipeline.synthroom import _clutter_footprint
+            from models.synthroom.cameras import _clutter_footprint
 
             assert not _clutter_footprint(item).intersects(s.board_footprint_m())
 
 
 def test_random_room_camera_stands_clear_of_clutter():
-    from pipeline.synthroom import _clutter_footprint, random_room_camera
+    from models.synthroom import random_room_camera
+    from models.synthroom.cameras import _clutter_footprint
 
     item = ("box", 1.0, 1.0, 1.5, 1.5, 0.5, 0.0, (0.5, 0.5, 0.5))
     spec = dataclasses.replace(_rect_spec(), clutter=(item,))
@@ -364,7 +377,7 @@ def test_bad_randomisation_fields_raise(kw, match):
 
 
 def test_room_camera_error_without_free_floor():
-    from pipeline.synthroom import random_room_camera
+    from models.synthroom import random_room_camera
 
     item = ("box", 1.0, 1.0, 3.9, 3.9, 0.5, 0.0, (0.5, 0.5, 0.5))
     spec = dataclasses.replace(_rect_spec(), clutter=(item,))
@@ -391,7 +404,7 @@ def test_tiled_walls_show_grout_lines_and_leave_the_floor_mask_alone():
 
 
 def test_tiled_walls_are_opt_in_and_leave_older_seeds_as_they_were():
-    from pipeline.synthroom import randomize_room_spec
+    from models.synthroom import randomize_room_spec
 
     def draw(seed, **kw):
         rng = np.random.default_rng(seed)
@@ -412,7 +425,7 @@ def test_tiled_walls_are_opt_in_and_leave_older_seeds_as_they_were():
 
 def _mirror_shot():
     """A room with a red box beyond the board, seen low and level enough that the floor mirrors the box."""
-    from pipeline.synthroom import _look_rotation
+    from models.synthroom.cameras import _look_rotation
 
     spec = _rect_spec(clutter=(("box", 1.6, 2.0, 0.6, 0.4, 0.8, 0.0, (0.9, 0.05, 0.05)),))
     R = _look_rotation(np.pi / 2, np.radians(20), 0.0)
@@ -458,7 +471,7 @@ def test_ceiling_lights_shine_in_a_polished_floor():
 
 
 def test_mirror_floors_are_opt_in_and_leave_older_seeds_as_they_were():
-    from pipeline.synthroom import randomize_room_spec
+    from models.synthroom import randomize_room_spec
 
     def draw(seed, **kw):
         rng = np.random.default_rng(seed)
@@ -477,7 +490,7 @@ def test_mirror_floors_are_opt_in_and_leave_older_seeds_as_they_were():
 
 
 def test_pale_floors_and_dark_walls_are_opt_in_and_drawn_last():
-    from pipeline.synthroom import randomize_room_spec
+    from models.synthroom import randomize_room_spec
 
     def draw(seed, **kw):
         rng = np.random.default_rng(seed)
