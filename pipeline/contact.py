@@ -23,6 +23,7 @@ by the second.
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 
 __all__ = ["floor_occlusion", "piece_occlusion", "FALLOFF_M", "BANDS_M", "STACKED_MIN_Z_M"]
@@ -190,25 +191,55 @@ def piece_occlusion(K, cam_from_floor, origin_px, depth_m: np.ndarray, pieces, *
         c1, r1 = np.minimum(np.ceil(uv.max(0)).astype(int) + 2, [w, h])
         if c1 <= c0 or r1 <= r0:
             continue
-        z = depth_m[r0:r1, c0:c1].astype(np.float64)
-        if not np.any(z > 0):
-            continue
+        win = depth_m[r0:r1, c0:c1]
         uu = (np.arange(c0, c1) + origin_px[0] - K[0, 2]) / K[0, 0]
         vv = (np.arange(r0, r1) + origin_px[1] - K[1, 2]) / K[1, 1]
-        xc, yc = uu[None, :] * z, vv[:, None] * z
         # camera -> floor -> object frame, in one affine map
-        A = np.linalg.inv(P) @ np.linalg.inv(T)
-        ox = A[0, 0] * xc + A[0, 1] * yc + A[0, 2] * z + A[0, 3]
-        oy = A[1, 0] * xc + A[1, 1] * yc + A[1, 2] * z + A[1, 3]
-        oz = A[2, 0] * xc + A[2, 1] * yc + A[2, 2] * z + A[2, 3] - z_base
-        band = np.where(oz > 0, np.exp(-np.maximum(oz, 0) / above_m), (oz > -below_m).astype(np.float64))
-        band[z <= 0] = 0
-        if not band.any():
+        A = np.ascontiguousarray(np.linalg.inv(P) @ np.linalg.inv(T))
+        band, map_x, map_y, (b0, b1, d0, d1) = _band_maps(win, uu, vv, A, z_base, above_m, below_m, rx0, ry0, res)
+        if b1 <= b0:
             continue
-        occ = cv2.remap(ras, ((ox - rx0) / res).astype(np.float32), ((oy - ry0) / res).astype(np.float32),
-                        cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        # only the box of pixels in the band can darken: the rest of the window keeps a factor of 1
+        sub = (slice(b0, b1), slice(d0, d1))
+        band, map_x, map_y = band[sub], map_x[sub], map_y[sub]
+        r0, r1, c0, c1 = r0 + b0, r0 + b1, c0 + d0, c0 + d1
+        occ = cv2.remap(ras, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
         f = (1.0 - strength * occ * band).astype(np.float32)
         if factor is None:
             factor = np.ones((h, w), np.float32)
         np.minimum(factor[r0:r1, c0:c1], f, out=factor[r0:r1, c0:c1])
     return factor
+
+
+@numba.njit(cache=True)
+def _band_maps(depth, uu, vv, A, z_base, above_m, below_m, rx0, ry0, res):
+    """One pass over a depth window (h, w) for :func:`piece_occlusion`.
+
+    Each rendered pixel (``depth`` > 0) is taken into the piece's frame by ``A`` (camera to object, (4, 4));
+    its band weight is 1 from ``below_m`` under the base up to it, ``exp(-dz / above_m)`` above, 0 elsewhere
+    (float64 (h, w)), and its footprint raster lookup ``((x - rx0) / res, (y - ry0) / res)`` (float32 maps,
+    0 off the band). Also returns the box ``(r0, r1, c0, c1)`` of pixels in the band (``r1 <= r0``: none).
+    """
+    h, w = depth.shape
+    band = np.zeros((h, w))
+    mx = np.zeros((h, w), np.float32)
+    my = np.zeros((h, w), np.float32)
+    r0, r1, c0, c1 = h, 0, w, 0
+    for y in range(h):
+        for x in range(w):
+            z = np.float64(depth[y, x])
+            if not z > 0:
+                continue
+            xc = uu[x] * z
+            yc = vv[y] * z
+            oz = A[2, 0] * xc + A[2, 1] * yc + A[2, 2] * z + A[2, 3] - z_base
+            if not oz > -below_m:
+                continue
+            band[y, x] = np.exp(-oz / above_m) if oz > 0 else 1.0
+            mx[y, x] = np.float32(((A[0, 0] * xc + A[0, 1] * yc + A[0, 2] * z + A[0, 3]) - rx0) / res)
+            my[y, x] = np.float32(((A[1, 0] * xc + A[1, 1] * yc + A[1, 2] * z + A[1, 3]) - ry0) / res)
+            r0 = min(r0, y)
+            r1 = max(r1, y + 1)
+            c0 = min(c0, x)
+            c1 = max(c1, x + 1)
+    return band, mx, my, (r0, r1, c0, c1)

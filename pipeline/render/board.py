@@ -90,7 +90,7 @@ def _board_gray(camera: Camera, board, *, ssaa: int, renderer: Renderer | None =
     # flat shading: under an ambient light of 1 and no key light the lit shader's output is the print's own
     # black and white, which the flat shader writes at half the cost (the tests hold the two equal)
     col, _ = r.render_raw(scene, (crop_w * ssaa, crop_h * ssaa), pyrender.RenderFlags.RGBA | pyrender.RenderFlags.FLAT,
-                          msaa=4)
+                          msaa=4, depth=False)
     col = np.ascontiguousarray(col)
     a_c = downsample_box(col[..., 3], ssaa) * np.float32(1 / 255)
     pm_c = downsample_box(col[..., :3], ssaa) * np.float32(1 / 255)

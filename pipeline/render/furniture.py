@@ -211,7 +211,7 @@ def _render_split(pyrender, r, scene, cam_node, camera: Camera, crop_wh, offset_
     crop_w, crop_h = crop_wh
     _, wdep = r.render_raw(scene, (crop_w, crop_h), pyrender.RenderFlags.DEPTH_ONLY, msaa=0)
     cam_node.camera = intrinsics_camera(camera.K, scale=0.5, offset_px=offset_px)
-    col, _ = r.render_raw(scene, ((crop_w + 1) // 2, (crop_h + 1) // 2), flags, msaa=4)
+    col, _ = r.render_raw(scene, ((crop_w + 1) // 2, (crop_h + 1) // 2), flags, msaa=4, depth=False)
     cam_node.camera = intrinsics_camera(camera.K, scale=1, offset_px=offset_px)
     if into is not None:  # straight into the image (already in [0, 1])
         color, alpha, depth, sl = into

@@ -121,18 +121,19 @@ class Renderer:
         self.msaa = 4
         return self._r.render(scene, flags=flags, seg_node_map=seg_node_map)
 
-    def render_raw(self, scene, size_wh: tuple[int, int], flags: int = 0, *, msaa: int = 4):
+    def render_raw(self, scene, size_wh: tuple[int, int], flags: int = 0, *, msaa: int = 4, depth: bool = True):
         """Like :meth:`render`, but returns the raw buffers without pyrender's per-pixel post-processing.
 
-        ``msaa`` is the multisample count (0 renders without MSAA: no resolve pass).
+        ``msaa`` is the multisample count (0 renders without MSAA: no resolve pass). ``depth=False``
+        neither resolves nor reads the depth buffer (for a caller that needs the colour only).
 
         Returns
         -------
         color : ndarray of shape (H, W, 4) and dtype uint8, or None
             RGBA, rows top to bottom (a flipped view of the GL buffer); None
             with ``RenderFlags.DEPTH_ONLY``.
-        window_depth : ndarray of shape (H, W) and dtype float32
-            Depth-buffer values in [0, 1] (1 = nothing); see :func:`linear_depth`.
+        window_depth : ndarray of shape (H, W) and dtype float32, or None
+            Depth-buffer values in [0, 1] (1 = nothing; see :func:`linear_depth`); None with ``depth=False``.
 
         pyrender's own read converts the whole depth buffer with boolean
         indexing in float64 and flips both buffers (seconds at 12 Mpx on a
@@ -148,7 +149,7 @@ class Renderer:
         inner = self._r._renderer
         depth_only = bool(flags & self._pyrender.RenderFlags.DEPTH_ONLY)
         inner._read_main_framebuffer = lambda scene_, flags_: _read_framebuffer_raw(
-            inner, resolve=self.msaa > 0, color=not depth_only)
+            inner, resolve=self.msaa > 0, color=not depth_only, depth=depth or depth_only)
         try:
             return self._r.render(scene, flags=flags | self._pyrender.RenderFlags.RGBA)
         finally:
@@ -196,24 +197,30 @@ def _delete_framebuffer_set(fb) -> None:
     GL.glDeleteRenderbuffers(4, [fb[1], fb[2], fb[4], fb[5]])
 
 
-def _read_framebuffer_raw(inner, resolve: bool = True, color: bool = True):
-    """Resolve pyrender's MSAA framebuffer (when ``resolve``) and read colour (when ``color``) and window depth."""
+def _read_framebuffer_raw(inner, resolve: bool = True, color: bool = True, depth: bool = True):
+    """Resolve pyrender's MSAA framebuffer (when ``resolve``) and read colour (when ``color``) and window depth
+    (when ``depth``); what is not asked for is neither resolved nor read (None)."""
     from OpenGL import GL
 
     width, height = inner._main_fb_dims[0], inner._main_fb_dims[1]
     if resolve:
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb_ms)
         GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, inner._main_fb)
-        GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
-        GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
+        if color:
+            GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR)
+        if depth:
+            GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb)
     else:  # the "multisample" buffers have one sample: read them directly
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, inner._main_fb_ms)
-    depth = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT), np.float32)
-    if not color:
-        return None, depth.reshape(height, width)[::-1]
-    rgba = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE), np.uint8)
-    return rgba.reshape(height, width, 4)[::-1], depth.reshape(height, width)[::-1]
+    wdep = rgba = None
+    if depth:
+        wdep = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT),
+                             np.float32).reshape(height, width)[::-1]
+    if color:
+        rgba = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE),
+                             np.uint8).reshape(height, width, 4)[::-1]
+    return rgba, wdep
 
 
 _SHARED = threading.local()  # an EGL context is current in the thread that made it: one shared renderer per thread

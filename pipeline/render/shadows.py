@@ -137,8 +137,13 @@ def _apply_piece_contact(camera: Camera, objects, world_verts, origin_px, depth_
         return
     f = piece_occlusion(camera.K, camera.cam_from_floor, origin_px, np.asarray(depth_c, np.float32), pieces,
                         strength=float(strength))
-    if f is not None:
-        color_c *= np.power(f, np.float32(1 / 2.2))[..., None]
+    if f is None:
+        return
+    # the factor is 1 outside the pieces' footprints: darken only the box where it is not
+    rows, cols = np.flatnonzero((f < 1).any(1)), np.flatnonzero((f < 1).any(0))
+    if len(rows):
+        box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+        color_c[box] *= np.power(f[box], np.float32(1 / 2.2))[..., None]
 
 
 def _shadow_raster(fr: _FloorRaster, world_tris, direction, *, penumbra_m: float, world_parts=None) -> np.ndarray:

@@ -114,3 +114,30 @@ def test_a_rug_casts_no_shadow_and_takes_the_shadows_of_what_stands_on_it():
     pt = [[0.62, 0.0, 0.01]]  # on the rug, in the table top's shadow (0.42 m up, cast 0.25 m beyond its +x edge)
     assert at(both.alpha, cam, pt)[0] > 0.99 and at(both.shadow, cam, pt)[0] < 0.9
     assert at(both.color.mean(-1), cam, pt)[0] < 0.92 * at(alone.color.mean(-1), cam, pt)[0]
+
+
+def test_the_band_kernel_computes_what_the_array_expressions_do():
+    from pipeline.contact import _band_maps
+
+    rng = np.random.default_rng(1)
+    depth = np.where(rng.random((40, 60)) < 0.7, rng.uniform(1.0, 3.0, (40, 60)), 0).astype(np.float32)
+    uu, vv = np.linspace(-0.4, 0.4, 60), np.linspace(-0.3, 0.3, 40)
+    A = np.eye(4)
+    A[:3, :3] = [[1, 0, 0], [0, 0, 1], [0, -1, 0]]  # camera -> object: object z = -camera y
+    A[:3, 3] = (0.1, -2.0, 0.05)
+    z_base, above, below, rx0, ry0, res = 0.02, 0.012, 0.02, -0.5, -0.5, 0.005
+    band, mx, my, (r0, r1, c0, c1) = _band_maps(depth[5:35, 10:50], uu[10:50], vv[5:35], A, z_base, above, below,
+                                                rx0, ry0, res)
+    z = depth[5:35, 10:50].astype(np.float64)
+    xc, yc = uu[None, 10:50] * z, vv[5:35, None] * z
+    oz = A[2, 0] * xc + A[2, 1] * yc + A[2, 2] * z + A[2, 3] - z_base
+    want = np.where(oz > 0, np.exp(-np.maximum(oz, 0) / above), (oz > -below).astype(np.float64))
+    want[z <= 0] = 0
+    np.testing.assert_allclose(band, want, rtol=1e-15, atol=0)
+    on = want > 0
+    assert on.any() and not on.all()
+    ox = A[0, 0] * xc + A[0, 1] * yc + A[0, 2] * z + A[0, 3]
+    np.testing.assert_array_equal(mx[on], ((ox - rx0) / res).astype(np.float32)[on])
+    rows, cols = np.flatnonzero(on.any(1)), np.flatnonzero(on.any(0))
+    assert (r0, r1, c0, c1) == (rows[0], rows[-1] + 1, cols[0], cols[-1] + 1)
+

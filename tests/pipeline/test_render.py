@@ -516,6 +516,23 @@ def test_msaa_sample_count_is_checked():
             r.render_raw(None, (32, 32), msaa=3)
 
 
+def test_a_colour_only_read_gives_the_same_colour_and_no_depth():
+    from pipeline.render.camera import intrinsics_camera
+    from pipeline.render.gl import _pyrender, _scene_add
+
+    pyrender = _pyrender()
+    cam = make_camera((96, 72))
+    scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 0.0], ambient_light=[0.5, 0.5, 0.5])
+    _scene_add(scene, intrinsics_camera(cam.K), pose=gl_camera_pose(cam.cam_from_floor))
+    _scene_add(scene, pyrender.Mesh.from_trimesh(trimesh.creation.box((0.4, 0.4, 0.4))), pose=translate(0.3, 0.2, 0.2))
+    with Renderer(96, 72) as r:
+        for msaa in (0, 4):
+            col, dep = r.render_raw(scene, (96, 72), pyrender.RenderFlags.RGBA, msaa=msaa)
+            col_only, none = r.render_raw(scene, (96, 72), pyrender.RenderFlags.RGBA, msaa=msaa, depth=False)
+            assert none is None and dep.shape == (72, 96) and (dep < 1).any()
+            assert (col[..., 3] > 0).any() and np.array_equal(col_only, col)
+
+
 def test_lights_are_summed_in_insertion_order_whatever_the_memory_layout():
     from pipeline.render.gl import _pyrender, _scene_add
 
