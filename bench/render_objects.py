@@ -9,11 +9,13 @@ rendered as the render stage renders it (ssaa 2 up to 4 Mpx, else 1, the
 run's light and penumbra). The reference is ``pipeline/render.py`` (or the
 ``pipeline/render/`` package) as of ``--ref``, read with ``git show`` and
 imported under another name beside the current package, so both run in the
-same process on the same machine load. Prints the best of ``--repeat`` warm
-calls of each (after one cold call apiece), their ratio, the process CPU time,
-and the largest difference between the two results per map (0 when the
-change keeps every pixel). ``--profile`` adds the current version's top
-functions by cumulative time (cProfile, one warm call).
+same process, called in turn (the same machine load). Prints the best of
+``--repeat`` warm calls of each (after one cold call apiece), wall and process
+CPU time (all threads, llvmpipe's included: the figure to trust on a shared
+machine) and their ratios, and the largest difference between the two
+results per map (0 when the change keeps every pixel). ``--profile`` adds
+the current version's top functions by their own CPU time (cProfile on
+``time.process_time``, one warm call).
 """
 
 from __future__ import annotations
@@ -69,16 +71,18 @@ def reference_render(ref: str):
     return mod
 
 
-def timed(fn, repeat: int):
-    fn()  # cold: GL context, numba, lens tables, mesh uploads
-    best, cpu = None, None
+def timed(fns, repeat: int):
+    """Call each of ``fns`` once cold, then ``repeat`` times in turn (so both see the same machine load);
+    per function its last result and its best wall and CPU seconds."""
+    out = [[f(), None, None] for f in fns]  # cold: GL context, numba, lens tables, mesh uploads
     for _ in range(repeat):
-        c0, t0 = time.process_time(), time.perf_counter()
-        rr = fn()
-        t, c = time.perf_counter() - t0, time.process_time() - c0
-        if best is None or t < best:
-            best, cpu = t, c
-    return rr, best, cpu
+        for k, f in enumerate(fns):
+            c0, t0 = time.process_time(), time.perf_counter()
+            out[k][0] = f()
+            t, c = time.perf_counter() - t0, time.process_time() - c0
+            out[k][1] = t if out[k][1] is None else min(out[k][1], t)
+            out[k][2] = c if out[k][2] is None else min(out[k][2], c)
+    return out
 
 
 def main(argv=None) -> int:
@@ -103,12 +107,12 @@ def main(argv=None) -> int:
     old_objects = old.objects_from_placements(scene.placements)
     old_light = old.Lighting(**{f: getattr(light, f) for f in ("key_dir_floor", "key_intensity", "ambient",
                                                                "ambient_rgb", "key_rgb")})
-    rr_old, t_old, c_old = timed(lambda: old.render_objects(cam, old_objects, **{**kw, "light": old_light}),
-                                 args.repeat)
-    rr_new, t_new, c_new = timed(lambda: render_objects(cam, new_objects, **kw), args.repeat)
+    (rr_old, t_old, c_old), (rr_new, t_new, c_new) = timed(
+        [lambda: old.render_objects(cam, old_objects, **{**kw, "light": old_light}),
+         lambda: render_objects(cam, new_objects, **kw)], args.repeat)
 
     print(f"render_objects on {args.scene}: {w}x{h}, {len(scene.placements)} pieces, ssaa {ssaa}; "
-          f"best of {args.repeat} warm calls each, same process (load average {os.getloadavg()[0]:.1f})")
+          f"best of {args.repeat} warm calls each, in turn (load average {os.getloadavg()[0]:.1f})")
     print(f"{'version':<24} {'wall s':>8} {'cpu s':>8}")
     print(f"{'reference ' + args.ref:<24} {t_old:8.3f} {c_old:8.3f}")
     print(f"{'current':<24} {t_new:8.3f} {c_new:8.3f}")

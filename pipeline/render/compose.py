@@ -82,19 +82,23 @@ def _compose_split(window_depth, straight_half, color, alpha, depth_m, znear, zf
     h2, w2 = straight_half.shape[0], straight_half.shape[1]
     nf = znear * zfar
     fn = zfar - znear
+    # the tent is separable: (1, 2, 1) along each row of the hard coverage, then down the columns
+    hs = np.zeros((H, W), np.int8)
     for y in range(H):
         for x in range(W):
-            acc = 0
-            for dy in range(-1, 2):
-                yy = y + dy
-                if yy < 0 or yy >= H:
-                    continue
-                for dx in range(-1, 2):
-                    xx = x + dx
-                    if xx < 0 or xx >= W:
-                        continue
-                    if window_depth[yy, xx] < 1.0:
-                        acc += (2 - abs(dy)) * (2 - abs(dx))
+            if window_depth[y, x] < 1.0:
+                hs[y, x] += 2
+                if x > 0:
+                    hs[y, x - 1] += 1
+                if x + 1 < W:
+                    hs[y, x + 1] += 1
+    for y in range(H):
+        for x in range(W):
+            acc = 2 * np.int32(hs[y, x])
+            if y > 0:
+                acc += hs[y - 1, x]
+            if y + 1 < H:
+                acc += hs[y + 1, x]
             a = np.float32(acc) * np.float32(1.0 / 16.0)
             alpha[y, x] = a
             d = window_depth[y, x]
