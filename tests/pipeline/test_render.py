@@ -479,7 +479,7 @@ def test_split_render_matches_the_single_pass_render():
 
 
 def test_big_crops_take_the_split_path_by_default(monkeypatch):
-    import pipeline.render as R
+    import pipeline.render.furniture as R
 
     cam = make_camera((320, 240))
     objs = [RenderObject(trimesh.creation.box((0.3, 0.3, 0.3)), translate(0.3, 0.2, 0.15), (0.5, 0.5, 0.5))]
@@ -516,8 +516,25 @@ def test_msaa_sample_count_is_checked():
             r.render_raw(None, (32, 32), msaa=3)
 
 
+def test_a_colour_only_read_gives_the_same_colour_and_no_depth():
+    from pipeline.render.camera import intrinsics_camera
+    from pipeline.render.gl import _pyrender, _scene_add
+
+    pyrender = _pyrender()
+    cam = make_camera((96, 72))
+    scene = pyrender.Scene(bg_color=[0.0, 0.0, 0.0, 0.0], ambient_light=[0.5, 0.5, 0.5])
+    _scene_add(scene, intrinsics_camera(cam.K), pose=gl_camera_pose(cam.cam_from_floor))
+    _scene_add(scene, pyrender.Mesh.from_trimesh(trimesh.creation.box((0.4, 0.4, 0.4))), pose=translate(0.3, 0.2, 0.2))
+    with Renderer(96, 72) as r:
+        for msaa in (0, 4):
+            col, dep = r.render_raw(scene, (96, 72), pyrender.RenderFlags.RGBA, msaa=msaa)
+            col_only, none = r.render_raw(scene, (96, 72), pyrender.RenderFlags.RGBA, msaa=msaa, depth=False)
+            assert none is None and dep.shape == (72, 96) and (dep < 1).any()
+            assert (col[..., 3] > 0).any() and np.array_equal(col_only, col)
+
+
 def test_lights_are_summed_in_insertion_order_whatever_the_memory_layout():
-    from pipeline.render import _pyrender, _scene_add
+    from pipeline.render.gl import _pyrender, _scene_add
 
     pyrender = _pyrender()
     orders = []
@@ -538,7 +555,7 @@ import numpy as np
 from pipeline.composite import composite
 from pipeline.render import RenderObject, render_objects
 from pipeline.meshes import furniture_mesh
-from pipeline.synthroom import random_camera, random_room_spec, render_room
+from models.synthroom import random_camera, random_room_spec, render_room
 rng = np.random.default_rng(3)
 spec = random_room_spec(rng)
 cam = random_camera(rng, (320, 240), room=spec)
