@@ -70,9 +70,9 @@ def measure(path: Path, spec: BoardSpec, truth_px: float, radial: str) -> dict:
         cal = calibrate_single_view(gray, spec, name=path.name, radial=radial)
     except IntrinsicsUnreliable as e:
         return {"name": path.name, "refused": str(e)}
-    f = float(cal.K[0, 0])
-    return {"name": path.name, "refused": None, "err": f / truth_px - 1, "std": cal.focal_std_px / truth_px,
-            "k1": bool(cal.dist_coeffs[0] != 0)}
+    f = float(cal.camera.K[0, 0])
+    return {"name": path.name, "refused": None, "err": f / truth_px - 1, "std": cal.camera.focal_std_px / truth_px,
+            "k1": bool(cal.camera.dist_coeffs[0] != 0)}
 
 
 def summary(rows: list[dict]) -> dict:

@@ -5,6 +5,7 @@ dataclasses; ``pipeline/`` wraps them into the scene model.
 """
 
 from .board import BoardSpec, board_ambiguity_warning, parse_board, parse_length
+from .camera import Camera
 from .detect import Detection, detect_corners, homography_residual_px, orient_corners
 from .errors import (
     BoardCutOff,
@@ -32,7 +33,7 @@ from .pose import Pose, max_plausible_rms_px, solve_floor_pose
 from .single_view import SingleViewCalibration, calibrate_single_view
 
 __all__ = [
-    "BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning",
+    "BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning", "Camera",
     "Detection", "detect_corners", "orient_corners", "homography_residual_px",
     "CalibrationError", "BoardSpecError", "CheckerboardNotFound", "WrongBoardSize", "BoardCutOff",
     "NoWhiteBorder", "MultipleBoards",

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from .board import BoardSpec
+from .camera import Camera
 from .errors import CameraFileError, IntrinsicsUnreliable
 from .view_fit import fit_view, sheet_height_range_m
 
@@ -83,37 +84,47 @@ EXIF_35MM_RANGE_MM = (8.0, 1200.0)
 
 @dataclass(frozen=True, eq=False)
 class CameraIntrinsics:
-    """Pinhole intrinsics with OpenCV distortion.
+    """A camera file's intrinsics (or a photo's fit of them): a :class:`Camera` without pose, and its notes.
 
     Parameters
     ----------
-    K : ndarray of shape (3, 3) and dtype float64
-    dist_coeffs : ndarray of shape (n,), n >= 5, dtype float64
-        (k1, k2, p1, p2, k3, ...).
-    size_wh : (int, int)
-        Image size ``K`` belongs to.
-    source : str
-        Where it came from, e.g. ``"camera_file:intrinsics.xml"``.
+    camera : Camera
+        ``cam_from_floor`` None; ``intrinsics_source`` says where it came
+        from, e.g. ``"camera_file:intrinsics.xml"``; ``size_wh`` ``(0, 0)``
+        when the file has no image size.
     notes : tuple of str
         What was assumed or changed (scaling, rotation, missing size).
+
+    ``K``, ``dist_coeffs``, ``size_wh`` and ``source`` are the camera's.
     """
 
-    K: np.ndarray
-    dist_coeffs: np.ndarray
-    size_wh: tuple
-    source: str
+    camera: Camera
     notes: tuple = ()
 
     def __post_init__(self):
-        K = np.array(self.K, dtype=np.float64).reshape(3, 3)
-        d = np.array(self.dist_coeffs, dtype=np.float64).ravel()
-        if d.size < 5:
-            d = np.concatenate([d, np.zeros(5 - d.size)])
-        K.setflags(write=False)
-        d.setflags(write=False)
-        object.__setattr__(self, "K", K)
-        object.__setattr__(self, "dist_coeffs", d)
-        object.__setattr__(self, "size_wh", (int(self.size_wh[0]), int(self.size_wh[1])))
+        if not isinstance(self.camera, Camera) or self.camera.cam_from_floor is not None:
+            raise TypeError(f"`camera` must be a calibration.Camera without pose, got {self.camera!r}")
+        object.__setattr__(self, "notes", tuple(self.notes))
+
+    @property
+    def K(self) -> np.ndarray:
+        return self.camera.K
+
+    @property
+    def dist_coeffs(self) -> np.ndarray:
+        return self.camera.dist_coeffs
+
+    @property
+    def size_wh(self) -> tuple[int, int]:
+        return self.camera.size_wh
+
+    @property
+    def source(self) -> str:
+        return self.camera.intrinsics_source
+
+
+def _intrinsics(K, D, size_wh, source: str, notes=()) -> CameraIntrinsics:
+    return CameraIntrinsics(Camera(K, D, size_wh, None, source), tuple(notes))
 
 
 def _read_mat(fs, keys):
@@ -182,7 +193,7 @@ def load_camera_file(path: str | os.PathLike) -> CameraIntrinsics:
     if D.size not in (4, 5, 8, 12, 14) or not np.all(np.isfinite(D)):
         raise CameraFileError(f"camera file {base}: {dk} must hold 4, 5, 8, 12 or 14 finite numbers, got {D.size}")
     size = (w, h) if w and h else (0, 0)
-    return CameraIntrinsics(K, D, size, f"camera_file:{base}", tuple(notes))
+    return _intrinsics(K, D, size, f"camera_file:{base}", notes)
 
 
 def _rotate(K, D, size_wh, clockwise: bool):
@@ -233,7 +244,7 @@ def adapt_intrinsics(intr: CameraIntrinsics, image_size_wh: tuple[int, int]) -> 
                 f"({K[0, 2]:.0f}, {K[1, 2]:.0f}) is outside the {w}x{h} photo: add image_width and image_height to it"
             )
         notes.append(f"{name} has no image size; assumed it is for the {w}x{h} photo")
-        return (CameraIntrinsics(K, D, (w, h), intr.source, tuple(notes)),)
+        return (_intrinsics(K, D, (w, h), intr.source, notes),)
     cands = []
     if abs(W / H - w / h) < 0.01 * (w / h):
         cands.append((K, D, (W, H), None))
@@ -262,7 +273,7 @@ def adapt_intrinsics(intr: CameraIntrinsics, image_size_wh: tuple[int, int]) -> 
             K2[1, 2] = (K2[1, 2] + 0.5) * (h / H2) - 0.5
             n.append(f"scaled K by {s:.4g} from {W2}x{H2} to {w}x{h}")
         src = intr.source + (f"+rot90{'cw' if rot == 'clockwise' else 'ccw'}" if rot else "")
-        out.append(CameraIntrinsics(K2, D2, (w, h), src, tuple(n)))
+        out.append(_intrinsics(K2, D2, (w, h), src, n))
     return tuple(out)
 
 
@@ -299,7 +310,7 @@ def write_camera_file(path: str | os.PathLike, camera, *, extra: dict | None = N
     Parameters
     ----------
     path : str or PathLike
-    camera : CameraIntrinsics or MultiViewCalibration
+    camera : Camera, CameraIntrinsics or MultiViewCalibration
         Anything with ``intrinsics()`` and ``camera_file_fields()`` counts
         as a multi-view calibration.
     extra : dict, optional
@@ -318,7 +329,9 @@ def write_camera_file(path: str | os.PathLike, camera, *, extra: dict | None = N
         A field value of another type.
     """
     fields = {}
-    if not isinstance(camera, CameraIntrinsics):
+    if isinstance(camera, CameraIntrinsics):
+        camera = camera.camera
+    elif not isinstance(camera, Camera):
         fields.update(camera.camera_file_fields())
         camera = camera.intrinsics()
     fields.update(extra or {})

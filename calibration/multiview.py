@@ -42,9 +42,10 @@ import cv2
 import numpy as np
 
 from .board import BoardSpec, board_ambiguity_warning
+from .camera import Camera
 from .detect import detect_corners, to_gray
 from .errors import CalibrationError, CheckerboardNotFound
-from .intrinsics import CameraIntrinsics, write_camera_file
+from .intrinsics import write_camera_file
 
 __all__ = [
     "ImageSizeMismatch",
@@ -379,9 +380,9 @@ class MultiViewCalibration:
         """``{name: rms_px}`` of the used views."""
         return {v.name: float(v.rms_px) for v in self.used}
 
-    def intrinsics(self) -> CameraIntrinsics:
-        """The result as :class:`calibration.CameraIntrinsics` (source ``"calibrate"``)."""
-        return CameraIntrinsics(self.K, self.dist_coeffs, self.size_wh, "calibrate")
+    def intrinsics(self) -> Camera:
+        """The result as a :class:`calibration.Camera` without pose (source ``"calibrate"``)."""
+        return Camera(self.K, self.dist_coeffs, self.size_wh, None, "calibrate")
 
     def camera_file_fields(self) -> dict:
         """What :func:`calibration.write_camera_file` writes after the four standard fields, in order.

@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 
 from .board import BoardSpec
+from .camera import Camera
 from .detect import detect_corners, to_gray
 from .errors import IntrinsicsUnreliable, PoseImplausible
 from .intrinsics import (
@@ -48,20 +49,15 @@ VAGUE_FOCAL_REL_STD = 0.01
 class SingleViewCalibration:
     """Everything the pipeline needs from the board in one photo.
 
-    ``K`` (3, 3), ``dist_coeffs`` (n,), ``size_wh`` (w, h),
-    ``cam_from_floor`` (4, 4; floor metres to OpenCV camera),
-    ``intrinsics_source`` (``"camera_file"``, ``"exif"`` or ``"board"``),
-    ``focal_std_px`` (None for camera files), ``corners_px``
+    ``camera`` (a :class:`Camera` posed over the floor: ``cam_from_floor``
+    maps floor metres to the OpenCV camera; ``intrinsics_source``
+    ``"camera_file"``, ``"exif"`` or ``"board"``; ``focal_std_px`` None for
+    camera files), and what only this calibration has: ``corners_px``
     (cols * rows, 2; order of :func:`detect_corners`),
     ``reprojection_rms_px``, ``detector`` and ``warnings``.
     """
 
-    K: np.ndarray
-    dist_coeffs: np.ndarray
-    size_wh: tuple
-    cam_from_floor: np.ndarray
-    intrinsics_source: str
-    focal_std_px: float | None
+    camera: Camera
     corners_px: np.ndarray
     reprojection_rms_px: float
     detector: str
@@ -260,12 +256,7 @@ def calibrate_single_view(
                     f"point at the image centre, {lens}; pass --camera for a calibrated camera"
                 )
     return SingleViewCalibration(
-        K=np.array(K, dtype=np.float64),
-        dist_coeffs=np.array(dist, dtype=np.float64),
-        size_wh=(w, h),
-        cam_from_floor=np.array(pose.cam_from_floor),
-        intrinsics_source=source,
-        focal_std_px=fstd,
+        camera=Camera(K, dist, (w, h), pose.cam_from_floor, source, fstd),
         corners_px=np.array(det.corners_px),
         reprojection_rms_px=pose.rms_px,
         detector=det.detector,

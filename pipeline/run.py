@@ -178,17 +178,10 @@ def calibrate_stage(rgb: np.ndarray, options: RunOptions, *, name: str | None = 
         exif_kw = {"exif_focal_35mm": exif.focal_35mm, "exif_focal_mm": exif.focal_mm}
     cal = calibrate_single_view(rgb, spec, camera_file=options.camera_file, name=name, **exif_kw)
     used_m, info, scale_warnings = board_scale(rgb, cal.corners_px, cols, rows, options.square)
-    cam_from_floor = np.array(cal.cam_from_floor, dtype=np.float64)
+    cam_from_floor = np.array(cal.camera.cam_from_floor, dtype=np.float64)
     cam_from_floor[:3, 3] *= used_m / square_m  # the pose scales with the square; the intrinsics do not
     square_m = used_m
-    camera = Camera(
-        K=cal.K,
-        dist_coeffs=cal.dist_coeffs,
-        size_wh=cal.size_wh,
-        cam_from_floor=cam_from_floor,
-        intrinsics_source=cal.intrinsics_source,
-        focal_std_px=cal.focal_std_px,
-    )
+    camera = dataclasses.replace(cal.camera, cam_from_floor=cam_from_floor)
     board = Board(cols, rows, square_m, cal.corners_px, cal.reprojection_rms_px, cal.detector)
     hw = height_warning(camera.height_m, info["source"])
     if scale_info is not None:

@@ -31,6 +31,10 @@ from typing import Any
 import numpy as np
 import shapely.geometry
 
+from calibration.camera import Camera
+from calibration.camera import arrays_equal as _arr_eq
+from calibration.camera import readonly_array as _ro
+
 SCHEMA_VERSION = 1
 MESH_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
 """Axis names a placement's ``mesh_front`` and ``mesh_up`` take (those of :func:`pipeline.meshes.load_user_mesh`)."""
@@ -55,131 +59,8 @@ class SceneFileError(ValueError):
     """A ``scene.json`` that cannot be read: wrong schema, missing field, bad value."""
 
 
-def _ro(a, shape=None, name="array") -> np.ndarray:
-    arr = np.array(a, dtype=np.float64)
-    if shape is not None:
-        if len(shape) != arr.ndim or any(s is not None and s != d for s, d in zip(shape, arr.shape)):
-            raise ValueError(f"`{name}` must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"`{name}` must be finite, got {arr}")
-    arr.setflags(write=False)
-    return arr
-
-
-def _arr_eq(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.shape == b.shape and bool(np.array_equal(a, b))
-
-
 def _tolist(a: np.ndarray) -> list:
     return np.asarray(a, dtype=np.float64).tolist()
-
-
-@dataclass(frozen=True, eq=False)
-class Camera:
-    """A calibrated pinhole camera posed over the floor.
-
-    Parameters
-    ----------
-    K : ndarray of shape (3, 3)
-        Intrinsic matrix in pixels for an image of ``size_wh``.
-    dist_coeffs : ndarray of shape (n,), n >= 5
-        OpenCV distortion coefficients (k1, k2, p1, p2, k3, ...).
-    size_wh : (int, int)
-        Width and height in pixels of the image ``K`` belongs to.
-    cam_from_floor : ndarray of shape (4, 4)
-        Rigid transform from the floor frame (metres, z up) to the OpenCV
-        camera frame (x right, y down, z forward).
-    intrinsics_source : str
-        Where ``K`` came from: ``"camera_file"``, ``"exif"``, ``"board"``, ...
-    focal_std_px : float or None
-        One-sigma uncertainty of the focal length, when it was estimated.
-    """
-
-    K: np.ndarray
-    dist_coeffs: np.ndarray
-    size_wh: tuple[int, int]
-    cam_from_floor: np.ndarray
-    intrinsics_source: str
-    focal_std_px: float | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "K", _ro(self.K, (3, 3), "K"))
-        d = _ro(self.dist_coeffs, (None,), "dist_coeffs")
-        if d.size < 5:
-            d2 = np.zeros(5)
-            d2[: d.size] = d
-            d = _ro(d2)
-        object.__setattr__(self, "dist_coeffs", d)
-        w, h = (int(v) for v in self.size_wh)
-        if w <= 0 or h <= 0:
-            raise ValueError(f"`size_wh` must be positive, got {self.size_wh}")
-        object.__setattr__(self, "size_wh", (w, h))
-        object.__setattr__(self, "cam_from_floor", _ro(self.cam_from_floor, (4, 4), "cam_from_floor"))
-        if self.focal_std_px is not None:
-            object.__setattr__(self, "focal_std_px", float(self.focal_std_px))
-
-    def __eq__(self, other):
-        if not isinstance(other, Camera):
-            return NotImplemented
-        return (
-            _arr_eq(self.K, other.K)
-            and _arr_eq(self.dist_coeffs, other.dist_coeffs)
-            and self.size_wh == other.size_wh
-            and _arr_eq(self.cam_from_floor, other.cam_from_floor)
-            and self.intrinsics_source == other.intrinsics_source
-            and self.focal_std_px == other.focal_std_px
-        )
-
-    __hash__ = None
-
-    @property
-    def R(self) -> np.ndarray:
-        """Rotation part of ``cam_from_floor``, shape (3, 3)."""
-        return self.cam_from_floor[:3, :3]
-
-    @property
-    def t(self) -> np.ndarray:
-        """Translation part of ``cam_from_floor``, shape (3,)."""
-        return self.cam_from_floor[:3, 3]
-
-    @property
-    def center_floor_m(self) -> np.ndarray:
-        """Camera centre in the floor frame, metres, shape (3,)."""
-        return -self.R.T @ self.t
-
-    @property
-    def height_m(self) -> float:
-        """Height of the camera centre above the floor plane, metres."""
-        return float(self.center_floor_m[2])
-
-    def project(self, floor_xyz_m: np.ndarray, *, distort: bool = True) -> np.ndarray:
-        """Project floor-frame points (N, 3) to pixels (N, 2) as ``(u, v)``.
-
-        Points behind the camera give NaN.
-
-        >>> cam = Camera(np.diag([100.0, 100.0, 1.0]) + [[0, 0, 50], [0, 0, 40], [0, 0, 0]],
-        ...              np.zeros(5), (100, 80), np.eye(4), "test")
-        >>> cam.project(np.array([[0.0, 0.0, 2.0]])).tolist()
-        [[50.0, 40.0]]
-        """
-        p = np.asarray(floor_xyz_m, dtype=np.float64).reshape(-1, 3)
-        pc = p @ self.R.T + self.t
-        z = pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = pc[:, 0] / z
-            y = pc[:, 1] / z
-        if distort and np.any(self.dist_coeffs != 0):
-            k1, k2, p1, p2, k3 = self.dist_coeffs[:5]
-            r2 = x * x + y * y
-            radial = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2
-            xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
-            yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-            x, y = xd, yd
-        u = self.K[0, 0] * x + self.K[0, 1] * y + self.K[0, 2]
-        v = self.K[1, 1] * y + self.K[1, 2]
-        out = np.stack([u, v], axis=1)
-        out[z <= 1e-9] = np.nan
-        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -580,6 +461,8 @@ def scene_from_dict(d: dict, *, where: str = "scene.json", base_dir: str | os.Pa
             intrinsics_source=_need(c, "intrinsics_source", f"{where}: camera"),
             focal_std_px=c.get("focal_std_px"),
         )
+        if camera.cam_from_floor is None:
+            raise ValueError("`camera` has no `cam_from_floor`: a scene's camera must be posed over the floor")
         board = None
         if d.get("board") is not None:
             b = d["board"]

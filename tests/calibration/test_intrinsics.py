@@ -7,6 +7,7 @@ import pytest
 from calib_synth import DATA, look_at, need, project, render_board
 from calibration import (
     BoardSpec,
+    Camera,
     CameraFileError,
     CameraIntrinsics,
     IntrinsicsUnreliable,
@@ -40,7 +41,7 @@ def test_rotated_intrinsics_project_like_the_rotated_image(clockwise):
     W, H = 1600, 1200
     K = np.array([[1500.0, 0, 830], [0, 1510.0, 570], [0, 0, 1]])
     D = np.array([0.08, -0.2, 0.003, -0.002, 0.05])
-    intr = CameraIntrinsics(K, D, (W, H), "test")
+    intr = CameraIntrinsics(Camera(K, D, (W, H), None, "test"))
     cands = adapt_intrinsics(intr, (H, W))
     rot = cands[0] if clockwise else cands[1]
     pts = np.random.default_rng(0).uniform([-0.5, -0.4, 1.5], [0.5, 0.4, 3.0], (50, 3))
@@ -68,7 +69,7 @@ def test_opencv_stereo_file_without_size():
 
 def test_camera_file_extra_fields(tmp_path):
     K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])
-    intr = CameraIntrinsics(K, np.zeros(5), (1280, 960), "test")
+    intr = CameraIntrinsics(Camera(K, np.zeros(5), (1280, 960), None, "test"))
     extra = {"rms": 0.25, "flags": 3, "camera": "phone", "names": ["a.jpg", "b.jpg"], "std_dev": {"fx": 1.5},
              "per_view_rms": np.array([[0.2], [0.3]])}
     p = write_camera_file(tmp_path / "cam.yaml", intr, extra=extra)
@@ -88,7 +89,7 @@ def test_camera_file_extra_fields(tmp_path):
 @pytest.mark.parametrize("ext", ["yml", "xml"])
 def test_write_read_round_trip_and_scaling(tmp_path, ext):
     K = np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]])
-    intr = CameraIntrinsics(K, [0.1, -0.05, 0, 0, 0], (1280, 960), "test")
+    intr = CameraIntrinsics(Camera(K, [0.1, -0.05, 0, 0, 0], (1280, 960), None, "test"))
     p = tmp_path / f"cam.{ext}"
     write_camera_file(p, intr)
     back = load_camera_file(p)
@@ -205,7 +206,8 @@ def test_empty_camera_file(tmp_path):
 def test_thin_prism_terms_cannot_be_rotated():
     d = np.zeros(12)
     d[8] = 0.01
-    intr = CameraIntrinsics(np.array([[1000.0, 0, 800], [0, 1000, 600], [0, 0, 1]]), d, (1600, 1200), "camera_file:c.yml")
+    K = np.array([[1000.0, 0, 800], [0, 1000, 600], [0, 0, 1]])
+    intr = CameraIntrinsics(Camera(K, d, (1600, 1200), None, "camera_file:c.yml"))
     with pytest.raises(CameraFileError, match="cannot rotate thin-prism/tilt distortion terms"):
         adapt_intrinsics(intr, (1200, 1600))
 

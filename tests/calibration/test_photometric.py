@@ -100,8 +100,8 @@ def test_focal_from_the_pixels_beats_the_corners_and_states_its_uncertainty():
 def test_single_view_uses_the_fit_and_reports_rms_against_the_detected_corners():
     img, spec, true = _shot()
     cal = calibrate_single_view(img, spec)
-    assert cal.intrinsics_source == "board"
-    assert abs(cal.K[0, 0] / F_PX - 1) < 0.005
+    assert cal.camera.intrinsics_source == "board"
+    assert abs(cal.camera.K[0, 0] / F_PX - 1) < 0.005
     assert any("fitted to the photo's pixels" in w for w in cal.warnings)
     det = detect_corners(img, spec)
     np.testing.assert_array_equal(cal.corners_px, det.corners_px)

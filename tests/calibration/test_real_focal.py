@@ -45,7 +45,7 @@ def _case(path, spec, truth_px):
     except IntrinsicsUnreliable as e:
         assert "pass --camera" in str(e)
         return
-    f, std = float(cal.K[0, 0]), float(cal.focal_std_px)
+    f, std = float(cal.camera.K[0, 0]), float(cal.camera.focal_std_px)
     err = f / truth_px - 1
     if abs(err) <= 0.01:
         return

@@ -122,17 +122,17 @@ def calibrate_renders(seeds=range(N_RENDERS)):
         except IntrinsicsUnreliable:  # an honest refusal (board too small or too flat for a focal length)
             rows.append(dict(row, source="refused"))
             continue
-        n_true, n_est = cam.cam_from_floor[:3, 2], cal.cam_from_floor[:3, 2]
-        R, t = cal.cam_from_floor[:3, :3], cal.cam_from_floor[:3, 3]
+        n_true, n_est = cam.cam_from_floor[:3, 2], cal.camera.cam_from_floor[:3, 2]
+        R, t = cal.camera.cam_from_floor[:3, :3], cal.camera.cam_from_floor[:3, 3]
         h_true = cam.center_floor_m[2]
         rows.append(
             dict(
                 row,
-                focal_err=(cal.K[0, 0] - f_true) / f_true,
-                focal_z=abs(cal.K[0, 0] - f_true) / cal.focal_std_px,
+                focal_err=(cal.camera.K[0, 0] - f_true) / f_true,
+                focal_z=abs(cal.camera.K[0, 0] - f_true) / cal.camera.focal_std_px,
                 normal_err_deg=math.degrees(math.acos(float(np.clip(n_true @ n_est, -1, 1)))),
                 height_err=((-R.T @ t)[2] - h_true) / h_true,
-                source=cal.intrinsics_source,
+                source=cal.camera.intrinsics_source,
             )
         )
     return rows

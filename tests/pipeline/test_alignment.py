@@ -119,7 +119,7 @@ def test_board_alignment_on_synthetic_photos_is_under_a_pixel(tmp_path, dist):
     fs.write("distortion_coefficients", np.asarray(truth.dist_coeffs, float).reshape(1, -1))
     fs.release()
     cal = calibrate_single_view(photo, BoardSpec(9, 6, 0.04), camera_file=f)
-    cam = Camera(cal.K, cal.dist_coeffs, cal.size_wh, cal.cam_from_floor, cal.intrinsics_source)
+    cam = cal.camera
     board = Board(9, 6, 0.04, cal.corners_px, cal.reprojection_rms_px, cal.detector)
     assert board_alignment_px(cam, board) < 1.0
 

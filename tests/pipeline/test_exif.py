@@ -110,10 +110,10 @@ def test_calibrate_stage_uses_the_exif_focal(tmp_path, oblique):
 
 
 def test_camera_file_wins_over_exif(tmp_path, oblique):
-    from calibration import CameraIntrinsics, write_camera_file
+    from calibration import write_camera_file
 
     cf = tmp_path / "cam.yaml"
-    write_camera_file(cf, CameraIntrinsics(oblique.camera.K, np.zeros(5), SIZE_WH, "truth"))
+    write_camera_file(cf, Camera(oblique.camera.K, np.zeros(5), SIZE_WH, None, "truth"))
     photo = read_photo(_write_jpeg(tmp_path / "room.jpg", oblique.image, focal_35mm=50))
     cols, rows, sq = oblique.board_spec
     cam, _, _ = calibrate_stage(photo.rgb, RunOptions(board=f"{cols}x{rows}", square=str(sq), camera_file=str(cf)), exif=photo.exif)

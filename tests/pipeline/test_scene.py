@@ -125,6 +125,11 @@ def test_read_errors_name_the_problem(tmp_path):
     p.write_text(json.dumps(d))
     with pytest.raises(SceneFileError, match="`K` must have shape"):
         read_scene(p)
+    d["camera"]["K"] = json.loads(dumps_scene(_scene()))["camera"]["K"]
+    d["camera"]["cam_from_floor"] = None  # a camera without pose is intrinsics alone, no scene's camera
+    p.write_text(json.dumps(d))
+    with pytest.raises(SceneFileError, match="`camera` has no `cam_from_floor`: a scene's camera must be posed"):
+        read_scene(p)
 
 
 def test_project_matches_opencv():
