@@ -46,6 +46,7 @@ def _build_main_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", "-o", metavar="DIR", help="output folder (default arlayout-out/<photo stem>/)")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     _add_run_options(p)
+    _add_log_options(p)
     p.add_argument("--version", action="version", version=f"arlayout {__version__}")
     return p
 
@@ -81,33 +82,50 @@ Exit code 1 when any photo failed.
 """
 
 
-def _add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--camera", metavar="CAMERA.yaml", help="OpenCV camera file (camera_matrix, distortion_coefficients, image_width, image_height); without it the focal length is estimated from the board")
-    p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of the board, e.g. 9x6 for a board of 10 x 7 squares (default 9x6, what `arlayout board` prints and the shipped example's board)")
-    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square: metres (0.02) or with a unit (20mm, 2cm, 0.75in); default: measured from the A4/Letter/A3 sheet around the board, else 20mm (what `arlayout board` prints); a --square the sheet disagrees with is warned about")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the layout (same inputs and seed give the same scene.json)")
-    p.add_argument("--segmenter", default="auto", choices=("auto", "onnx", "grabcut"), help="floor segmenter: auto (the shipped model refined by GrabCut, falling back to GrabCut), onnx or grabcut (default auto)")
-    p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of another floor model (YAML beside its .onnx; see models/floor.yaml)")
-    p.add_argument("--max-pixels", type=int, default=None, metavar="N", help="refuse photos with more pixels than this (default 100000000)")
-    p.add_argument("--variants", type=int, default=None, metavar="K", help="composite K layouts (solver seeds SEED .. SEED+K-1) as composite-1 ... composite-K, the scene of layout k in variant-k/scene.json (default 1)")
-    p.add_argument("--format", default=None, choices=("png", "jpg"), help="image format of the composites; jpg adds composite.jpg (default png)")
-    p.add_argument("--scenario", default=None, metavar="NAME", help="scenario of the semantic database for small objects, e.g. \"after supper\" (pipeline/semantics.yaml or the list's semantics: section)")
-    p.add_argument("--camera-clearance", type=_metres_arg, default=None, metavar="M", help="keep furniture this many metres from the point on the floor below the camera, where it would fill the picture (default 1.6)")
-    p.add_argument("--strict", action="store_true", help="fail (exit 1, no outputs) when any item of the list does not fit, instead of placing what fits and naming the rest")
-    p.add_argument("--ground", default=None, choices=("indoor", "outdoor", "auto"), help="with the pretrained scene parser installed: furnish the floor (indoor, default), the outdoor ground (grass, earth, sidewalk, road, field), or pick (auto: outdoor when the photo shows ground and sky but no floor)")
+def _word(parse):
+    """An argparse ``type`` from a parse function of :mod:`pipeline.options` (its ValueError becomes the usage error)."""
+
+    def word(text: str):
+        try:
+            return parse(text)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+
+    word.__name__ = parse.__name__
+    return word
+
+
+def _add_run_options(p, names=None, *, help: dict | None = None) -> None:
+    """Add the flags of the ``RunOptions`` fields ``names`` (default all) to ``p``, as their metadata defines them.
+
+    Each value lands in ``args.<field name>``, None when not given (the
+    field's default then); ``help`` replaces a field's help text where a
+    subcommand uses the option otherwise.
+    """
+    from pipeline.options import RunOptions, option_flags
+
+    flags, defaults = option_flags(), RunOptions()
+    for name in names or flags:
+        spec = flags[name]
+        choices = spec.choices() if spec.choices is not None else None
+        text = (help or {}).get(name, spec.help).format(default=getattr(defaults, name), choices=", ".join(choices or ()))
+        if spec.switch:
+            p.add_argument(spec.flag, dest=name, action="store_true", default=None, help=text)
+        else:
+            p.add_argument(spec.flag, dest=name, default=None, metavar=spec.metavar, choices=choices, help=text,
+                           type=None if spec.parse is None else _word(spec.parse))
+
+
+def _add_log_options(p: argparse.ArgumentParser, *, quiet: str = "only errors") -> None:
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    p.add_argument("-q", "--quiet", action="store_true", help=quiet)
 
 
 def _options(args):
-    from pipeline.run import RunOptions
+    """``RunOptions`` from the run options on ``args`` (those the subcommand has), defaults for the others."""
+    from pipeline.options import RunOptions, option_flags
 
-    return RunOptions.from_cli(
-        board=args.board, square=args.square, camera_file=args.camera, seed=args.seed, segmenter=args.segmenter, max_pixels=args.max_pixels,
-        segmenter_model=args.segmenter_model, scenario=args.scenario, variants=args.variants, format=args.format, strict=args.strict or None,
-        camera_clearance_m=args.camera_clearance,
-        ground=getattr(args, "ground", None),
-    )
+    return RunOptions.from_cli(**{name: getattr(args, name) for name in option_flags() if hasattr(args, name)})
 
 
 class _Progress:
@@ -145,37 +163,20 @@ class _Progress:
             print(line, file=sys.stderr, flush=True)
 
 
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, got {text!r}")
-    return n
-
-
-def _metres_arg(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = -1.0
-    if not (v >= 0 and v < float("inf")):
-        raise argparse.ArgumentTypeError(f"must be a distance in metres, 0 or more, got {text!r}")
-    return v
-
-
 def _main_batch(argv: list[str]) -> int:
+    from pipeline.options import parse_positive_int
+
     p = argparse.ArgumentParser(prog="arlayout batch", description="Furnish every photo in a folder.", epilog=BATCH_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folder", help="folder of photos")
     p.add_argument("--furniture", "-f", required=True, metavar="LIST.yaml", help="what to place in every photo")
     p.add_argument("--out", "-o", required=True, metavar="OUT", help="output folder")
-    p.add_argument("--workers", type=_positive_int, default=None, help="parallel workers (default: the number of cores)")
+    p.add_argument("--workers", type=_word(parse_positive_int), default=None, help="parallel workers (default: the number of cores)")
     p.add_argument("--executor", choices=("local", "ray"), default="local", help="local process pool, or a Ray cluster")
     p.add_argument("--address", default=None, metavar="RAY_ADDRESS", help="Ray cluster address (default: start a local Ray)")
     p.add_argument("--recursive", "-r", action="store_true", help="also photos in subfolders")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     _add_run_options(p)
+    _add_log_options(p)
     args = p.parse_args(argv)
     _setup_logging(args.verbose, args.quiet)
     from pipeline.batch import run_batch
@@ -295,8 +296,7 @@ def _main_calibrate(argv: list[str]) -> int:
     k3.add_argument("--free-k3", dest="fix_k3", action="store_const", const=False, help="k3 free even when the fit folds back (only warn)")
     p.add_argument("--keep-outliers", action="store_true", help="keep views whose RMS is far above the others (default: drop them and name them)")
     p.add_argument("--subpix-window", type=int, default=None, metavar="N", help="refine corners again with this cornerSubPix half-window in pixels (OpenCV's sample uses 11; see below); default: 0.4 of a square")
-    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    _add_log_options(p, quiet="no progress lines")
     args = p.parse_args(argv)
     if args.subpix_window is not None and not 1 <= args.subpix_window <= 50:
         p.error(f"--subpix-window must be from 1 to 50 pixels, got {args.subpix_window}")
@@ -405,8 +405,7 @@ def _main_render(argv: list[str]) -> int:
     p.add_argument("--furniture", "-f", metavar="LIST.yaml", default=None,
                    help="the furniture list, to re-check its constraints, when it is not found by name")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
-    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    _add_log_options(p)
     args = p.parse_args(argv)
     _setup_logging(args.verbose, args.quiet)
     from pipeline.errors import USER_ERRORS
@@ -440,42 +439,47 @@ why is printed. --segmenter-model takes a model card (YAML beside an .onnx).
 """
 
 
+SEGMENT_HELP = {
+    "segmenter_model": "model card of the network for onnx/auto (default: the shipped model)",
+    "board": "INNER corners of a board on the floor: use its priors (default: no board, no priors)",
+    "square": "side of one square (with --board; default: from the sheet around the board, else 20mm)",
+    "camera_file": "OpenCV camera file (with --board)",
+    "ground": "with the pretrained scene parser: the floor (default), the outdoor ground, or pick (auto)",
+}
+"""Help of the run options ``arlayout segment`` takes, where it uses them otherwise than a run."""
+
+
 def _main_segment(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="arlayout segment", description="Write the floor mask of a photo.",
                                 epilog=SEGMENT_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("photo", help="photo (JPEG, PNG, WebP, TIFF), with or without a board")
     p.add_argument("--out", "-o", required=True, metavar="MASK.png", help="mask to write (PNG, 255 = floor)")
-    p.add_argument("--segmenter", default="auto", help="auto, onnx or grabcut (default auto)")
-    p.add_argument("--segmenter-model", default=None, metavar="CARD.yaml", help="model card of the network for onnx/auto (default: the shipped model)")
-    p.add_argument("--board", default=None, metavar="COLSxROWS", help="INNER corners of a board on the floor: use its priors (default: no board, no priors)")
-    p.add_argument("--square", default=None, metavar="SIZE", help="side of one square (with --board; default: from the sheet around the board, else 20mm)")
-    p.add_argument("--camera", default=None, metavar="CAMERA.yaml", help="OpenCV camera file (with --board)")
+    _add_run_options(p, ("segmenter", "segmenter_model", "board", "square", "camera_file"), help=SEGMENT_HELP)
     p.add_argument("--prob-out", default=None, metavar="PROB.png", help="also write the floor probability (0..255)")
-    p.add_argument("--ground", default="indoor", choices=("indoor", "outdoor", "auto"), help="with the pretrained scene parser: the floor (default), the outdoor ground, or pick (auto)")
+    _add_run_options(p, ("ground",), help=SEGMENT_HELP)
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
-    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    p.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    _add_log_options(p)
     args = p.parse_args(argv)
     _setup_logging(args.verbose, args.quiet)
     from pipeline.errors import USER_ERRORS
     from pipeline.floor import segment_floor
     from pipeline.imageio import read_photo, write_image_atomic
-    from pipeline.run import RunOptions, calibrate_stage
+    from pipeline.run import calibrate_stage
 
     try:
+        opts = _options(args)
         photo = read_photo(args.photo)
         camera = board = None
         if args.board is not None:
-            opts = RunOptions.from_cli(board=args.board, square=args.square, camera_file=args.camera)
             camera, board, _ = calibrate_stage(photo.rgb, opts, name=photo.path.name)
-        seg = segment_floor(photo.rgb, camera, board, segmenter=args.segmenter, model_card=args.segmenter_model,
-                            ground=args.ground)
+        seg = segment_floor(photo.rgb, camera, board, segmenter=opts.segmenter, model_card=opts.segmenter_model,
+                            ground=opts.ground)
         write_image_atomic(args.out, seg.mask.astype("uint8") * 255)
         if args.prob_out:
             write_image_atomic(args.prob_out, (seg.probability * 255 + 0.5).astype("uint8"))
     except (*USER_ERRORS, OSError) as e:
         return _fail(e)
-    reason = seg.info.get("auto", {}).get("reason", f"{args.segmenter} was asked for")
+    reason = seg.info.get("auto", {}).get("reason", f"{opts.segmenter} was asked for")
     summary = {"photo": args.photo, "mask": args.out, "segmenter": seg.segmenter, "reason": reason,
                "floor_fraction": round(seg.floor_fraction, 4), "board": board is not None}
     if args.json:
@@ -556,20 +560,24 @@ def _main_edit(argv: list[str]) -> int:
     p.add_argument("--photo", metavar="PATH", default=None, help="with OUT_DIR: the original photo, when it is not found by name")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=int, default=0, help="port (default: a free one)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the run (with a PHOTO) and of the re-solves")
-    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    p.add_argument("-q", "--quiet", action="store_true", help="only errors (the URL is still printed)")
+    _add_run_options(p.add_argument_group("run options", "with a PHOTO, how it is furnished first; --seed also seeds the re-solves"),
+                     help={"seed": "seed of the run (with a PHOTO) and of the re-solves"})
+    _add_log_options(p, quiet="only errors (the URL is still printed)")
     args = p.parse_args(argv)
     _setup_logging(args.verbose, args.quiet)
     from pathlib import Path
 
     from pipeline.errors import USER_ERRORS
+    from pipeline.options import option_flags
 
     target = Path(args.target)
     if not target.exists():
         p.error(f"{target}: no such file or folder; give a run's folder (with scene.json) or a photo")
     if not (0 <= args.port <= 65535):
         p.error(f"--port must be 0..65535, got {args.port}")
+    given = [flag.flag for name, flag in option_flags().items() if name != "seed" and getattr(args, name) is not None]
+    if given and not target.is_file():
+        p.error(f"{', '.join(given)} only apply with a PHOTO to furnish; {target} is a finished run, which keeps its settings")
     try:
         from pipeline.edit.server import LOCAL_HOSTS, serve
         from pipeline.edit.session import EditSession
@@ -578,11 +586,11 @@ def _main_edit(argv: list[str]) -> int:
         if target.is_file():
             if args.furniture is None:
                 p.error("with a PHOTO, --furniture LIST.yaml is required (or give a finished run's folder)")
-            from pipeline.run import RunOptions, default_out_dir, run_photo
+            from pipeline.run import default_out_dir, run_photo
 
             _note_cold_solver(args.quiet)
             out = Path(args.out) if args.out else default_out_dir(target)
-            res = run_photo(target, args.furniture, out_dir=out, options=RunOptions.from_cli(seed=args.seed))
+            res = run_photo(target, args.furniture, out_dir=out, options=_options(args))
             if not args.quiet:
                 print(res.summary_line(), file=sys.stderr)
             target, photo = out, target

@@ -38,6 +38,10 @@ class RenderError(ArlayoutError):
     """Rendering could not start (for example Mesa's EGL libraries are missing)."""
 
 
+class OptionError(ArlayoutError):
+    """A run option (:class:`pipeline.options.RunOptions`) with a value it cannot take; the message names the flag."""
+
+
 def _user_errors() -> tuple[type[BaseException], ...]:
     """Every error class a user's input can cause, across the packages."""
     errs: list[type[BaseException]] = [ArlayoutError]

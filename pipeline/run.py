@@ -25,6 +25,7 @@ import numpy as np
 import shapely.geometry
 
 from pipeline.errors import ArlayoutError, FurnitureDidNotFit, NoFloorFound
+from pipeline.options import RunOptions
 from pipeline.scene import Board, Camera, Floor, Placement, Scene
 
 log = logging.getLogger("arlayout")
@@ -32,57 +33,6 @@ log = logging.getLogger("arlayout")
 __all__ = ["RunOptions", "RunResult", "run_photo", "calibrate_stage", "segment_stage", "floor_stage", "layout_stage", "render_stage", "measure_layout"]
 
 OUTPUT_FILES = ("composite.png", "scene.json", "scene.glb", "plan.png", "overlay.png", "mask.png", "timings.json")
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """Settings of a run; saved in ``scene.json`` under ``config``."""
-
-    board: str = "9x6"
-    """Inner corners of the board, ``COLSxROWS``; the default (:data:`calibration.board.DEFAULT_BOARD`) is the shipped example's board."""
-    square: str | None = None
-    """Side of one square, metres or with a unit (``20mm``); None: measured from the sheet around the board, else
-    :data:`calibration.board.DEFAULT_SQUARE` (:func:`pipeline.scale.board_scale`)."""
-    camera_file: str | None = None
-    """OpenCV camera file; without it the focal length comes from the board."""
-    seed: int = 0
-    """Seed of the layout solver."""
-    segmenter: str = "auto"
-    """Floor segmenter: ``auto`` (the shipped model refined by GrabCut), ``onnx`` or ``grabcut``."""
-    segmenter_model: str | None = None
-    """Model card (YAML beside an ``.onnx``) of another floor model; default the shipped one."""
-    max_pixels: int = 100_000_000
-    """Photos above this many pixels are refused before decoding."""
-    min_floor_fraction: float = 0.02
-    """Below this share of the image the floor is refused as missing."""
-    simplify_m: float = 0.02
-    """Tolerance of the floor polygon's simplification, metres."""
-    max_distance_m: float = 12.0
-    """The floor polygon is cut at this distance from the camera."""
-    camera_clearance_m: float = 1.6
-    """No furniture within this distance of the point on the floor below the camera."""
-    variants: int = 1
-    """Composite this many layouts (solver seeds seed, seed+1, ...): composite-1 ... composite-K; layout k's scene in ``variant-k/``."""
-    format: str = "png"
-    """Image format of the composites: png, or jpg (composite.jpg beside composite.png)."""
-    scenario: str | None = None
-    """Scenario of the semantic database for small objects (``"after supper"``); None: the classes' own weights."""
-    strict: bool = False
-    """Fail (:class:`pipeline.errors.FurnitureDidNotFit`, no outputs) when any item does not fit, instead of placing what fits."""
-    ground: str = "indoor"
-    """With the pretrained scene parser: ``indoor`` (floor and rug), ``outdoor`` (grass, earth, sidewalk, road, field) or ``auto`` (outdoor when the photo shows ground and sky but no floor)."""
-
-    @classmethod
-    def from_cli(cls, **kw) -> "RunOptions":
-        """Options from CLI values, ``None`` meaning the default."""
-        return cls(**{k: v for k, v in kw.items() if v is not None})
-
-    def to_config(self) -> dict:
-        d = dataclasses.asdict(self)
-        for key in ("camera_file", "segmenter_model"):
-            if d[key] is not None:
-                d[key] = Path(d[key]).name
-        return d
 
 
 @dataclass
