@@ -1,7 +1,8 @@
 """Calibration: board specs, corner detection, intrinsics and the floor pose.
 
 Imports only numpy and OpenCV. Returns plain arrays and small frozen
-dataclasses; ``pipeline/`` wraps them into the scene model.
+dataclasses; its :class:`Camera` (``calibration/camera.py``) is the one camera
+type of every stage, the scene's camera included.
 """
 
 from .board import BoardSpec, board_ambiguity_warning, parse_board, parse_length
