@@ -1,10 +1,12 @@
 """Calibration: board specs, corner detection, intrinsics and the floor pose.
 
 Imports only numpy and OpenCV. Returns plain arrays and small frozen
-dataclasses; ``pipeline/`` wraps them into the scene model.
+dataclasses; its :class:`Camera` (``calibration/camera.py``) is the one camera
+type of every stage, the scene's camera included.
 """
 
 from .board import BoardSpec, board_ambiguity_warning, parse_board, parse_length
+from .camera import Camera
 from .corner_order import orient_corners
 from .detect import Detection, detect_corners
 from .errors import (
@@ -34,7 +36,7 @@ from .pose import Pose, max_plausible_rms_px, solve_floor_pose
 from .single_view import SingleViewCalibration, calibrate_single_view
 
 __all__ = [
-    "BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning",
+    "BoardSpec", "parse_board", "parse_length", "board_ambiguity_warning", "Camera",
     "Detection", "detect_corners", "orient_corners", "homography_residual_px",
     "CalibrationError", "BoardSpecError", "CheckerboardNotFound", "WrongBoardSize", "BoardCutOff",
     "NoWhiteBorder", "MultipleBoards",
