@@ -273,11 +273,7 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
     ``p_outdoor`` by one of the pictures ``outdoor`` ((M, H, W, 3) uint8,
     :func:`models.training.outdoor.outdoor_set`: ground and sky, no floor).
     """
-    import cv2
-
     torch = _torch()
-    from models.training.augment import augment
-
     if p_outdoor > 0 and (outdoor is None or len(outdoor) == 0):
         raise ValueError("`p_outdoor` > 0 needs the `outdoor` pictures")
     if not 0 <= p_negative + p_outdoor < 1:
@@ -310,31 +306,8 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
                 break
             idx = order[k * batch:(k + 1) * batch]
             half = rng.random() < p_half
-            xb, yb = [], []
-            for i in idx:
-                # one draw picks wall-crop negative, outdoor scene or render; without outdoor scenes the draws are
-                # those of the runs before them (a negative's draw only when there are negatives)
-                r = rng.random() if p_outdoor > 0 else None
-                if negatives is not None and len(negatives) and (rng.random() if r is None else r) < p_negative:
-                    a, m = augment(negatives[rng.integers(len(negatives))], np.zeros(masks.shape[1:], bool), rng)
-                elif r is not None and r < p_negative + p_outdoor:
-                    a, m = augment(outdoor[rng.integers(len(outdoor))], np.zeros(masks.shape[1:], bool), rng)
-                else:
-                    a, m = augment(images[i], masks[i], rng)
-                if half:
-                    hw = (a.shape[1] // 2, a.shape[0] // 2)
-                    a = cv2.resize(a, hw, interpolation=cv2.INTER_AREA)
-                    m = cv2.resize(m.astype(np.float32), hw, interpolation=cv2.INTER_AREA) > 0.5
-                xb.append(a)
-                yb.append(m)
-            x = torch.from_numpy(_to_input(np.stack(xb)))
-            y = torch.from_numpy(np.stack(yb).astype(np.float32)[:, None])
-            logits = model(x)
-            bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, y)
-            p = torch.sigmoid(logits)
-            inter = (p * y).sum(dim=(1, 2, 3))
-            dice = 1 - (2 * inter + 1) / (p.sum(dim=(1, 2, 3)) + y.sum(dim=(1, 2, 3)) + 1)
-            loss = bce + 0.5 * dice.mean()
+            xb, yb = _sample_batch(idx, images, masks, negatives, outdoor, p_negative, p_outdoor, half, rng)
+            loss = _loss(torch, model, xb, yb)
             if budget_s is not None:
                 if stop_file is not None and Path(stop_file).exists() and total == 10**9:
                     total = step + max(10, step // 10)
@@ -363,6 +336,51 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
             if step % 25 == 0 or step == total:
                 log(f"step {step} loss {np.mean(losses[-50:]):.4f} {time.perf_counter() - t0:.0f} s")
     model.eval()
+    return model, _facts(step, batch, steps_per_epoch, lr, t0, losses, threads, seed, p_half, init, init_onnx,
+                         negatives, p_negative, outdoor, p_outdoor)
+
+
+def _sample_batch(idx, images, masks, negatives, outdoor, p_negative, p_outdoor, half, rng):
+    """One batch of augmented pictures and masks: renders, or wall-crop negatives and outdoor scenes by chance."""
+    import cv2
+
+    from models.training.augment import augment
+
+    xb, yb = [], []
+    for i in idx:
+        # one draw picks wall-crop negative, outdoor scene or render; without outdoor scenes the draws are
+        # those of the runs before them (a negative's draw only when there are negatives)
+        r = rng.random() if p_outdoor > 0 else None
+        if negatives is not None and len(negatives) and (rng.random() if r is None else r) < p_negative:
+            a, m = augment(negatives[rng.integers(len(negatives))], np.zeros(masks.shape[1:], bool), rng)
+        elif r is not None and r < p_negative + p_outdoor:
+            a, m = augment(outdoor[rng.integers(len(outdoor))], np.zeros(masks.shape[1:], bool), rng)
+        else:
+            a, m = augment(images[i], masks[i], rng)
+        if half:
+            hw = (a.shape[1] // 2, a.shape[0] // 2)
+            a = cv2.resize(a, hw, interpolation=cv2.INTER_AREA)
+            m = cv2.resize(m.astype(np.float32), hw, interpolation=cv2.INTER_AREA) > 0.5
+        xb.append(a)
+        yb.append(m)
+    return xb, yb
+
+
+def _loss(torch, model, xb, yb):
+    """Binary cross-entropy plus half the soft Dice loss of one batch."""
+    x = torch.from_numpy(_to_input(np.stack(xb)))
+    y = torch.from_numpy(np.stack(yb).astype(np.float32)[:, None])
+    logits = model(x)
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, y)
+    p = torch.sigmoid(logits)
+    inter = (p * y).sum(dim=(1, 2, 3))
+    dice = 1 - (2 * inter + 1) / (p.sum(dim=(1, 2, 3)) + y.sum(dim=(1, 2, 3)) + 1)
+    return bce + 0.5 * dice.mean()
+
+
+def _facts(step, batch, steps_per_epoch, lr, t0, losses, threads, seed, p_half, init, init_onnx, negatives,
+           p_negative, outdoor, p_outdoor) -> dict:
+    """What a training run did, for the model card."""
     facts = {"steps": step, "batch": batch, "epochs": round(step / steps_per_epoch, 2), "lr_max": lr,
              "seconds": round(time.perf_counter() - t0, 1), "final_loss": round(float(np.mean(losses[-50:])), 4),
              "threads": threads, "seed": seed, "p_half_resolution": p_half}
@@ -378,7 +396,7 @@ def train(images, masks, *, steps=None, minutes=None, batch=16, lr=4e-3, seed=0,
         facts["p_outdoor"] = p_outdoor
         facts["outdoor"] = {"n": int(len(outdoor)), "kinds": "models.training.outdoor scenes (sky, ground, "
                                                                 "buildings, trees; no floor)"}
-    return model, facts
+    return facts
 
 
 def export_onnx(model, path, size_wh=(256, 192), opset=17) -> float:
@@ -461,10 +479,8 @@ def write_card(card_path, onnx_path, size_wh, facts, metrics):
     return card
 
 
-def main(argv=None) -> int:
-    """``python -m models.training.train_floor``: render data, train, export, measure, write the card."""
-    from models.training import data
-
+def _parser() -> argparse.ArgumentParser:
+    """The command line of :func:`main`."""
     ap = argparse.ArgumentParser(prog="python -m models.training.train_floor", description=__doc__.splitlines()[0])
     ap.add_argument("--n-train", type=int, default=2400, help="training renders")
     ap.add_argument("--n-heldout", type=int, default=100, help="held-out renders for the card's IoU")
@@ -494,7 +510,14 @@ def main(argv=None) -> int:
                     help="share of samples replaced by one of the --outdoor scenes")
     ap.add_argument("--export-checkpoint", default=None, metavar="CKPT.pt",
                     help="only export (and measure) the weights saved in CKPT.pt, no training")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    """``python -m models.training.train_floor``: render data, train, export, measure, write the card."""
+    from models.training import data
+
+    a = _parser().parse_args(argv)
     w, h = (int(v) for v in a.size.split("x"))
     if w % 32 or h % 32:
         print(f"error: --size must be multiples of 32, got {a.size}", file=sys.stderr)
