@@ -112,6 +112,53 @@ class NetworkAlone:
         return Segmentation(probability=p, mask=p > 0.5, segmenter="ade20k", info={}, room=rp)
 
 
+def ran_grabcut(res) -> str:
+    return "yes" if "grabcut" in res.segmenter else "no"
+
+
+def stage_12mp(configs, net, row) -> None:
+    """The segment stage on a 12 MP synthetic photo, with the built-in model and with the network."""
+    import os
+
+    from models.training.data import render_sample_photo
+    from pipeline.floor import segment_floor
+    from pipeline.scene import Board
+
+    big = render_sample_photo(3_000_000, (4032, 3024), ssaa=1)
+    b_cols, b_rows, b_sq = big.spec.board
+    board = Board(b_cols, b_rows, b_sq, np.zeros((b_cols * b_rows, 2)), 0.1, "synthetic")
+    for cfg, network in (("built-in", None), ("ade20k+priors+GrabCut", net)):
+        if cfg not in configs:
+            continue
+        old = os.environ.get("ARLAYOUT_MODELS")
+        if network is None:
+            os.environ["ARLAYOUT_MODELS"] = str(ROOT / "no-models-here")
+        else:
+            os.environ["ARLAYOUT_MODELS"] = str(Path(network).parents[1])
+        try:
+            secs, res = [], None
+            for _ in range(4):
+                t = time.perf_counter()
+                res = segment_floor(big.image, big.camera, board, segmenter="auto", refuse_no_floor=False)
+                secs.append(time.perf_counter() - t)
+        finally:
+            if old is None:
+                os.environ.pop("ARLAYOUT_MODELS", None)
+            else:
+                os.environ["ARLAYOUT_MODELS"] = old
+        warm = min(secs[1:])
+        row("stage-12MP (4032x3024)", cfg, True, ran_grabcut(res), f"IoU {iou(res.mask, big.floor_mask):.4f}",
+            [warm], "<= 600 ms", warm <= 0.6, f"{res.segmenter}; best warm of 3 (cold {1000 * secs[0]:.0f} ms)")
+
+
+def print_table(rows) -> None:
+    """The rows as aligned columns."""
+    head = ("case", "config", "model", "priors", "GrabCut", "result", "ms/img", "target", "met", "note")
+    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
+    for r in [head] + rows:
+        print("  ".join(str(v).ljust(wd) for v, wd in zip(r, widths)).rstrip())
+
+
 def main(argv=None) -> int:
     from models.ade20k import Ade20kSegmenter, find_network
     from models.onnx import AutoSegmenter
@@ -140,9 +187,6 @@ def main(argv=None) -> int:
         rows.append((case, cfg, model, "yes" if uses_priors else "no", grabcut, value,
                      f"{1000 * statistics.mean(secs):.0f}", target, "yes" if met else "NO", note))
         print("  ".join(map(str, rows[-1])), file=sys.stderr, flush=True)
-
-    def ran_grabcut(res):
-        return "yes" if "grabcut" in res.segmenter else "no"
 
     hs = DATA / "hypersim-bathroom"
     if (hs / "frame.0000.color.jpg").is_file():
@@ -204,42 +248,9 @@ def main(argv=None) -> int:
                 ">= 0.95", v >= 0.95, ", ".join(f"{k} {c}" for k, c in sorted(ran.items())))
 
     if not a.skip_12mp:
-        from models.training.data import render_sample_photo
-        from pipeline.floor import segment_floor
-        from pipeline.scene import Board
+        stage_12mp(configs, net, row)
 
-        big = render_sample_photo(3_000_000, (4032, 3024), ssaa=1)
-        b_cols, b_rows, b_sq = big.spec.board
-        board = Board(b_cols, b_rows, b_sq, np.zeros((b_cols * b_rows, 2)), 0.1, "synthetic")
-        for cfg, network in (("built-in", None), ("ade20k+priors+GrabCut", net)):
-            if cfg not in configs:
-                continue
-            import os
-
-            old = os.environ.get("ARLAYOUT_MODELS")
-            if network is None:
-                os.environ["ARLAYOUT_MODELS"] = str(ROOT / "no-models-here")
-            else:
-                os.environ["ARLAYOUT_MODELS"] = str(Path(network).parents[1])
-            try:
-                secs, res = [], None
-                for _ in range(4):
-                    t = time.perf_counter()
-                    res = segment_floor(big.image, big.camera, board, segmenter="auto", refuse_no_floor=False)
-                    secs.append(time.perf_counter() - t)
-            finally:
-                if old is None:
-                    os.environ.pop("ARLAYOUT_MODELS", None)
-                else:
-                    os.environ["ARLAYOUT_MODELS"] = old
-            warm = min(secs[1:])
-            row("stage-12MP (4032x3024)", cfg, True, ran_grabcut(res), f"IoU {iou(res.mask, big.floor_mask):.4f}",
-                [warm], "<= 600 ms", warm <= 0.6, f"{res.segmenter}; best warm of 3 (cold {1000 * secs[0]:.0f} ms)")
-
-    head = ("case", "config", "model", "priors", "GrabCut", "result", "ms/img", "target", "met", "note")
-    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
-    for r in [head] + rows:
-        print("  ".join(str(v).ljust(wd) for v, wd in zip(r, widths)).rstrip())
+    print_table(rows)
     return 0
 
 
