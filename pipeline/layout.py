@@ -422,11 +422,12 @@ def _cannot_fit(furniture, floor: Floor, keep_clear, exclude) -> dict[str, str]:
     return pre_drop(ground, free, placeable={it.id for it in ground} - pinned)
 
 
-def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):
+def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=(), on_failure: str = "drop"):
     """Lay ``furniture`` out on ``floor``.
 
     ``keep_clear`` are extra polygons no furniture may touch (for example the
     floor right in front of the camera, where furniture would fill the picture).
+    ``on_failure="report"`` stops where the solver would leave a piece out (:func:`synth.solve_layout`).
 
     Returns
     -------
@@ -451,6 +452,7 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
         groups=groups,
         restarts=LAYOUT_RESTARTS,
         starts=LAYOUT_STARTS,
+        on_failure=on_failure,
     )
     below = {c.refs["subject"][0]: c.refs["target"][0] for c in furniture.constraints if c.type == "stack"}
     by_id = {it.id: it for it in furniture.items}

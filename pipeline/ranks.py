@@ -95,12 +95,26 @@ def _candidates(furniture, unmet) -> list[tuple[tuple[str, ...], tuple[str, ...]
     return out
 
 
-def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
+def _violates_hard(report) -> bool:
+    """Whether a solve stopped with the hard constraints still violated (``on_failure="report"``) instead of
+    leaving a piece out."""
+    counts = any(int(report.get(k) or 0) > 0 for k in ("collisions", "out_of_floor", "in_forbidden"))
+    return counts or any("still violated" in str(w) for w in report.get("warnings", ()))
+
+
+def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2, solve_whole=None):
     """Lay ``furniture`` out with ``solve(furniture, attempt) -> (placements, report)``, releasing defaults by rank.
 
     ``attempt`` 0 is the run's own seed; ``1 .. reseeds`` ask ``solve`` for
     fresh starts (another seed) of the best variant when the list's
-    constraints are still not met.
+    constraints are still not met. ``solve`` must be deterministic: a retry
+    that repeats an earlier variant and attempt reuses its result.
+
+    ``solve_whole``, optional, is the same solve that stops with the hard
+    constraints violated (its report counts them, as ``on_failure="report"``)
+    where ``solve`` would leave a piece out; the path up to there is the same.
+    While the best variant leaves nothing out, the retries run it: a retry
+    that leaves a piece out cannot win, so it is not solved to the end.
 
     Returns ``(placements, report)`` of the best variant; ``report["gave_way"]``
     lists ``{"default", "item", "to"}`` (``to``: the labels of the list's
@@ -110,6 +124,20 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
     placements, report = solve(furniture, 0)
     unmet = unmet_entries(report)
     best = (_score(report), placements, report, ())
+    done = [(furniture, 0, (placements, report))]  # (variant, attempt, result or None: it could not win)
+
+    def solve_once(variant, attempt):
+        for f, a, res in done:
+            if a == attempt and f == variant:
+                return res
+        if solve_whole is not None and best[0][0] == 0:
+            res = solve_whole(variant, attempt)
+            res = None if _violates_hard(res[1]) else res  # it would have left a piece out
+        else:
+            res = solve(variant, attempt)
+        done.append((variant, attempt, res))
+        return res
+
     # first the defaults kept, the unmet list constraints strengthened; then defaults released; then
     # the best variant strengthened from fresh starts
     tries = [((), (), k) for k in range(2)] if unmet else []
@@ -122,7 +150,10 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
         if not ids:  # the best variant so far (or the list as is), its unmet constraints strengthened
             ids, kinds = (best[3] or ((), ())) if ids is None else ((), ())
             variant = _strengthened(furniture, unmet_entries(best[2]) or unmet)
-        p2, r2 = solve(_released(variant, set(ids), kinds), attempt)
+        res = solve_once(_released(variant, set(ids), kinds), attempt)
+        if res is None:
+            continue
+        p2, r2 = res
         s2 = _score(r2)
         if s2[0] <= best[0][0] and s2[1] < best[0][1]:
             best = (s2, p2, r2, (ids, kinds) if ids else ())

@@ -289,7 +289,9 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions, *
 
         placements, report = solve_with_ranks(
             floor_list,
-            lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt, keep_clear=keep_clear))
+            lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt, keep_clear=keep_clear),
+            solve_whole=lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt,
+                                                                   keep_clear=keep_clear, on_failure="report"))
     else:
         placements, report = [], {"unplaced": [], "unplaced_reasons": {}}
     small, caps_report = place_small_objects(
