@@ -561,7 +561,7 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     CompositeError
         As :func:`composite`.
     """
-    from pipeline.look import PAPER_RENDER_LEVEL
+    from pipeline.look import PAPER_RENDER_LEVEL, T_MAX, response_luts
 
     for name, v in (("shadow_strength", shadow_strength), ("contact_strength", contact_strength)):
         if not 0.0 <= float(v) <= 1.0:
@@ -571,7 +571,7 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     result = np.array(photo, dtype=np.uint8, order="C", copy=True)
     alpha, shadow, contact = _f32(render.alpha), _f32(render.shadow), _f32(render.contact)
     mask = np.ascontiguousarray(floor_mask)
-    box = _active_box(alpha, shadow, contact, mask)
+    box = _boxes(alpha, shadow, contact, mask)
     if box[1] <= box[0]:
         return result
     sigma = float(look.blur_sigma_px)
@@ -579,34 +579,38 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     H, W = alpha.shape
     r0, r1, c0, c1 = max(box[0] - pad, 0), min(box[1] + pad, H), max(box[2] - pad, 0), min(box[3] + pad, W)
     win = (slice(r0, r1), slice(c0, c1))
-    a = alpha[win]
-    # 1. straight encoded colour -> premultiplied radiance relative to the paper
-    pm = _decode_premultiplied(np.ascontiguousarray(render.color[win], np.float32), a,
-                               np.float32(1.0 / PAPER_RENDER_LEVEL), _DECODE_LUT)
-    ab = a
-    if sigma > 0.05:  # 2. the lens
-        pm = cv2.GaussianBlur(pm, (0, 0), sigma)
-        ab = cv2.GaussianBlur(a, (0, 0), sigma)
-    to_lin, from_lin = _response_luts(look.response)
+    out = result[win]  # a view: the window is composited in place
+    # the layer's own window: coverage with its blur and the JPEG's blocks and chroma neighbours around it,
+    # on the window's 16-pixel grid (the same blocks as a round trip of the whole window); nothing outside
+    reach = (int(math.ceil(4 * sigma)) + 1 if sigma > 0.05 else 0) + 32
+    lr0, lr1 = _on_grid(box[4], box[5], reach, r0, r1)
+    lc0, lc1 = _on_grid(box[6], box[7], reach, c0, c1)
+    lay = (slice(lr0, lr1), slice(lc0, lc1))
+    inv_level = np.float32(1.0 / PAPER_RENDER_LEVEL)
+    if sigma > 0.05:  # 1. straight encoded colour -> premultiplied radiance relative to the paper; 2. the lens
+        pm = _decode_premultiplied(render.color[lay], alpha[lay], inv_level, _DECODE_LUT)
+        layer, ab = cv2.GaussianBlur(pm, (0, 0), sigma), cv2.GaussianBlur(alpha[lay], (0, 0), sigma)
+        inv_level = np.float32(0.0)  # premultiplied already
+    else:  # decoded in the pass below
+        layer, ab = render.color[lay], alpha[lay]
+    to_lin, from_lin = response_luts(look.response)
     rng = np.random.default_rng(seed)
     noise_seed = np.uint64(rng.integers(1, 2**63))
-    out = result[win]
-    _look_into(out, photo[win], pm, np.ascontiguousarray(ab), shadow[win], contact[win],
-               np.ascontiguousarray(mask[win]), np.float32(shadow_strength), np.float32(contact_strength),
-               to_lin, from_lin, np.float32(_T_MAX), np.float32(0.0 if look.jpeg_quality else look.noise_std),
+    _look_into(out, photo[win], layer, ab, lr0 - r0, lc0 - c0, inv_level, _DECODE_LUT, shadow[win], contact[win],
+               mask[win], np.float32(shadow_strength), np.float32(contact_strength),
+               to_lin, from_lin, np.float32(T_MAX), np.float32(0.0 if look.jpeg_quality else look.noise_std),
                noise_seed, _NOISE,
                np.float32(2.2 / look.response.gamma if not any(look.response.offset) else -1.0))
-    if look.jpeg_quality is not None:  # 5. the photo's compression
-        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(look.jpeg_quality)])
+    if look.jpeg_quality is not None and ab.size:  # 5. the photo's compression, where there is coverage
+        out_l = result[lay]
+        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out_l, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(look.jpeg_quality)])
         if ok:
-            soft = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+            soft_bgr = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+            ab = np.ascontiguousarray(ab)
             # the round trip's own ringing and chroma blocks measure as noise: add only the rest
-            art = _artefact_std(out, soft, np.ascontiguousarray(ab))
-            _blend_by_coverage(out, soft, np.ascontiguousarray(ab))
+            art = _artefact_std(out_l, soft_bgr, ab)
             std = math.sqrt(max(float(look.noise_std) ** 2 - art**2, 0.0))
-            if std > 0:
-                _add_noise(out, np.ascontiguousarray(ab), np.float32(std), noise_seed, _NOISE)
-    result[win] = out
+            _blend_and_noise(out_l, soft_bgr, ab, np.float32(std), noise_seed, _NOISE)
     if camera is not None:
         rows, cols = occluded_pixels(render, floor_mask, camera)
         result[rows, cols] = photo[rows, cols]
@@ -616,37 +620,27 @@ def composite_look(photo_rgb: np.ndarray, render: RenderResult, floor_mask: np.n
     return result
 
 
-_T_MAX = 4.0
-"""Brightest radiance (relative to the paper) the encoding table reaches; brighter is encoded as this."""
-_N_LUT = 4096
-_LUT_CACHE: dict = {}
-
-
-def _response_luts(response):
-    """``to_lin`` (3, 256) float32 and ``from_lin`` (3, _N_LUT) float32 levels at ``t = T_MAX * (i / (n - 1)) ** 2``
-    (square-spaced: fine steps in the dark, where the curve is steep)."""
-    key = (response.offset, response.scale, response.gamma)
-    if _LUT_CACHE.get("key") != key:
-        to_lin = np.ascontiguousarray(response.to_linear(np.arange(256.0)).T, np.float32)
-        t = _T_MAX * np.linspace(0.0, 1.0, _N_LUT) ** 2
-        from_lin = np.ascontiguousarray(response.from_linear(t).T, np.float32)
-        _LUT_CACHE.update(key=key, value=(to_lin, from_lin))
-    return _LUT_CACHE["value"]
-
-
 @numba.njit(cache=True)
-def _active_box(alpha, shadow, contact, floor_mask):
-    """Rows and columns ``(r0, r1, c0, c1)`` of the pixels with coverage, or floor pixels with shadow or contact."""
+def _boxes(alpha, shadow, contact, floor_mask):
+    """Rows and columns ``(r0, r1, c0, c1)`` of the pixels with coverage, or floor pixels with shadow or contact,
+    then those of the pixels with coverage alone (empty: ``r1 <= r0``)."""
     H, W = alpha.shape
-    r0, r1, c0, c1 = H, 0, W, 0
+    r0, r1, c0, c1, ar0, ar1, ac0, ac1 = H, 0, W, 0, H, 0, W, 0
     for y in range(H):
         for x in range(W):
-            if alpha[y, x] > 0 or (floor_mask[y, x] and (shadow[y, x] < 1 or contact[y, x] < 1)):
-                r0 = min(r0, y)
-                r1 = max(r1, y + 1)
-                c0 = min(c0, x)
-                c1 = max(c1, x + 1)
-    return r0, r1, c0, c1
+            if alpha[y, x] > 0:
+                ar0, ar1, ac0, ac1 = min(ar0, y), max(ar1, y + 1), min(ac0, x), max(ac1, x + 1)
+            elif not (floor_mask[y, x] and (shadow[y, x] < 1 or contact[y, x] < 1)):
+                continue
+            r0, r1, c0, c1 = min(r0, y), max(r1, y + 1), min(c0, x), max(c1, x + 1)
+    return r0, r1, c0, c1, ar0, ar1, ac0, ac1
+
+
+def _on_grid(a0: int, a1: int, reach: int, w0: int, w1: int) -> tuple[int, int]:
+    """``[a0 - reach, a1 + reach)`` widened to multiples of 16 from ``w0`` and cut to ``[w0, w1)``; empty stays empty."""
+    if a1 <= a0:
+        return w0, w0
+    return w0 + max(a0 - reach - w0, 0) // 16 * 16, min(w0 - (-(a1 + reach - w0) // 16) * 16, w1)
 
 
 _DECODE_LUT = np.linspace(0.0, 1.0, 4097, dtype=np.float64) ** 2.2  # pyrender's encoding undone, 1/4096 steps
@@ -656,30 +650,33 @@ _NOISE = np.random.default_rng(12345).standard_normal(1 << 16).astype(np.float32
 
 
 @numba.njit(cache=True)
+def _decoded(lut, v, a, inv_level):
+    """``(v ** 2.2) * inv_level * a`` through ``lut`` (``x ** 2.2`` at 1/4096 steps, linearly interpolated)."""
+    n = lut.shape[0] - 1
+    q = min(max(v, np.float32(0.0)), np.float32(1.0)) * np.float32(n)
+    i = min(int(q), n - 1)
+    fr = q - np.float32(i)
+    return (lut[i] * (np.float32(1.0) - fr) + lut[i + 1] * fr) * inv_level * a
+
+
+@numba.njit(cache=True)
 def _decode_premultiplied(color, alpha, inv_level, lut):
-    """``(color ** 2.2) * inv_level * alpha`` (h, w, 3) float32 through ``lut`` (``x ** 2.2`` at 1/4096 steps,
-    linearly interpolated); pyrender encodes with ``x ** (1 / 2.2)``."""
+    """:func:`_decoded` of ``color`` (h, w, 3) float32 with ``alpha``; pyrender encodes with ``x ** (1 / 2.2)``."""
     h, w = alpha.shape
     out = np.zeros((h, w, 3), np.float32)
-    n = lut.shape[0] - 1
     for y in range(h):
         for x in range(w):
-            a = alpha[y, x]
-            if a <= 0:
-                continue
-            for c in range(3):
-                q = min(max(color[y, x, c], np.float32(0.0)), np.float32(1.0)) * np.float32(n)
-                i = min(int(q), n - 1)
-                fr = q - np.float32(i)
-                out[y, x, c] = (lut[i] * (np.float32(1.0) - fr) + lut[i + 1] * fr) * inv_level * a
+            if alpha[y, x] > 0:
+                for c in range(3):
+                    out[y, x, c] = _decoded(lut, color[y, x, c], alpha[y, x], inv_level)
     return out
 
 
 @numba.njit(cache=True)
-def _artefact_std(before, after, ab):
+def _artefact_std(before, after_bgr, ab):
     """Standard deviation (levels, mean over channels) of the four-neighbour residual of ``after - before`` on
     fully covered pixels where ``before`` is flat (within 3 levels) 2 px each way, every other row; scaled as the board's noise measure
-    (1 / sqrt(1.25)). 0 when no pixel qualifies."""
+    (1 / sqrt(1.25)); ``after_bgr`` in OpenCV's channel order. 0 when no pixel qualifies."""
     h, w = ab.shape
     s = 0.0
     ss = 0.0
@@ -699,10 +696,10 @@ def _artefact_std(before, after, ab):
             if not flat:
                 continue
             for c in range(3):
-                d0 = np.float64(after[y, x, c]) - np.float64(before[y, x, c])
+                d0 = np.float64(after_bgr[y, x, 2 - c]) - np.float64(before[y, x, c])
                 dn = 0.0
                 for yy, xx in ((y - 1, x), (y + 1, x), (y, x - 1), (y, x + 1)):
-                    dn += np.float64(after[yy, xx, c]) - np.float64(before[yy, xx, c])
+                    dn += np.float64(after_bgr[yy, xx, 2 - c]) - np.float64(before[yy, xx, c])
                 r = d0 - 0.25 * dn
                 s += r
                 ss += r * r
@@ -714,8 +711,9 @@ def _artefact_std(before, after, ab):
 
 
 @numba.njit(cache=True)
-def _add_noise(out, ab, noise_std, seed, noise_table):
-    """Normal noise of ``noise_std`` levels times the coverage, in place on ``out`` (uint8, rounded)."""
+def _blend_and_noise(out, soft_bgr, ab, noise_std, seed, noise_table):
+    """Where the coverage ``a`` is positive, in place on ``out`` (uint8, rounded at each step): ``soft * a + out *
+    (1 - a)`` (``soft_bgr`` in OpenCV's channel order), then normal noise of ``noise_std`` levels times ``a``."""
     h, w = ab.shape
     state = np.uint64(seed)
     mask = np.uint64(noise_table.shape[0] - 1)
@@ -723,6 +721,11 @@ def _add_noise(out, ab, noise_std, seed, noise_table):
         for x in range(w):
             a = min(ab[y, x], np.float32(1.0))
             if a <= 0:
+                continue
+            for c in range(3):
+                v = np.float32(soft_bgr[y, x, 2 - c]) * a + np.float32(out[y, x, c]) * (np.float32(1.0) - a)
+                out[y, x, c] = np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
+            if noise_std <= 0:
                 continue
             for c in range(3):
                 state ^= state << np.uint64(13)
@@ -733,51 +736,48 @@ def _add_noise(out, ab, noise_std, seed, noise_table):
 
 
 @numba.njit(cache=True)
-def _blend_by_coverage(out, soft, ab):
-    """``out = soft * a + out * (1 - a)`` in place where the coverage ``a`` is positive (uint8, rounded)."""
-    h, w = ab.shape
-    for y in range(h):
-        for x in range(w):
-            a = min(ab[y, x], np.float32(1.0))
-            if a <= 0:
-                continue
-            for c in range(3):
-                v = np.float32(soft[y, x, c]) * a + np.float32(out[y, x, c]) * (np.float32(1.0) - a)
-                out[y, x, c] = np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
-
-
-@numba.njit(cache=True)
-def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength, contact_strength, to_lin, from_lin,
-               t_max, noise_std, seed, noise_table, shade_power):
+def _look_into(out, photo, layer, ab, lr, lc, inv_level, lut, shadow, contact, floor_mask, shadow_strength,
+               contact_strength, to_lin, from_lin, t_max, noise_std, seed, noise_table, shade_power):
     """Step 3 and 4 of :func:`composite_look`, in place on ``out`` (h, w, 3) uint8; pixels with no coverage and
-    no shading are left as they are."""
-    h, w = ab.shape
+    no shading are left as they are. ``layer`` (lh, lw, 3) float32 and its coverage ``ab`` lie at row ``lr``,
+    column ``lc`` of ``out``: straight encoded colour decoded here (``inv_level > 0``), else premultiplied."""
+    h, w = out.shape[:2]
+    lh, lw = ab.shape
     n = from_lin.shape[1]
     one = np.float32(1.0)
+    zero = np.float32(0.0)
     state = np.uint64(seed)
     mask = np.uint64(noise_table.shape[0] - 1)
     scale = np.float32(n - 1)
     for y in range(h):
+        ly = y - lr
         for x in range(w):
-            a = min(max(ab[y, x], np.float32(0.0)), one)
+            lx = x - lc
+            inside = 0 <= ly < lh and 0 <= lx < lw
+            a_raw = ab[ly, lx] if inside else zero
+            a = min(max(a_raw, zero), one)
             f = one
             if floor_mask[y, x]:
                 f = (one - shadow_strength * (one - shadow[y, x])) * (one - contact_strength * (one - contact[y, x]))
-                f = min(max(f, np.float32(0.0)), one)
+                f = min(max(f, zero), one)
             if a <= 0 and f >= one:
                 continue
             if a <= 0 and shade_power > 0:  # shading alone, through an offset-free power response: p * f ** (2.2 / gamma)
                 g = f ** shade_power
                 for c in range(3):
-                    out[y, x, c] = np.uint8(min(max(np.rint(np.float32(photo[y, x, c]) * g), np.float32(0.0)),
-                                                np.float32(255.0)))
+                    out[y, x, c] = np.uint8(min(max(np.rint(np.float32(photo[y, x, c]) * g), zero), np.float32(255.0)))
                 continue
             f_lin = f ** np.float32(2.2) if f < one else one
             for c in range(3):
+                pm = zero
+                if inside and inv_level <= 0:
+                    pm = layer[ly, lx, c]
+                elif inside and a_raw > 0:
+                    pm = _decoded(lut, layer[ly, lx, c], a_raw, inv_level)
                 p = to_lin[c, photo[y, x, c]]
-                v = pm[y, x, c] + p * f_lin * (one - a)
+                v = pm + p * f_lin * (one - a)
                 if v < 0:
-                    v = np.float32(0.0)
+                    v = zero
                 q = math.sqrt(min(v, t_max) / t_max) * scale
                 i = int(q)
                 if i >= n - 1:
@@ -790,4 +790,4 @@ def _look_into(out, photo, pm, ab, shadow, contact, floor_mask, shadow_strength,
                     state ^= state >> np.uint64(7)
                     state ^= state << np.uint64(17)
                     lvl += noise_std * a * noise_table[state & mask]
-                out[y, x, c] = np.uint8(min(max(np.rint(lvl), np.float32(0.0)), np.float32(255.0)))
+                out[y, x, c] = np.uint8(min(max(np.rint(lvl), zero), np.float32(255.0)))

@@ -28,7 +28,7 @@ from calibration.board_photometry import (PAPER_ALBEDO, BoardPhotometry, BoardPh
 from pipeline.render import Lighting
 
 __all__ = ["PhotoLook", "estimate_look", "read_jpeg_quality", "linear_lighting", "PAPER_RENDER_LEVEL",
-           "DIFFUSE_SHARE", "srgb_to_linear_u8"]
+           "DIFFUSE_SHARE", "srgb_to_linear_u8", "response_luts", "T_MAX"]
 
 log = logging.getLogger("arlayout")  # the run's logger: batch collects its warnings per photo, -q silences them
 
@@ -136,6 +136,25 @@ def linear_lighting(key_dir_floor, ambient_share: float, *, source: str = "estim
     level = PAPER_RENDER_LEVEL / PAPER_ALBEDO
     key = (1.0 - a) * level * math.pi / (DIFFUSE_SHARE * max(cos, 0.05))
     return Lighting(key_dir_floor=tuple(float(v) for v in d), key_intensity=key, ambient=a * level, source=source)
+
+
+T_MAX = 4.0
+"""Brightest radiance (relative to the paper) the encoding table reaches; brighter is encoded as this."""
+N_LUT = 4096
+_LUT_CACHE: dict = {}
+
+
+def response_luts(response):
+    """Tables of ``response`` for :func:`pipeline.composite.composite_look`: ``to_lin`` (3, 256) float32, and
+    ``from_lin`` (3, N_LUT) float32 levels at ``t = T_MAX * (i / (n - 1)) ** 2``
+    (square-spaced: fine steps in the dark, where the curve is steep)."""
+    key = (response.offset, response.scale, response.gamma)
+    if _LUT_CACHE.get("key") != key:
+        to_lin = np.ascontiguousarray(response.to_linear(np.arange(256.0)).T, np.float32)
+        t = T_MAX * np.linspace(0.0, 1.0, N_LUT) ** 2
+        from_lin = np.ascontiguousarray(response.from_linear(t).T, np.float32)
+        _LUT_CACHE.update(key=key, value=(to_lin, from_lin))
+    return _LUT_CACHE["value"]
 
 
 def srgb_to_linear_u8(rgb_u8: np.ndarray) -> np.ndarray:
