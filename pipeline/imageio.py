@@ -265,6 +265,13 @@ def encode_image(image: np.ndarray, ext: str = ".png", *, jpeg_quality: int = 92
     The encoder releases the GIL, so pictures encoded in threads use every core.
     """
     img = np.asarray(image)
+    if ext.lower() == ".png" and img.dtype == np.uint8 and (img.ndim == 2 or (img.ndim == 3 and img.shape[2] == 3)):
+        try:
+            from isal import isal_zlib
+        except ImportError:  # optional: OpenCV's libpng then encodes it
+            isal_zlib = None
+        if isal_zlib is not None:
+            return _png_sub_bytes(img, isal_zlib.compress)
     if img.ndim == 3:
         img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
     params = [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality] if ext.lower() in (".jpg", ".jpeg") else _PNG_PARAMS
@@ -272,6 +279,28 @@ def encode_image(image: np.ndarray, ext: str = ".png", *, jpeg_quality: int = 92
     if not ok:
         raise ValueError(f"could not encode an image of shape {image.shape} as {ext}")
     return enc.tobytes()
+
+
+def _png_sub_bytes(img: np.ndarray, compress) -> bytes:
+    """An 8-bit RGB (H, W, 3) or grey (H, W) PNG, every row Sub-filtered, its pixels deflated by ``compress`` (a
+    zlib-compatible ``compress(data, level)``: ISA-L's at level 1, about four times zlib's speed at 12 MP)."""
+    import struct
+    import zlib
+
+    h, w = img.shape[:2]
+    c = 1 if img.ndim == 2 else 3
+    row = np.ascontiguousarray(img).reshape(h, w * c)
+    data = np.empty((h, w * c + 1), np.uint8)
+    data[:, 0] = 1  # filter type Sub: each byte less the one of the pixel to its left
+    data[:, 1:c + 1] = row[:, :c]
+    np.subtract(row[:, c:], row[:, :-c], out=data[:, c + 1:])
+
+    def chunk(kind: bytes, body) -> bytes:
+        return struct.pack(">I", len(body)) + kind + bytes(body) + struct.pack(">I", zlib.crc32(body, zlib.crc32(kind)))
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 0 if c == 1 else 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", compress(memoryview(data.reshape(-1)), 1)) \
+        + chunk(b"IEND", b"")
 
 
 def encode_mask(mask: np.ndarray) -> bytes:

@@ -599,10 +599,12 @@ def write_outputs(out_dir: str | Path, scene: Scene, rgb: np.ndarray, comp: np.n
     }
     if image_format == "jpg":
         jobs["composite.jpg"] = lambda: encode_image(comp, ".jpg", jpeg_quality=92)
-    if variants:
-        for k, c in enumerate([comp, *variants], start=1):
+    if variants:  # composite-1 is this scene's composite: the same bytes as composite.png (.jpg), encoded once
+        for k, c in enumerate(variants, start=2):
             jobs[f"composite-{k}{ext}"] = lambda c=c: encode_image(c, ext, jpeg_quality=92)
     blobs = _in_threads(jobs, first=("overlay.png", "composite.png"))
+    if variants:
+        blobs[f"composite-1{ext}"] = blobs[f"composite{ext}"]
     try:
         for name, data in blobs.items():
             write_bytes_atomic(out / name, data)
