@@ -134,3 +134,19 @@ def test_a_failing_picture_job_leaves_no_outputs(room, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="plan drawing broke"):
         write_outputs(tmp_path / "out", scene, photo.image, comp, photo.floor_mask, {})
     assert not any((tmp_path / "out").iterdir())  # the other pictures, encoded in threads, were never written
+
+
+@pytest.mark.parametrize("shape", [(3024, 4032, 3), (7, 5, 3), (1, 1, 3), (33, 17)])
+def test_png_pictures_read_back_as_their_pixels(shape):
+    import io
+
+    from PIL import Image
+
+    from pipeline.imageio import encode_image
+
+    img = np.random.default_rng(sum(shape)).integers(0, 256, shape).astype(np.uint8)
+    img[: shape[0] // 2] = 128  # flat rows, as most of a photo's, and noisy ones
+    png = encode_image(img)
+    back = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED)
+    assert np.array_equal(back[..., ::-1] if back.ndim == 3 else back, img)
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(png))), img)
