@@ -116,6 +116,20 @@ def largest_free_rectangle(region) -> tuple[float, float]:
     return best
 
 
+_LAST_GRIDS: list = [None]
+
+
+def _grids(region) -> list[np.ndarray]:
+    """:func:`_raster` of ``region`` on each of its edge directions; the last region's are kept (the rank
+    retries of one run ask for the same free floor again)."""
+    key = region.wkb
+    last = _LAST_GRIDS[0]
+    if last is None or last[0] != key:
+        last = (key, [_raster(region, a) for a in _angles(region)])
+        _LAST_GRIDS[0] = last  # one assignment: a thread never sees a key with another region's grids
+    return last[1]
+
+
 def _window_free(grid: np.ndarray, rows: int, cols: int) -> bool:
     """Whether some ``rows x cols`` window of ``grid`` is all True (integral image)."""
     if rows > grid.shape[0] or cols > grid.shape[1]:
@@ -153,7 +167,7 @@ def pre_drop(items, region, *, placeable=None) -> dict[str, str]:
     if region.is_empty or region.area <= 0:
         return {it.id: "there is no free floor to stand on" for it in items}
     by_id = {it.id: it for it in items}
-    grids = [_raster(region, a) for a in _angles(region)]
+    grids = _grids(region)
     out: dict[str, str] = {}
     rect = None
     for it in items:
