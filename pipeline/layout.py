@@ -64,7 +64,7 @@ def unmet_constraints(report) -> list[str]:
     return out
 
 
-def layout_items(furniture, *, exclude=()):
+def layout_items(furniture, *, exclude=(), context=None):
     """The synth request for a furniture list: ``(items, constraints, pinned_ids, groups)``.
 
     Each constraint goes through the ``to_solver`` its type was registered
@@ -81,6 +81,8 @@ def layout_items(furniture, *, exclude=()):
         Its floor items (CAPS items split off).
     exclude : collection of str
         Ids left out of the layout; requests naming them are dropped.
+    context : dict or None
+        What the layout knows besides the list (:data:`pipeline.furniture.schema.CONTEXT_KEYS`, e.g. the viewer).
 
     Returns
     -------
@@ -104,7 +106,7 @@ def layout_items(furniture, *, exclude=()):
     rank = solver_priorities([it for it in furniture.items if it.id not in exclude])
     plan = SolverPlan(by_id={it.id: it for it in furniture.items},
                       kept=frozenset(it.id for it in furniture.items if it.id not in exclude),
-                      wall={it.id: it.against_wall for it in furniture.items})
+                      wall={it.id: it.against_wall for it in furniture.items}, context=dict(context or {}))
     for k, c in enumerate(furniture.constraints):
         ctype = CONSTRAINT_TYPES.get(c.type)
         if ctype is None or ctype.to_solver is None:

@@ -131,7 +131,8 @@ pins, stacks and groups) take none.
 Lengths take units like sizes do; angles are degrees. The types known are
 listed by :func:`describe_constraint_types` (the registry
 :data:`CONSTRAINT_TYPES`, declared in :mod:`pipeline.furniture.constraint_types`;
-:func:`register_constraint_type` adds one, see :mod:`pipeline.furniture.schema`):
+:func:`register_constraint_type` adds one, see :mod:`pipeline.furniture.schema`; a synth request
+that declares its ``LIST_SCHEMA`` is registered by :mod:`pipeline.furniture.bridge`):
 
 ``distance``: ``a``, ``b``, ``min``, ``max``
     Footprints of ``a`` and ``b`` between ``min`` and ``max`` metres apart
@@ -168,6 +169,7 @@ refused, and unknown keys are named with the nearest valid key.
 from __future__ import annotations
 
 from pipeline.furniture import constraint_types  # noqa: F401  (registers the built-in types)
+from pipeline.furniture.bridge import register_request_types
 from pipeline.furniture.catalogue import CATALOGUE_PATH, CatalogueEntry, load_catalogue, normalize_class
 from pipeline.furniture.colors import CSS_COLORS, parse_color
 from pipeline.furniture.entries import MAX_ITEMS, MESH_SUFFIXES
@@ -181,6 +183,8 @@ from pipeline.furniture.schema import (
 from pipeline.furniture.units import MAX_SIZE_M
 from pipeline.scene import MESH_AXES  # values of `mesh_front` and `mesh_up`
 
+register_request_types()  # the floor solver's requests that declare a LIST_SCHEMA, after the built-in types
+
 __all__ = [
     "FurnitureItem",
     "ConstraintSpec",
@@ -193,6 +197,7 @@ __all__ = [
     "CONSTRAINT_TYPES",
     "PARAM_KINDS",
     "register_constraint_type",
+    "register_request_types",
     "describe_constraint_types",
     "SolverPlan",
     "UnsupportedConstraintType",

@@ -26,6 +26,12 @@ its own module, imported before the list is read):
    refs=(RefField("subject"), ...), params=(ParamField("max", "length"), ...),
    check=..., doc="...", to_solver=_mytype_to_solver))``.
 
+A type that is one synth request, its fields filled 1:1 from the list's
+references and parameters (and from the layout's :data:`CONTEXT_KEYS`, such
+as the viewer from the camera), needs no edit here: the request class
+declares its ``LIST_SCHEMA`` and :mod:`pipeline.furniture.bridge`
+registers it.
+
 The parser, its messages and the layout stage need nothing more. For a
 built-in type the tests then ask for an example list
 ``examples/constraints/mytype.yaml`` and a case in
@@ -76,6 +82,13 @@ def _kind_positive(doc: _Doc, node: Node, path: str) -> float:
     return got[0]
 
 
+def _kind_fraction(doc: _Doc, node: Node, path: str) -> float:
+    got = _number(doc, node, path, units=False)
+    if got is None or not math.isfinite(got[0]) or not 0.0 <= got[0] <= 1.0:
+        raise doc.error(node, path, f"must be a fraction from 0 to 1, got {doc.show(node)}")
+    return got[0]
+
+
 def _kind_xy(doc: _Doc, node: Node, path: str) -> tuple[float, float]:
     vals = None
     if isinstance(node, SequenceNode) and len(node.value) == 2:
@@ -101,6 +114,7 @@ PARAM_KINDS: dict[str, tuple[str, Callable[[_Doc, Node, str], Any]]] = {
     "length": ("_m", _kind_length),
     "angle": ("_rad", _kind_angle),
     "positive": ("", _kind_positive),
+    "fraction": ("", _kind_fraction),
     "xy": ("_m", _kind_xy),
     "bool": ("", lambda doc, node, path: _bool(doc, node, path)),
     "side": ("", _kind_side),
@@ -192,6 +206,12 @@ class ConstraintType:
         return self.params + ((_WEIGHT,) if self.weighted else ())
 
 
+#: What a :class:`SolverPlan`'s ``context`` may hold (a request's ``LIST_SCHEMA`` fills fields from it).
+CONTEXT_KEYS = {
+    "viewer_xy_m": "the camera centre's point on the floor, (x, y) in metres",
+    "viewer_height_m": "the camera centre's height above the floor, metres",
+}
+
 CONSTRAINT_TYPES: dict[str, ConstraintType] = {}
 """The registry of constraint types, by name."""
 
@@ -252,7 +272,7 @@ def describe_constraint_types() -> str:
 def _default_si(p: ParamField) -> Any:
     if p.kind == "angle":
         return math.radians(p.default)
-    if p.kind in ("length", "positive"):
+    if p.kind in ("length", "positive", "fraction"):
         return float(p.default)
     if p.kind == "side":
         return _SIDES[p.default]
@@ -300,6 +320,9 @@ class SolverPlan:
     constraints, groups : list
         The synth requests (``Distance``, ``Facing``, ...) and groups
         (``RigidGroup``, ``SegmentGroup``, ``ArcGroup``), in list order.
+    context : dict
+        What the layout knows besides the list, by the keys of
+        :data:`CONTEXT_KEYS` (absent keys: not known, e.g. no camera).
     """
 
     by_id: Mapping[str, FurnitureItem]
@@ -313,6 +336,7 @@ class SolverPlan:
     grouped: set[str] = field(default_factory=set)
     constraints: list = field(default_factory=list)
     groups: list = field(default_factory=list)
+    context: dict = field(default_factory=dict)
 
     def keep(self, ids: Iterable[str]) -> tuple[str, ...]:
         """The ids of ``ids`` that are laid out, in their order."""

@@ -30,6 +30,7 @@ from pipeline.furniture import (
     parse_furniture_list,
     register_constraint_type,
 )
+from pipeline.furniture.bridge import FROM_REQUESTS
 from pipeline.layout import layout_items, solve_furniture_layout
 from pipeline.scene import Floor
 
@@ -88,7 +89,9 @@ CASES = {
 
 
 def test_every_built_in_type_has_a_case():
-    assert set(CASES) | {"around"} == set(CONSTRAINT_TYPES), "add a case for each new constraint type"
+    # a type a synth request declares (LIST_SCHEMA) is converted generically: tests/pipeline/test_furniture_bridge.py
+    built_in = {name for name in CONSTRAINT_TYPES if name not in FROM_REQUESTS}
+    assert set(CASES) | {"around"} == built_in, "add a case for each new constraint type"
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
