@@ -335,5 +335,6 @@ def test_the_registry_gives_every_type_a_weight_a_schedule_and_its_fields():
     assert Problem._fields == tuple(f for f, _ in PROBLEM_FIELDS)
     for mod in families.modules():  # every type is counted by its family
         assert hasattr(mod, "counts")
-    assert [t.__name__ for t in families.REQUEST_TYPES] == [
+    # the paper's request types first; a new family's follow in the table's order
+    assert [t.__name__ for t in families.REQUEST_TYPES][:8] == [
         "Distance", "Facing", "FocalPoint", "VisualBalance", "TrafficLane", "HeatPoint", "Symmetry", "Stack"]
