@@ -82,6 +82,7 @@ from .families.group import curve_values, project_curve, project_rigid, rigid_re
 from .families.lane import lane_value_cs, origin_trig, project_lane_cs
 from .families.mass_centre import mass_centre_value, project_mass_centre
 from .families.stack import project_stack, stack_value, stack_yaw_value
+from .families.visibility import T_VISIBLE, project_visible, visible_row
 from .families.wall import nearest_wall, parallel_value, project_parallel, project_wall, wall_values
 
 __all__ = ["evaluate", "evaluate_pairs", "row_values", "project_all_pairs", "run_pbd", "worst_residual", "N_TYPES",
@@ -286,6 +287,12 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
         sq[T_GROUP] += c_sq
         mx[T_GROUP] = max(mx[T_GROUP], c_mx)
         cnt[T_GROUP] += c_mx > 1e-6
+    s_, m_, k_, x_ = sq[T_VISIBLE], mx[T_VISIBLE], cnt[T_VISIBLE], extra[T_VISIBLE]
+    for q in range(P.vis_idx.shape[0]):
+        c = visible_row(pos, yaw, z, P, q)
+        s_, m_, k_ = _acc(s_, m_, k_, c)
+        x_ += (P.vis_w[q] - 1.0) * c * c
+    sq[T_VISIBLE], mx[T_VISIBLE], cnt[T_VISIBLE], extra[T_VISIBLE] = s_, m_, k_, x_
     e = 0.0
     for t in range(N_TYPES):
         e += P.weights[t] * (sq[t] + extra[t])
@@ -296,14 +303,15 @@ def evaluate_pairs(pos, yaw, z, P, pairs):
 def row_values(pos, yaw, z, P):
     """Each soft constraint row's absolute value in a state, for the report's per-constraint residuals.
 
-    Returns ``(dist, face, lane, mc, stack, stack_yaw)``, one value per row of
+    Returns ``(dist, face, lane, mc, stack, stack_yaw, vis)``, one value per row of
     ``P.dist_idx``, ``P.face_idx``, ``P.lane_idx``, the mass-centre rows
-    (``P.mc_kind``: heat point, symmetry, balance) and ``P.stack_idx`` (twice): the
+    (``P.mc_kind``: heat point, symmetry, balance), ``P.stack_idx`` (twice) and ``P.vis_idx``: the
     distance outside its range or the lane intrusion (metres), the facing
     angle beyond its tolerance (radians), the mass centre's distance from its target (metres,
     ``sqrt(2 C)`` of eq. 9's ``C = |e|^2 / 2``), the largest of a stack's
-    three offsets (metres) and how far it is turned from square on the one
-    below (radians). :func:`evaluate_pairs` sums the same values.
+    three offsets (metres), how far it is turned from square on the one
+    below (radians) and how far an occluder must move out of a target's
+    sight wedge (metres). :func:`evaluate_pairs` sums the same values.
     """
     half = P.half
     nd = P.dist_idx.shape[0]
@@ -337,7 +345,11 @@ def row_values(pos, yaw, z, P):
         cz, cx, cy = stack_value(pos, z, P.height, P.stack_idx[q, 0], P.stack_idx[q, 1])
         stack[q] = max(abs(cz), abs(cx), abs(cy))
         stack_yaw[q] = abs(stack_yaw_value(yaw, P.stack_idx[q, 0], P.stack_idx[q, 1]))
-    return dist, face, lane, mc, stack, stack_yaw
+    nv = P.vis_idx.shape[0]
+    vis = np.zeros(nv)
+    for q in range(nv):
+        vis[q] = visible_row(pos, yaw, z, P, q)
+    return dist, face, lane, mc, stack, stack_yaw, vis
 
 
 @numba.njit(cache=True, inline="always")
@@ -431,7 +443,7 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     Order: wall distance and orientation, pairwise distance (each chain of
     centre distances as one system, see :func:`distance_chains`), orientation,
     traffic lanes, heat point / symmetry / balance, stacking, curve groups,
-    then the regenerated pair constraints (accessibility, collision), the
+    visibility, then the regenerated pair constraints (accessibility, collision), the
     layout boundaries and finally rigid groups. Odd iterations sweep each
     list forwards, even ones backwards (interleaving).
     """
@@ -503,6 +515,11 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
         a1 = P.cg_ptr[q + 1]
         project_curve(pos, yaw, P.inv_mass, P.cg_group[q], P.cg_kind[q], P.cg_par[q], P.cg_mem[a0:a1],
                       P.cg_tol[q], P.cg_gap[q], kk[T_GROUP], False)
+    nv = P.vis_idx.shape[0]
+    for t in range(nv):
+        q = t if forward else nv - 1 - t
+        project_visible(pos, yaw, z, half, P.height, P.inv_mass, P.vis_idx[q, 0], P.vis_idx[q, 1], P.vis_par[q, 0],
+                        P.vis_par[q, 1], P.vis_par[q, 2], P.vis_par[q, 3], weighted_stiffness(kk[T_VISIBLE], P.vis_w[q]))
     if has_clear is None:
         hc = _has_clearance(P.clear)
     else:

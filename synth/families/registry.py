@@ -51,6 +51,7 @@ TABLE = (
     Entry("symmetry", 1.0, (0.5, 50.0, "decrease"), "mass_centre"),
     Entry("stacking", 1.0, (1.0, 1.0, "constant"), "stack"),
     Entry("group", 1.0, (1.0, 1.0, "constant"), "group"),
+    Entry("visible", 1.0, (0.5, 50.0, "decrease"), "visibility"),
 )
 
 #: Constraint types, in the order of the solver's per-type arrays.
