@@ -7,11 +7,14 @@ when it is nearer (its centre's distance along the ray is less than j's),
 its footprint overlaps the sight wedge from ``c`` to j's footprint
 (lateral extents measured perpendicular to the ray, the wedge scaled to
 i's distance) and its top rises above the sight line from the eye to j's
-top at i's distance. The value is the lateral move of ``i`` across the
-ray that brings the overlap down to ``(1 - min_fraction)`` of j's
-apparent width there: the overlap beyond that allowance when ``i``
-straddles the wedge's edge, the way out of the wedge when ``i`` lies
-within it or covers it.
+base at i's distance. It hides the share ``f_v`` of j's height below
+where the line from the eye over i's top meets ``j`` (1 once i's top is
+above the sight line to j's top), so the hidden share of j is about
+``f_v`` times the overlap's share of the wedge. The value is the lateral
+move of ``i`` across the ray that brings the overlap down to
+``(1 - min_fraction) / f_v`` of j's apparent width there: the overlap
+beyond that allowance when ``i`` straddles the wedge's edge, the way out
+of the wedge when ``i`` lies within it or covers it.
 """
 
 from __future__ import annotations
@@ -138,14 +141,16 @@ def visible_value(pos, yaw, z, half, height, i, j, cx, cy, hc, min_frac):
     if si <= 1e-9 or si >= dj:
         return 0.0, nx, ny, 0.0  # behind the viewer, or not nearer than the target
     ratio = si / dj
-    top_j = z[j] + 0.5 * height[j]
-    if z[i] + 0.5 * height[i] <= hc + (top_j - hc) * ratio:
-        return 0.0, nx, ny, ratio  # below the sight line to the target's top
+    # share of j's height hidden behind i: the line from the eye over i's top meets j at ``hit``
+    hit = hc + (z[i] + 0.5 * height[i] - hc) / ratio
+    f_v = min(1.0, (hit - (z[j] - 0.5 * height[j])) / max(height[j], 1e-9))
+    if f_v <= 0.0:
+        return 0.0, nx, ny, ratio  # below the sight line to the target's base
     ti = rx * nx + ry * ny
     ei = _extent(yaw, half, i, nx, ny)
     w = _extent(yaw, half, j, nx, ny) * ratio  # the wedge's half width at i's distance
     ov = min(ti + ei, w) - max(ti - ei, -w)
-    allowed = (1.0 - min_frac) * 2.0 * w
+    allowed = (1.0 - min_frac) * 2.0 * w / f_v  # hidden area ~ f_v * ov of the 2 w wide wedge
     if ov <= allowed:
         return 0.0, nx, ny, ratio
     if ti < 0.0:

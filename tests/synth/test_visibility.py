@@ -2,7 +2,8 @@
 
 Values on hand-worked geometry (viewer at the origin, eye 1.5 m up; a
 2 x 1 x 0.8 m target 4 m ahead; a 0.5 x 0.5 m occluder 2 m ahead, where
-the wedge is 1 m wide and the sight line to the target's top 1.15 m up),
+the wedge is 1 m wide, the sight line to the target's top 1.15 m up and to
+its base 0.75 m up),
 the projection's decrease, the request's checks and a solve.
 """
 
@@ -43,7 +44,10 @@ def test_values_on_hand_worked_geometry():
     assert _value((0.0, 2.0), 2.0) == pytest.approx(0.45)
     # straddling the wedge's edge: the overlap beyond the allowance, 0.35 - 0.3
     assert _value((0.4, 2.0), 2.0) == pytest.approx(0.05)
-    assert _value((0.0, 2.0), 0.4) == 0.0  # low: below the sight line to the target's top
+    # 1 m tall: the line over its top meets the target 0.5 m up, hiding 0.625 of its height where it overlaps;
+    # the allowance grows to 0.3 / 0.625 = 0.48 m: it must move 0.5 - 0.48 + 0.25 = 0.27 m
+    assert _value((0.0, 2.0), 1.0) == pytest.approx(0.27)
+    assert _value((0.0, 2.0), 0.4) == 0.0  # low: below the sight line to the target's base
     assert _value((0.0, 5.0), 2.0) == 0.0  # behind the target
     assert _value((0.0, -1.0), 2.0) == 0.0  # behind the viewer
     assert _value((1.5, 2.0), 2.0) == 0.0  # off the wedge
