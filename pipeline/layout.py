@@ -23,7 +23,7 @@ from pipeline.furniture.schema import CONSTRAINT_TYPES, SolverPlan, UnsupportedC
 from pipeline.furniture.schema import constraint_label as _label  # ranks.py and rerender.py read it here
 from pipeline.scene import Floor, Placement
 
-__all__ = ["solve_furniture_layout", "layout_items", "solver_compiled", "check_list_constraints", "check_free_floor",
+__all__ = ["solve_furniture_layout", "layout_items", "default_visibility", "viewer_context", "solver_compiled", "check_list_constraints", "check_free_floor",
            "MIN_FREE_FLOOR_M2"]
 
 #: Less floor than this left for furniture (after forbidden zones and the floor kept clear round the camera) is none.
@@ -32,6 +32,50 @@ MIN_FREE_FLOOR_M2 = 0.01
 
 #: Classes whose yaw is free even when nothing else fixes it (round, or turned by whoever uses them).
 FREE_YAW_CLASSES = frozenset({"plant", "floor_lamp", "office_chair", "stool", "round_table"})
+
+
+#: Seating and the focal pieces it looks at: by default they stay mostly unhidden from the camera.
+SEEN_CLASSES = frozenset({"sofa", "armchair", "chair", "bench", "office_chair", "bed", "single_bed", "tv_stand",
+                          "coffee_table", "dining_table", "desk", "sideboard", "dresser"})
+
+#: A piece at least this tall (metres: wardrobes, bookshelves, tall plants, floor lamps) hides what stands behind it.
+TALL_M = 1.2
+
+#: Least unhidden share of each default visibility request's pieces, and its weight (below the list's own 1).
+DEFAULT_VISIBLE_FRACTION = 0.8
+DEFAULT_VISIBLE_WEIGHT = 0.5
+
+
+def default_visibility(items, context, *, unseen=frozenset()) -> list:
+    """The camera's default ``synth`` visibility requests for laid-out ``items`` (``synth.LayoutItem``).
+
+    With a viewer in ``context`` (:data:`pipeline.furniture.schema.CONTEXT_KEYS`): the seating and its
+    focal pieces (:data:`SEEN_CLASSES`) unhidden by every other piece, and every other piece (rugs
+    aside) unhidden by the tall ones (:data:`TALL_M`). None without a viewer. The ids ``unseen`` (whose
+    default gave way) are kept unhidden by neither; they still count as occluders.
+    """
+    from synth.families.visibility import Visible
+
+    if "viewer_xy_m" not in context or "viewer_height_m" not in context:
+        return []
+    solid = [it for it in items if it.size_m[2] > 0.05]
+    seen = tuple(it.id for it in solid if it.cls in SEEN_CLASSES and it.id not in unseen)
+    tall = tuple(it.id for it in solid if it.size_m[2] >= TALL_M and it.cls not in SEEN_CLASSES)
+    rest = tuple(it.id for it in solid if it.id not in seen and it.id not in tall and it.id not in unseen)
+    kw = dict(viewer_xy_m=context["viewer_xy_m"], viewer_height_m=context["viewer_height_m"],
+              min_fraction=DEFAULT_VISIBLE_FRACTION, weight=DEFAULT_VISIBLE_WEIGHT)
+    out = []
+    if seen and len(solid) > 1:
+        out.append(Visible(seen, label="default: the seating and its focal pieces seen from the camera", **kw))
+    if rest and tall:
+        out.append(Visible(rest, occluders=tall, label="default: tall pieces hide nothing from the camera", **kw))
+    return out
+
+
+def viewer_context(camera) -> dict:
+    """The layout's context from a scene camera: the viewer's floor point and eye height (metres)."""
+    c = camera.center_floor_m
+    return {"viewer_xy_m": (float(c[0]), float(c[1])), "viewer_height_m": float(c[2])}
 
 
 def solver_compiled() -> bool:
@@ -290,11 +334,14 @@ def _cannot_fit(furniture, floor: Floor, keep_clear, exclude) -> dict[str, str]:
     return pre_drop(ground, free, placeable={it.id for it in ground} - pinned)
 
 
-def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=()):
+def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear=(), context=None):
     """Lay ``furniture`` out on ``floor``.
 
     ``keep_clear`` are extra polygons no furniture may touch (for example the
     floor right in front of the camera, where furniture would fill the picture).
+    ``context`` (:func:`viewer_context`) gives the viewer: the list's ``visible``
+    constraints read it, and a list without any gets :func:`default_visibility`,
+    whose entries the report keeps apart (``visibility``) from the list's.
 
     Returns
     -------
@@ -308,7 +355,12 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
     coverings = [it for it in furniture.items if it.floor_covering]
     pin_reasons = _unplaceable_pins(furniture, floor, keep_clear)
     pin_reasons.update(_cannot_fit(furniture, floor, keep_clear, {it.id for it in coverings} | set(pin_reasons)))
-    items, constraints, _, groups = layout_items(furniture, exclude={it.id for it in coverings} | set(pin_reasons))
+    items, constraints, _, groups = layout_items(furniture, exclude={it.id for it in coverings} | set(pin_reasons),
+                                                 context=context)
+    n_list = len(constraints)
+    if not any(c.type == "visible" for c in furniture.constraints):
+        unseen = {it.id for it in furniture.items if not it.seen_by_default}
+        constraints = list(constraints) + default_visibility(items, context or {}, unseen=unseen)
     res = solve_layout(
         items,
         floor.polygon,
@@ -340,6 +392,8 @@ def solve_furniture_layout(furniture, floor: Floor, *, seed: int = 0, keep_clear
             mesh_up=it.mesh_up,
         )
     report = dict(res.report)
+    report["visibility"] = list(report.get("constraints", []))[n_list:]
+    report["constraints"] = list(report.get("constraints", []))[:n_list]
     unplaced = list(report.get("unplaced", [])) + list(pin_reasons)
     reasons = dict(report.get("unplaced_reasons", {}))
     reasons.update(pin_reasons)

@@ -30,7 +30,7 @@ import dataclasses
 __all__ = ["solve_with_ranks", "unmet_entries", "DEFAULT_KINDS"]
 
 #: The catalogue defaults that may give way, in the order they are released.
-DEFAULT_KINDS = ("against_wall", "clearance")
+DEFAULT_KINDS = ("against_wall", "clearance", "visible")
 
 
 def unmet_entries(report) -> list[dict]:
@@ -52,6 +52,8 @@ def _released(furniture, ids, kinds):
                 it = dataclasses.replace(it, against_wall=False)
             if "clearance" in kinds:
                 it = dataclasses.replace(it, min_clearance_front_m=0.0, min_clearance_back_m=0.0)
+            if "visible" in kinds:  # the camera's default visibility of the piece
+                it = dataclasses.replace(it, seen_by_default=False)
         items.append(it)
     return dataclasses.replace(furniture, items=tuple(items))
 
@@ -113,6 +115,7 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
     # first the defaults kept, the unmet list constraints strengthened; then defaults released; then
     # the best variant strengthened from fresh starts
     tries = [((), (), k) for k in range(2)] if unmet else []
+    tries += [(tuple(it.id for it in furniture.items), ("visible",), 0)] if unmet else []  # the camera's first
     tries += [(ids, kinds, 0) for ids, kinds in _candidates(furniture, unmet)[:max_tries]] if unmet else []
     tries += [(None, None, k) for k in range(0, reseeds + 1)] if unmet else []
     for ids, kinds, attempt in tries:
@@ -136,6 +139,7 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
             it = by_id[iid]
             to = [f"{e.get('label') or e.get('type', '')}" + (f" ({', '.join(e['items'])})" if e.get("items") else "")
                   for e in unmet if iid in (e.get("items") or [iid])]
+            direct = bool(to)
             if not to:  # a piece in the way of constraints on others
                 to = [f"{e.get('label') or e.get('type', '')}" + (f" ({', '.join(e['items'])})" if e.get("items") else "")
                       for e in unmet]
@@ -143,6 +147,8 @@ def solve_with_ranks(furniture, solve, *, max_tries: int = 6, reseeds: int = 2):
                 if k == "against_wall" and not (it.against_wall and not it.wall_from_list):
                     continue
                 if k == "clearance" and not (it.min_clearance_front_m > 0 or it.min_clearance_back_m > 0):
+                    continue
+                if k == "visible" and (it.floor_covering or not direct):  # said of the pieces named only
                     continue
                 gave.append({"default": k, "item": iid, "to": to})
     report["gave_way"] = gave

@@ -262,7 +262,7 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions, *
     its own summary under ``caps``.
     """
     from pipeline.caps_stage import place_small_objects, split_furniture
-    from pipeline.layout import check_free_floor, solve_furniture_layout
+    from pipeline.layout import check_free_floor, solve_furniture_layout, viewer_context
 
     keep_clear = camera_keep_clear(camera, options.camera_clearance_m) + tuple(extra_keep_clear)
     if furniture.items:  # no floor left for any of it: a named error, not a solver's traceback
@@ -273,7 +273,8 @@ def layout_stage(furniture, floor: Floor, camera: Camera, options: RunOptions, *
 
         placements, report = solve_with_ranks(
             floor_list,
-            lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt, keep_clear=keep_clear))
+            lambda fl, attempt: solve_furniture_layout(fl, floor, seed=options.seed + 7919 * attempt, keep_clear=keep_clear,
+                                                       context=viewer_context(camera)))  # the camera is a viewer
     else:
         placements, report = [], {"unplaced": [], "unplaced_reasons": {}}
     small, caps_report = place_small_objects(

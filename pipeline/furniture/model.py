@@ -80,6 +80,10 @@ class FurnitureItem:
     wall_from_list : bool
         Whether ``against_wall`` is the list's word (its key or an ``against_wall``
         constraint) rather than the catalogue's default.
+    seen_by_default : bool
+        Whether the layout's default visibility from the camera keeps it
+        unhidden (:func:`pipeline.layout.default_visibility`); the ranks
+        machinery switches it off when it stands in the way of the list.
     """
 
     id: str
@@ -103,6 +107,7 @@ class FurnitureItem:
     entry: int = field(default=0, compare=False)
     copy: int = field(default=0, compare=False)
     wall_from_list: bool = field(default=False, compare=False)
+    seen_by_default: bool = field(default=True, compare=False)
 
     @property
     def on_surface(self) -> bool:

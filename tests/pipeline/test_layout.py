@@ -191,3 +191,53 @@ def test_a_type_registered_at_run_time_is_laid_out(scratch):
         assert p["side_table"].footprint_m().distance(p["sofa"].footprint_m()) <= 0.3 + 0.01
         (entry,) = report["constraints"]
         assert entry["label"] == LABEL and entry["met"] is True
+
+
+# --- the camera as a viewer -----------------------------------------------------
+
+VIEWER = {"viewer_xy_m": (2.0, -1.5), "viewer_height_m": 1.5}
+
+
+def test_the_camera_gives_default_visibility_requests():
+    from synth.families.visibility import Visible
+
+    from pipeline.layout import default_visibility
+
+    fl = parse_furniture_list("items: [sofa, tv_stand, wardrobe, plant, side_table, rug]\n")
+    items, _, _, _ = layout_items(fl, exclude={"rug"})
+    seen, by_tall = default_visibility(items, VIEWER)
+    assert isinstance(seen, Visible) and seen.items == ("sofa", "tv_stand") and seen.occluders == ()
+    assert by_tall.items == ("side_table",) and by_tall.occluders == ("wardrobe", "plant")
+    assert seen.viewer_xy_m == (2.0, -1.5) and seen.min_fraction == 0.8 and seen.weight == 0.5
+    assert default_visibility(items, {}) == []  # no camera, no viewer
+    (only,) = default_visibility(items, VIEWER, unseen={"sofa", "tv_stand"})  # their default gave way
+    assert only.items == ("side_table",)
+
+
+def test_a_layout_with_a_viewer_keeps_the_defaults_apart_from_the_lists_constraints():
+    fl = parse_furniture_list("items: [sofa, tv_stand, wardrobe, side_table]\n"
+                              "constraints:\n  - {type: near, subject: side_table, target: sofa}\n", source="t.yaml")
+    placements, report = solve_furniture_layout(fl, ROOM, seed=0, context=VIEWER)
+    assert [e["label"] for e in report["constraints"]] == [LABEL]
+    assert [e["type"] for e in report["visibility"]] == ["Visible", "Visible"]
+    assert report["collisions"] == 0 and len(placements) == 4
+    _, plain = solve_furniture_layout(fl, ROOM, seed=0)
+    assert plain["visibility"] == []
+
+
+def test_a_visible_constraint_of_the_list_replaces_the_defaults():
+    from synth.families.visibility import Visible
+
+    fl = parse_furniture_list("items: [sofa, wardrobe]\nconstraints:\n"
+                              "  - {type: visible, items: sofa, min_fraction: 0.9, weight: 2}\n", source="t.yaml")
+    _, cons, _, _ = layout_items(fl, context=VIEWER)
+    assert cons == [Visible(("sofa",), (2.0, -1.5), 1.5, min_fraction=0.9, weight=2.0)]
+    _, report = solve_furniture_layout(fl, ROOM, seed=0, context=VIEWER)
+    assert report["visibility"] == [] and [e["type"] for e in report["constraints"]] == ["Visible"]
+
+
+def test_ranks_release_the_default_visibility():
+    from pipeline.ranks import _released
+
+    fl = parse_furniture_list("items: [sofa, tv_stand]\n")
+    assert [it.seen_by_default for it in _released(fl, {"sofa"}, ("visible",)).items] == [False, True]

@@ -39,4 +39,4 @@ def test_readme_example_meets_the_lists_constraints():
     # a default gives way only to a constraint of the list, and the report says which to which
     assert len(r["gave_way_text"]) == len(r["gave_way"])
     for g, t in zip(r["gave_way"], r["gave_way_text"]):
-        assert g["default"] in ("against_wall", "clearance") and f"default of {g['item']} gave way to" in t
+        assert g["default"] in ("against_wall", "clearance", "visible") and f"default of {g['item']} gave way to" in t
