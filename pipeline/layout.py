@@ -23,8 +23,8 @@ from pipeline.furniture.schema import CONSTRAINT_TYPES, SolverPlan, UnsupportedC
 from pipeline.furniture.schema import constraint_label as _label  # ranks.py and rerender.py read it here
 from pipeline.scene import Floor, Placement
 
-__all__ = ["solve_furniture_layout", "layout_items", "default_visibility", "viewer_context", "solver_compiled", "check_list_constraints", "check_free_floor",
-           "MIN_FREE_FLOOR_M2"]
+__all__ = ["solve_furniture_layout", "layout_items", "default_visibility", "viewer_context", "solver_compiled",
+           "check_list_constraints", "check_free_floor", "MIN_FREE_FLOOR_M2"]
 
 #: Less floor than this left for furniture (after forbidden zones and the floor kept clear round the camera) is none.
 MIN_FREE_FLOOR_M2 = 0.01

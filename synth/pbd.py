@@ -519,7 +519,8 @@ def project_all_pairs(pos, yaw, z, P, kk, l, wall_of, dp, dcnt, pairs, has_clear
     for t in range(nv):
         q = t if forward else nv - 1 - t
         project_visible(pos, yaw, z, half, P.height, P.inv_mass, P.vis_idx[q, 0], P.vis_idx[q, 1], P.vis_par[q, 0],
-                        P.vis_par[q, 1], P.vis_par[q, 2], P.vis_par[q, 3], weighted_stiffness(kk[T_VISIBLE], P.vis_w[q]))
+                        P.vis_par[q, 1], P.vis_par[q, 2], P.vis_par[q, 3],
+                        weighted_stiffness(kk[T_VISIBLE], P.vis_w[q]))
     if has_clear is None:
         hc = _has_clearance(P.clear)
     else:

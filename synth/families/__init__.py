@@ -32,8 +32,11 @@ Adding a constraint type (at most three files):
    dispatch on a table at run time, so the loops call the families in a
    fixed order.
 
-The pipeline's list schema (``pipeline/furniture.py``) and its mapping to
-requests (``pipeline/layout.py``) are the pipeline's side of a new type.
+A request class may declare its list form as plain data, ``LIST_SCHEMA``
+(the list type's name, its reference fields, its parameters with kinds,
+defaults and doc, and the request fields filled from the layout's context,
+such as the viewer): ``pipeline.furniture.bridge`` then registers it as a
+list type with no pipeline edit (see :class:`synth.families.visibility.Visible`).
 """
 
 import functools

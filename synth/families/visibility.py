@@ -80,7 +80,8 @@ class Visible:
         except (TypeError, ValueError):
             xy, h, f = (), math.nan, math.nan
         if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
-            raise LayoutInputError(f"{owner}: `viewer_xy_m` must be a finite (x, y) in metres, got {self.viewer_xy_m!r}")
+            raise LayoutInputError(f"{owner}: `viewer_xy_m` must be a finite (x, y) in metres, "
+                                   f"got {self.viewer_xy_m!r}")
         if not (math.isfinite(h) and h > 0):
             raise LayoutInputError(f"{owner}: `viewer_height_m` must be a positive height in metres, "
                                    f"got {self.viewer_height_m!r}")
