@@ -83,7 +83,12 @@ def test_unknown_segmenter_names_the_choices():
         get_segmenter("deeplab")
 
 
-def test_registry_accepts_new_segmenters():
+def test_registry_accepts_new_segmenters(monkeypatch):
+    import models.segment
+
+    # the registry is global: the test's segmenter leaves with the test (RunOptions' choices come from it)
+    monkeypatch.setattr(models.segment, "_REGISTRY", dict(models.segment._REGISTRY))
+
     class Everything:
         name = "everything"
 
